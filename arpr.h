@@ -366,6 +366,14 @@ ARPR_API arpr_status arpr_occluded_ex(const arpr_scene *scene,
                                       const arpr_trace_options *options,
                                       arpr_stats *stats);
 
+/* Brute-force reference: every ray against every triangle with the same
+   triangle test as the traversal modes, no BVH. O(rays * triangles); for
+   tests and for checking a build. Results equal every mode's bit for bit. */
+ARPR_API arpr_status arpr_intersect_reference(const arpr_scene *scene,
+                                              arpr_packet *packet);
+ARPR_API arpr_status arpr_occluded_reference(const arpr_scene *scene,
+                                             arpr_packet *packet);
+
 /* Geometric unit normal of triangle id (v1-v0 x v2-v0), zero if degenerate. */
 ARPR_API arpr_status arpr_scene_get_normal(const arpr_scene *scene,
                                            uint32_t id, float n[3]);
