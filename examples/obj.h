@@ -31,6 +31,12 @@
 #ifndef OBJ_H
 #define OBJ_H
 
+#if defined(__GNUC__) || defined(__clang__)
+#define OBJ__FN static __attribute__((unused))
+#else
+#define OBJ__FN static
+#endif
+
 #include <errno.h>
 #include <float.h>
 #include <limits.h>
@@ -73,7 +79,7 @@ typedef struct obj__buf {
 } obj__buf;
 
 /* Makes room for n more elements; 0 or -1 on overflow/out of memory. */
-static int obj__reserve(obj__buf *b, size_t n) {
+OBJ__FN int obj__reserve(obj__buf *b, size_t n) {
   size_t cap;
   void *p;
   if (b->count + n <= b->cap) return 0;
@@ -112,8 +118,8 @@ typedef struct obj__parser {
 #endif
 
 /* Writes "NAME:LINE: message" to the error buffer; returns -1. */
-static int obj__fail(obj__parser *ps, const char *fmt, ...) OBJ__PRINTF;
-static int obj__fail(obj__parser *ps, const char *fmt, ...) {
+OBJ__FN int obj__fail(obj__parser *ps, const char *fmt, ...) OBJ__PRINTF;
+OBJ__FN int obj__fail(obj__parser *ps, const char *fmt, ...) {
   char msg[256];
   va_list ap;
   va_start(ap, fmt);
@@ -124,25 +130,25 @@ static int obj__fail(obj__parser *ps, const char *fmt, ...) {
   return -1;
 }
 
-static int obj__oom(obj__parser *ps) { return obj__fail(ps, "out of memory"); }
+OBJ__FN int obj__oom(obj__parser *ps) { return obj__fail(ps, "out of memory"); }
 
 /* shown length of a token in messages */
-static int obj__show(size_t tl) { return tl > 40 ? 40 : (int)tl; }
+OBJ__FN int obj__show(size_t tl) { return tl > 40 ? 40 : (int)tl; }
 
-static int obj__space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+OBJ__FN int obj__space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
 /* skips blanks within the current line */
-static void obj__skip(obj__parser *ps) {
+OBJ__FN void obj__skip(obj__parser *ps) {
   while (ps->p < ps->end && obj__space(*ps->p)) ps->p++;
 }
 
-static int obj__at_eol(obj__parser *ps) {
+OBJ__FN int obj__at_eol(obj__parser *ps) {
   obj__skip(ps);
   return ps->p >= ps->end || *ps->p == '\n' || *ps->p == '#';
 }
 
 /* Length of the token at p (up to a blank or end of line). */
-static size_t obj__toklen(const obj__parser *ps) {
+OBJ__FN size_t obj__toklen(const obj__parser *ps) {
   const char *q = ps->p;
   while (q < ps->end && *q != '\n' && !obj__space(*q)) q++;
   return (size_t)(q - ps->p);
@@ -155,7 +161,7 @@ static const double obj__pow10[23] = {
   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 /* Slow exact path: strtod on a bounded copy of the token. */
-static int obj__strtod(const char *s, size_t len, double *out) {
+OBJ__FN int obj__strtod(const char *s, size_t len, double *out) {
   char tmp[128];
   char *e;
   if (len >= sizeof tmp) return -1;
@@ -170,7 +176,7 @@ static int obj__strtod(const char *s, size_t len, double *out) {
 /* Scans [+-]digits[.digits][(e|E)[+-]digits]; returns the token length or
    0 if it is not a decimal number. Fills mantissa digits and exponent when
    they fit the exact fast path (*fast = 1). */
-static size_t obj__scan_number(const char *s, const char *end, uint64_t *mant,
+OBJ__FN size_t obj__scan_number(const char *s, const char *end, uint64_t *mant,
                                int *exp10, int *neg, int *fast) {
   const char *q = s;
   int digits = 0, sig = 0, frac = 0;
@@ -204,7 +210,7 @@ static size_t obj__scan_number(const char *s, const char *end, uint64_t *mant,
 }
 
 /* Reads one finite float token; nonzero with an error message otherwise. */
-static int obj__float(obj__parser *ps, float *out, const char *what) {
+OBJ__FN int obj__float(obj__parser *ps, float *out, const char *what) {
   uint64_t mant;
   int exp10, neg, fast;
   size_t tl, n;
@@ -230,7 +236,7 @@ static int obj__float(obj__parser *ps, float *out, const char *what) {
 
 /* Reads a signed integer from p (within the token), for face indices and
    illum. Returns characters used, 0 if none; *v is clamped to +-2^40. */
-static size_t obj__int(const char *s, const char *end, long long *v) {
+OBJ__FN size_t obj__int(const char *s, const char *end, long long *v) {
   const char *q = s;
   int neg = 0;
   long long x = 0;
@@ -245,11 +251,11 @@ static size_t obj__int(const char *s, const char *end, long long *v) {
 /* ---- statements ------------------------------------------------------- */
 
 /* true when the line's keyword (already at p) equals kw */
-static int obj__kw(obj__parser *ps, const char *kw, size_t tl) {
+OBJ__FN int obj__kw(obj__parser *ps, const char *kw, size_t tl) {
   return strlen(kw) == tl && memcmp(ps->p, kw, tl) == 0;
 }
 
-static int obj__vertex(obj__parser *ps) {
+OBJ__FN int obj__vertex(obj__parser *ps) {
   float v[3], extra;
   int i, n;
   for (i = 0; i < 3; i++)
@@ -265,7 +271,7 @@ static int obj__vertex(obj__parser *ps) {
   return 0;
 }
 
-static int obj__normal(obj__parser *ps) {
+OBJ__FN int obj__normal(obj__parser *ps) {
   float v[3];
   int i;
   for (i = 0; i < 3; i++)
@@ -279,7 +285,7 @@ static int obj__normal(obj__parser *ps) {
   return 0;
 }
 
-static int obj__texcoord(obj__parser *ps) {
+OBJ__FN int obj__texcoord(obj__parser *ps) {
   float v;
   int n;
   for (n = 0; !obj__at_eol(ps); n++)
@@ -291,18 +297,18 @@ static int obj__texcoord(obj__parser *ps) {
 }
 
 /* Resolves a 1-based or negative index against count; -1 if invalid. */
-static long long obj__resolve(long long i, size_t count) {
+OBJ__FN long long obj__resolve(long long i, size_t count) {
   if (i > 0 && (unsigned long long)i <= count) return i - 1;
   if (i < 0 && (unsigned long long)-i <= count) return (long long)count + i;
   return -1;
 }
 
-static int obj__bad_index(obj__parser *ps, const char *what, long long i, size_t count) {
+OBJ__FN int obj__bad_index(obj__parser *ps, const char *what, long long i, size_t count) {
   return obj__fail(ps, "bad %s index %lld (file has %lu %ss)", what, i, (unsigned long)count, what);
 }
 
 /* Parses one face corner "v[/[vt][/vn]]" into vertex and normal index. */
-static int obj__corner(obj__parser *ps, uint32_t *vi, uint32_t *ni) {
+OBJ__FN int obj__corner(obj__parser *ps, uint32_t *vi, uint32_t *ni) {
   size_t tl = obj__toklen(ps), n;
   const char *s = ps->p, *e = ps->p + tl;
   long long v, t, r;
@@ -337,7 +343,7 @@ bad:
   return obj__fail(ps, "bad face vertex '%.*s'", obj__show(tl), ps->p);
 }
 
-static int obj__emit_triangle(obj__parser *ps, const uint32_t v[3], const uint32_t n[3]) {
+OBJ__FN int obj__emit_triangle(obj__parser *ps, const uint32_t v[3], const uint32_t n[3]) {
   if (ps->idx.count / 3 >= OBJ__MAX_COUNT)
     return obj__fail(ps, "more than 2^31-1 triangles");
   if (obj__reserve(&ps->idx, 3) || obj__reserve(&ps->tnrm, 3) || obj__reserve(&ps->tmat, 1))
@@ -352,7 +358,7 @@ static int obj__emit_triangle(obj__parser *ps, const uint32_t v[3], const uint32
 }
 
 /* f a b c d ...: fan (a b c) (a c d) ..., streamed without a corner list */
-static int obj__face(obj__parser *ps) {
+OBJ__FN int obj__face(obj__parser *ps) {
   uint32_t v[3], n[3];
   int corners = 0;
   while (!obj__at_eol(ps)) {
@@ -368,7 +374,7 @@ static int obj__face(obj__parser *ps) {
 }
 
 /* the rest of the line, trimmed, as a name (truncated to 63 chars) */
-static void obj__name(obj__parser *ps, char name[64]) {
+OBJ__FN void obj__name(obj__parser *ps, char name[64]) {
   const char *s, *e;
   size_t n;
   obj__skip(ps);
@@ -383,7 +389,7 @@ static void obj__name(obj__parser *ps, char name[64]) {
   ps->p = e;
 }
 
-static int obj__usemtl(obj__parser *ps) {
+OBJ__FN int obj__usemtl(obj__parser *ps) {
   char name[64];
   size_t i;
   char (*used)[64];
@@ -400,7 +406,7 @@ static int obj__usemtl(obj__parser *ps) {
 }
 
 /* "# arpr-camera ex ey ez ax ay az fov"; other comments are skipped */
-static int obj__comment(obj__parser *ps) {
+OBJ__FN int obj__comment(obj__parser *ps) {
   static const char tag[] = "arpr-camera";
   size_t tl;
   int i;
@@ -419,7 +425,7 @@ static int obj__comment(obj__parser *ps) {
 
 /* ---- MTL --------------------------------------------------------------- */
 
-static int obj__mtl_color(obj__parser *ps, float c[3]) {
+OBJ__FN int obj__mtl_color(obj__parser *ps, float c[3]) {
   int i;
   if (obj__float(ps, &c[0], "colour")) return -1;
   if (obj__at_eol(ps)) { c[1] = c[2] = c[0]; return 0; }
@@ -428,7 +434,7 @@ static int obj__mtl_color(obj__parser *ps, float c[3]) {
   return 0;
 }
 
-static int obj__mtl_new(obj__parser *ps) {
+OBJ__FN int obj__mtl_new(obj__parser *ps) {
   obj_material *m;
   if (ps->mats.count >= INT_MAX) return obj__fail(ps, "too many materials");
   if (obj__reserve(&ps->mats, 1)) return obj__oom(ps);
@@ -442,7 +448,7 @@ static int obj__mtl_new(obj__parser *ps) {
 }
 
 /* One MTL statement (keyword of tl chars at p). */
-static int obj__mtl_statement(obj__parser *ps, size_t tl) {
+OBJ__FN int obj__mtl_statement(obj__parser *ps, size_t tl) {
   obj_material *m = ps->mats.count ? (obj_material *)ps->mats.data + ps->mats.count - 1 : NULL;
   long long il;
   size_t n;
@@ -466,7 +472,7 @@ static int obj__mtl_statement(obj__parser *ps, size_t tl) {
 
 /* ---- OBJ statements ---------------------------------------------------- */
 
-static int obj__ignored(obj__parser *ps, size_t tl) {
+OBJ__FN int obj__ignored(obj__parser *ps, size_t tl) {
   static const char *const kws[] = {
     "o", "g", "s", "l", "p", "vp", "cstype", "deg", "bmat", "step", "curv",
     "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con", "mg",
@@ -478,9 +484,9 @@ static int obj__ignored(obj__parser *ps, size_t tl) {
   return 0;
 }
 
-static int obj__mtllib(obj__parser *ps, const char *basedir);
+OBJ__FN int obj__mtllib(obj__parser *ps, const char *basedir);
 
-static int obj__statement(obj__parser *ps, size_t tl, const char *basedir) {
+OBJ__FN int obj__statement(obj__parser *ps, size_t tl, const char *basedir) {
   if (obj__kw(ps, "v", tl)) { ps->p += tl; return obj__vertex(ps); }
   if (obj__kw(ps, "f", tl)) { ps->p += tl; return obj__face(ps); }
   if (obj__kw(ps, "vn", tl)) { ps->p += tl; return obj__normal(ps); }
@@ -492,7 +498,7 @@ static int obj__statement(obj__parser *ps, size_t tl, const char *basedir) {
 }
 
 /* Control bytes other than blanks, and NUL, are errors everywhere. */
-static int obj__check_line(obj__parser *ps, const char *s, const char *e) {
+OBJ__FN int obj__check_line(obj__parser *ps, const char *s, const char *e) {
   for (; s < e; s++) {
     unsigned char c = (unsigned char)*s;
     if (c == 0) return obj__fail(ps, "NUL byte");
@@ -503,7 +509,7 @@ static int obj__check_line(obj__parser *ps, const char *s, const char *e) {
 }
 
 /* Parses the whole text as OBJ (mtl = 0) or MTL (mtl = 1). */
-static int obj__run(obj__parser *ps, int mtl, const char *basedir) {
+OBJ__FN int obj__run(obj__parser *ps, int mtl, const char *basedir) {
   while (ps->p < ps->end) {
     const char *eol = memchr(ps->p, '\n', (size_t)(ps->end - ps->p));
     const char *line_end = eol ? eol : ps->end;
@@ -524,13 +530,13 @@ static int obj__run(obj__parser *ps, int mtl, const char *basedir) {
 
 /* ---- files --------------------------------------------------------------- */
 
-static int obj__ends_with(const char *s, const char *suffix) {
+OBJ__FN int obj__ends_with(const char *s, const char *suffix) {
   size_t n = strlen(s), m = strlen(suffix);
   return n >= m && strcmp(s + n - m, suffix) == 0;
 }
 
 /* Reads a whole stream; *out is malloc'ed (caller frees). */
-static int obj__read_stream(FILE *f, char **out, size_t *len) {
+OBJ__FN int obj__read_stream(FILE *f, char **out, size_t *len) {
   obj__buf b;
   size_t n;
   memset(&b, 0, sizeof b);
@@ -548,7 +554,7 @@ static int obj__read_stream(FILE *f, char **out, size_t *len) {
 }
 
 /* Reads path (a .gz through gzip -dc); 0 or -1 with errno / a message. */
-static int obj__read_file(const char *path, char **out, size_t *len, char *err, size_t errsize) {
+OBJ__FN int obj__read_file(const char *path, char **out, size_t *len, char *err, size_t errsize) {
   FILE *f;
   int rc, st = 0;
   if (obj__ends_with(path, ".gz")) {
@@ -574,7 +580,7 @@ static int obj__read_file(const char *path, char **out, size_t *len, char *err, 
 }
 
 /* Loads one .mtl file into ps->mats; a missing file only warns. */
-static int obj__load_mtl(obj__parser *ps, const char *path) {
+OBJ__FN int obj__load_mtl(obj__parser *ps, const char *path) {
   obj__parser sub;
   char *text, suberr[512];
   size_t len;
@@ -595,7 +601,7 @@ static int obj__load_mtl(obj__parser *ps, const char *path) {
 }
 
 /* mtllib a.mtl [b.mtl ...], relative to basedir; ignored without one */
-static int obj__mtllib(obj__parser *ps, const char *basedir) {
+OBJ__FN int obj__mtllib(obj__parser *ps, const char *basedir) {
   char path[4096], file[1024];
   size_t tl;
   while (!obj__at_eol(ps)) {
@@ -614,13 +620,13 @@ static int obj__mtllib(obj__parser *ps, const char *basedir) {
 
 /* ---- results ------------------------------------------------------------- */
 
-static void obj__free_parser(obj__parser *ps) {
+OBJ__FN void obj__free_parser(obj__parser *ps) {
   free(ps->pos.data); free(ps->nrm.data); free(ps->idx.data);
   free(ps->tnrm.data); free(ps->tmat.data); free(ps->used.data); free(ps->mats.data);
 }
 
 /* Maps usemtl names to material indices (-1 when unknown). */
-static int obj__resolve_materials(obj__parser *ps) {
+OBJ__FN int obj__resolve_materials(obj__parser *ps) {
   size_t i, j, nu = ps->used.count;
   int *map = (int *)malloc((nu ? nu : 1) * sizeof *map), *tm = (int *)ps->tmat.data;
   const obj_material *mats = (const obj_material *)ps->mats.data;
@@ -635,7 +641,7 @@ static int obj__resolve_materials(obj__parser *ps) {
   return 0;
 }
 
-static void obj__finish(obj__parser *ps, obj_mesh *out) {
+OBJ__FN void obj__finish(obj__parser *ps, obj_mesh *out) {
   out->positions = (float *)ps->pos.data;
   out->vertex_count = (uint32_t)(ps->pos.count / 3);
   out->indices = (uint32_t *)ps->idx.data;
@@ -651,7 +657,7 @@ static void obj__finish(obj__parser *ps, obj_mesh *out) {
   free(ps->used.data);
 }
 
-static int obj__parse_dir(const char *name, const char *text, size_t len, obj_mesh *out,
+OBJ__FN int obj__parse_dir(const char *name, const char *text, size_t len, obj_mesh *out,
                           char *err, size_t errsize, const char *basedir) {
   obj__parser ps;
   char dummy[1];
@@ -686,14 +692,14 @@ static int obj__parse_dir(const char *name, const char *text, size_t len, obj_me
    name is used in messages. mtllib is ignored. Returns 0 and fills *out
    (free with obj_free), or nonzero with "NAME:LINE: message" in err and
    *out zeroed. */
-static int obj_parse(const char *name, const char *text, size_t len, obj_mesh *out,
+OBJ__FN int obj_parse(const char *name, const char *text, size_t len, obj_mesh *out,
                      char *err, size_t errsize) {
   return obj__parse_dir(name, text, len, out, err, errsize, NULL);
 }
 
 /* Loads an OBJ file (X.obj.gz through gzip -dc) and its mtllib files from
    the OBJ's directory. Same result and errors as obj_parse. */
-static int obj_load(const char *path, obj_mesh *out, char *err, size_t errsize) {
+OBJ__FN int obj_load(const char *path, obj_mesh *out, char *err, size_t errsize) {
   char dir[4096], dummy[1], *slash;
   char *text;
   size_t len;
@@ -710,7 +716,7 @@ static int obj_load(const char *path, obj_mesh *out, char *err, size_t errsize) 
 }
 
 /* Frees what obj_parse / obj_load allocated; *m is zeroed. NULL is fine. */
-static void obj_free(obj_mesh *m) {
+OBJ__FN void obj_free(obj_mesh *m) {
   if (!m) return;
   free(m->positions); free(m->indices); free(m->tri_material);
   free(m->materials); free(m->normals); free(m->tri_normals);

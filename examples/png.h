@@ -9,6 +9,12 @@
 #ifndef PNG_H
 #define PNG_H
 
+#if defined(__GNUC__) || defined(__clang__)
+#define PNG__FN static __attribute__((unused))
+#else
+#define PNG__FN static
+#endif
+
 #include <errno.h>
 #include <math.h>
 #include <stdint.h>
@@ -22,20 +28,20 @@ typedef struct png__out {
   uint32_t table[256]; /* CRC32 table, built per call: no shared state */
 } png__out;
 
-static uint32_t png__crc_table(int n) {
+PNG__FN uint32_t png__crc_table(int n) {
   uint32_t c = (uint32_t)n;
   int k;
   for (k = 0; k < 8; k++) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
   return c;
 }
 
-static void png__bytes(png__out *o, const unsigned char *p, size_t n) {
+PNG__FN void png__bytes(png__out *o, const unsigned char *p, size_t n) {
   size_t i;
   for (i = 0; i < n; i++) o->crc = o->table[(o->crc ^ p[i]) & 0xFF] ^ (o->crc >> 8);
   if (fwrite(p, 1, n, o->f) != n) o->err = 1;
 }
 
-static void png__u32(png__out *o, uint32_t v) {
+PNG__FN void png__u32(png__out *o, uint32_t v) {
   unsigned char b[4];
   b[0] = (unsigned char)(v >> 24); b[1] = (unsigned char)(v >> 16);
   b[2] = (unsigned char)(v >> 8); b[3] = (unsigned char)v;
@@ -43,16 +49,16 @@ static void png__u32(png__out *o, uint32_t v) {
 }
 
 /* Chunk header: length (not in the CRC), then the type, which starts it. */
-static void png__chunk_begin(png__out *o, uint32_t len, const char *type) {
+PNG__FN void png__chunk_begin(png__out *o, uint32_t len, const char *type) {
   png__u32(o, len);
   o->crc = 0xFFFFFFFFu;
   png__bytes(o, (const unsigned char *)type, 4);
 }
 
-static void png__chunk_end(png__out *o) { png__u32(o, o->crc ^ 0xFFFFFFFFu); }
+PNG__FN void png__chunk_end(png__out *o) { png__u32(o, o->crc ^ 0xFFFFFFFFu); }
 
 /* zlib payload bytes: also summed into Adler32 */
-static void png__data(png__out *o, const unsigned char *p, size_t n) {
+PNG__FN void png__data(png__out *o, const unsigned char *p, size_t n) {
   size_t i;
   for (i = 0; i < n; i++) {
     o->a1 = (o->a1 + p[i]) % 65521u;
@@ -62,7 +68,7 @@ static void png__data(png__out *o, const unsigned char *p, size_t n) {
 }
 
 /* Starts a stored deflate block of len bytes (final when last). */
-static void png__block_header(png__out *o, size_t len, int last) {
+PNG__FN void png__block_header(png__out *o, size_t len, int last) {
   unsigned char b[5];
   b[0] = (unsigned char)(last ? 1 : 0);
   b[1] = (unsigned char)(len & 0xFF); b[2] = (unsigned char)(len >> 8);
@@ -71,7 +77,7 @@ static void png__block_header(png__out *o, size_t len, int last) {
 }
 
 /* Streams the filtered scanlines (filter byte 0 + row) as stored blocks. */
-static void png__idat_payload(png__out *o, int w, const unsigned char *rgb, size_t raw) {
+PNG__FN void png__idat_payload(png__out *o, int w, const unsigned char *rgb, size_t raw) {
   size_t row = 1 + 3 * (size_t)w, done = 0, left = 0;
   int y = 0;
   size_t x = 0; /* position inside the current row */
@@ -93,7 +99,7 @@ static void png__idat_payload(png__out *o, int w, const unsigned char *rgb, size
 
 /* Writes rgb (w*h*3 bytes, row-major, top row first) as an 8-bit RGB PNG.
    Returns 0, or -1 with errno set (EINVAL for bad sizes, else from stdio). */
-static int png_write(const char *path, int w, int h, const unsigned char *rgb) {
+PNG__FN int png_write(const char *path, int w, int h, const unsigned char *rgb) {
   static const unsigned char sig[8] = {137, 80, 78, 71, 13, 10, 26, 10};
   unsigned char ihdr[5] = {8, 2, 0, 0, 0}; /* depth 8, RGB, deflate, no filter, no interlace */
   unsigned char zhead[2] = {0x78, 0x01};
@@ -128,7 +134,7 @@ static int png_write(const char *path, int w, int h, const unsigned char *rgb) {
 
 /* Tonemaps linear RGB floats (w*h*3) to 8-bit: clamp to [0,1], gamma 2.2.
    NaN becomes 0. */
-static void png_from_float(const float *img, int w, int h, unsigned char *rgb) {
+PNG__FN void png_from_float(const float *img, int w, int h, unsigned char *rgb) {
   size_t i, n = (size_t)w * (size_t)h * 3;
   for (i = 0; i < n; i++) {
     float v = img[i];
