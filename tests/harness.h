@@ -7,6 +7,8 @@
 extern int t_failures;     /* failed checks in the running test */
 extern double t_scale;     /* multiplies random test sizes (--scale) */
 extern int t_big;          /* run the largest inputs (--big) */
+extern int t_skipped;      /* set by SKIP: the test is not counted */
+#define SKIP(why) do { t_skipped = 1; printf("  skipped: %s\n", why); return; } while (0)
 #define CHECKF(cond, ...)                                                      \
   do { if (!(cond)) { if (++t_failures <= 25) {                                \
     printf("%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond);           \

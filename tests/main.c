@@ -21,6 +21,7 @@
 int t_failures;
 double t_scale = 1.0;
 int t_big;
+int t_skipped;
 
 int digest_write(const char *path); /* test_digest.c */
 
@@ -32,15 +33,17 @@ static double now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* 0 passed, 1 failed, 2 skipped */
 static int run_inline(const test_case *tc) {
   t_failures = 0;
+  t_skipped = 0;
   tc->fn();
   if (t_failures > 25) printf("  (%d failed checks in all)\n", t_failures);
   fflush(stdout);
-  return t_failures;
+  return t_failures ? 1 : t_skipped ? 2 : 0;
 }
 
-/* 0 when the test passed */
+/* 0 passed, 1 failed, 2 skipped */
 static int run_one(const test_case *tc, int fork_it) {
 #if RUNNER_FORK
   if (fork_it) {
@@ -48,10 +51,11 @@ static int run_one(const test_case *tc, int fork_it) {
     pid_t pid;
     fflush(stdout);
     pid = fork();
-    if (pid == 0) exit(run_inline(tc) ? 1 : 0);
+    if (pid == 0) exit(run_inline(tc));
     if (pid < 0 || waitpid(pid, &st, 0) != pid) return run_inline(tc);
     if (WIFSIGNALED(st)) printf("  %s: crashed with signal %d\n", tc->name, WTERMSIG(st));
-    return !(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    if (WIFEXITED(st) && (WEXITSTATUS(st) == 0 || WEXITSTATUS(st) == 2)) return WEXITSTATUS(st);
+    return 1;
   }
 #endif
   (void)fork_it;
@@ -69,7 +73,7 @@ static int selected(const char *name, int argc, char **argv, int first) {
 }
 
 int main(int argc, char **argv) {
-  int i, passed = 0, failed = 0, fork_it = RUNNER_FORK;
+  int i, passed = 0, failed = 0, skipped = 0, fork_it = RUNNER_FORK;
   setvbuf(stdout, NULL, _IOLBF, 0);
   for (i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--scale") && i + 1 < argc) { t_scale = atof(argv[i + 1]); argv[++i] = (char *)"-"; }
@@ -87,9 +91,9 @@ int main(int argc, char **argv) {
     if (!selected(all_tests[i].name, argc, argv, 1)) continue;
     t0 = now();
     bad = run_one(&all_tests[i], fork_it);
-    printf("%s %s (%.2fs)\n", bad ? "FAIL" : "ok  ", all_tests[i].name, now() - t0);
-    if (bad) failed++; else passed++;
+    printf("%s %s (%.2fs)\n", bad == 1 ? "FAIL" : bad ? "skip" : "ok  ", all_tests[i].name, now() - t0);
+    if (bad == 1) failed++; else if (bad) skipped++; else passed++;
   }
-  printf("runner: %d passed, %d failed\n", passed, failed);
+  printf("runner: %d passed, %d failed, %d skipped\n", passed, failed, skipped);
   return failed ? 1 : 0;
 }
