@@ -16,7 +16,7 @@ LDLIBS  = -lm -lpthread
 BUILD   = build
 ALL_CFLAGS = $(CFLAGS) $(WARN) $(SIMD) $(INC)
 
-EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace
+EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace $(BUILD)/pathtrace_stats
 TOOLS    = $(BUILD)/gen_scenes
 EXAMPLE_HEADERS = examples/obj.h examples/png.h examples/workloads.h
 
@@ -31,6 +31,10 @@ $(BUILD)/minimal: examples/minimal.c arpr.h | $(BUILD)
 
 $(BUILD)/pathtrace: examples/pathtrace.c arpr.h $(EXAMPLE_HEADERS) | $(BUILD)
 	$(CC) $(ALL_CFLAGS) -o $@ examples/pathtrace.c $(LDLIBS)
+
+# the same path tracer with the traversal counters compiled in (for --stats)
+$(BUILD)/pathtrace_stats: examples/pathtrace.c arpr.h $(EXAMPLE_HEADERS) | $(BUILD)
+	$(CC) $(ALL_CFLAGS) -DARPR_STATS -o $@ examples/pathtrace.c $(LDLIBS)
 
 # ---- scenes ---------------------------------------------------------------
 $(BUILD)/gen_scenes: scenes/gen_scenes.c | $(BUILD)
