@@ -193,13 +193,14 @@ extern "C" {
   X(ARPR_ERR_BAD_OPTION, -7, "an option is out of its range")                  \
   X(ARPR_ERR_BAD_MODE, -8, "unknown traversal mode")                           \
   X(ARPR_ERR_PACKET_SIZE, -9, "packet count is not in 1..ARPR_PACKET_MAX")     \
-  X(ARPR_ERR_THREAD, -10, "a thread could not be started")
+  X(ARPR_ERR_THREAD, -10, "a thread could not be started")                    \
+  X(ARPR_ERR_CORRUPT, -11, "the BVH breaks an invariant")
 
 typedef enum arpr_status {
 #define ARPR__STATUS_ENUM(name, value, text) name = value,
   ARPR__STATUS_LIST(ARPR__STATUS_ENUM)
 #undef ARPR__STATUS_ENUM
-  ARPR__STATUS_END = -11
+  ARPR__STATUS_END = -12
 } arpr_status;
 
 /* Name of a status, for messages; never NULL. */
@@ -414,6 +415,7 @@ typedef struct arpr_render_desc {
   const arpr_scene *scene;
   int width, height;     /* pixels */
   int samples;           /* per pixel, >= 1 */
+  int tile_size;         /* tile edge in pixels; 0 = ARPR_TILE_SIZE (16) */
   arpr_mode mode;
   const arpr_trace_options *options; /* NULL: defaults */
   int threads;           /* 0 or 1: calling thread only */
@@ -437,3 +439,1992 @@ ARPR_API uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample);
 }
 #endif
 #endif /* ARPR_H */
+
+/* ======================================================================== */
+/*                              IMPLEMENTATION                              */
+/* ======================================================================== */
+#ifdef ARPR_IMPLEMENTATION
+#ifndef ARPR__IMPLEMENTED
+#define ARPR__IMPLEMENTED
+
+/* >>config: defaults, back end detection, portability macros ------------- */
+
+#include <math.h>
+#include <string.h>
+#include <float.h>
+#include <time.h>
+
+#ifndef ARPR_ASSERT
+#include <assert.h>
+#define ARPR_ASSERT(x) assert(x)
+#endif
+
+#if defined(ARPR_MALLOC) && !defined(ARPR_FREE)
+#error "arpr.h: define both ARPR_MALLOC and ARPR_FREE, or neither"
+#endif
+#if defined(ARPR_FREE) && !defined(ARPR_MALLOC)
+#error "arpr.h: define both ARPR_MALLOC and ARPR_FREE, or neither"
+#endif
+#ifndef ARPR_MALLOC
+#include <stdlib.h>
+#define ARPR_MALLOC(size, user) ((void)(user), malloc(size))
+#define ARPR_FREE(ptr, user) ((void)(user), free(ptr))
+#endif
+
+#if !defined(ARPR_NO_THREADS) && !defined(_WIN32)
+#include <pthread.h>
+#define ARPR__THREADS 1
+#else
+#define ARPR__THREADS 0
+#endif
+
+#if !defined(ARPR_NO_SIMD) &&                                                  \
+    (defined(__SSE2__) || defined(_M_X64) ||                                   \
+     (defined(_M_IX86_FP) && _M_IX86_FP >= 2))
+#define ARPR__SSE 1
+#include <emmintrin.h>
+#define ARPR__W 4
+#else
+#define ARPR__SSE 0
+#define ARPR__W 1
+#endif
+
+#if defined(__GNUC__) || defined(__clang__)
+#define ARPR__INLINE static __inline__ __attribute__((always_inline))
+#define ARPR__LIKELY(x) __builtin_expect(!!(x), 1)
+#define ARPR__UNLIKELY(x) __builtin_expect(!!(x), 0)
+#else
+#define ARPR__INLINE static inline
+#define ARPR__LIKELY(x) (x)
+#define ARPR__UNLIKELY(x) (x)
+#endif
+
+#ifdef ARPR_STATIC
+#define ARPR__DEF static
+#else
+#define ARPR__DEF
+#endif
+
+#if ARPR_PACKET_MAX < 1 || ARPR_PACKET_MAX % 16 != 0
+#error "arpr.h: ARPR_PACKET_MAX must be a positive multiple of 16"
+#endif
+#if ARPR_STACK_MAX < 16 || ARPR_STACK_MAX > 256
+#error "arpr.h: ARPR_STACK_MAX must be in 16..256"
+#endif
+
+/* compile-time layout checks */
+typedef char arpr__check_u32[(sizeof(uint32_t) == 4) ? 1 : -1];
+typedef char arpr__check_float[(sizeof(float) == 4) ? 1 : -1];
+
+/* Answers must not depend on compiler flags: a fused multiply-add rounds
+   differently from a multiply and an add, so products in the triangle test
+   go through a barrier when the target has FMA. Without FMA nothing can be
+   fused and the barrier is empty. */
+#if defined(__clang__) && !defined(__cplusplus)
+#pragma STDC FP_CONTRACT OFF
+#endif
+#if (defined(__GNUC__) || defined(__clang__)) &&                               \
+    (defined(__FMA__) || defined(__FMA4__)) &&                                 \
+    (defined(__x86_64__) || defined(__i386__))
+#define ARPR__NOFUSE(x) __asm__("" : "+x"(x))
+#elif (defined(__GNUC__) || defined(__clang__)) && defined(__aarch64__)
+#define ARPR__NOFUSE(x) __asm__("" : "+w"(x))
+#else
+#define ARPR__NOFUSE(x) ((void)0)
+#endif
+
+#ifdef ARPR_STATS
+#define ARPR__STAT(st, field, n)                                               \
+  do {                                                                         \
+    if (st) (st)->field += (uint64_t)(n);                                      \
+  } while (0)
+#define ARPR__STATS_ON 1
+#else
+#define ARPR__STAT(st, field, n) ((void)(st), (void)sizeof(n))
+#define ARPR__STATS_ON 0
+#endif
+
+/* >>vecmath: scalar float helpers ------------------------------------------ */
+/* min/max with the SSE rule: when either operand is NaN, the second wins, so
+   a NaN slab distance (0 * inf) put first never constrains the interval. */
+ARPR__INLINE float arpr__minf(float a, float b) { return a < b ? a : b; }
+ARPR__INLINE float arpr__maxf(float a, float b) { return a > b ? a : b; }
+ARPR__INLINE float arpr__mulx(float a, float b) {
+  float r = a * b;
+  ARPR__NOFUSE(r);
+  return r;
+}
+ARPR__INLINE int arpr__finitef(float x) { return x - x == 0.0f; }
+ARPR__INLINE float arpr__absf(float x) { return x < 0 ? -x : x; }
+
+/* Rounding outward without changing the rounding mode: every interval bound
+   is computed in round-to-nearest and then widened by a relative 2^-20 (far
+   more than the few half-ulps of error of each bound) plus the smallest
+   normal, so the true bound is always enclosed. */
+#define ARPR__WIDEN_REL 9.5367431640625e-07f /* 2^-20 */
+ARPR__INLINE float arpr__down(float x) {
+  return x - arpr__absf(x) * ARPR__WIDEN_REL - FLT_MIN;
+}
+ARPR__INLINE float arpr__up(float x) {
+  return x + arpr__absf(x) * ARPR__WIDEN_REL + FLT_MIN;
+}
+
+/* 1 + 2*gamma(3), gamma(n) = n*eps/(1-n*eps), eps = 2^-24 (Ize 2013) */
+#define ARPR__ROBUST_SCALE 1.0000003576278687f
+
+/* >>simd: lane wrappers; kernels are written once against these --------- */
+#if ARPR__SSE
+typedef __m128 arpr__vf;
+typedef __m128 arpr__vm;
+ARPR__INLINE arpr__vf arpr__v1(float x) { return _mm_set1_ps(x); }
+ARPR__INLINE arpr__vf arpr__vld(const float *p) { return _mm_loadu_ps(p); }
+ARPR__INLINE void arpr__vst(float *p, arpr__vf v) { _mm_storeu_ps(p, v); }
+ARPR__INLINE arpr__vf arpr__vadd(arpr__vf a, arpr__vf b) { return _mm_add_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vsub(arpr__vf a, arpr__vf b) { return _mm_sub_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmul(arpr__vf a, arpr__vf b) { return _mm_mul_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmulx(arpr__vf a, arpr__vf b) {
+  arpr__vf r = _mm_mul_ps(a, b);
+  ARPR__NOFUSE(r);
+  return r;
+}
+ARPR__INLINE arpr__vf arpr__vdiv(arpr__vf a, arpr__vf b) { return _mm_div_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmin(arpr__vf a, arpr__vf b) { return _mm_min_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmax(arpr__vf a, arpr__vf b) { return _mm_max_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__vle(arpr__vf a, arpr__vf b) { return _mm_cmple_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__vlt(arpr__vf a, arpr__vf b) { return _mm_cmplt_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__veq(arpr__vf a, arpr__vf b) { return _mm_cmpeq_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__vand(arpr__vm a, arpr__vm b) { return _mm_and_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__vor(arpr__vm a, arpr__vm b) { return _mm_or_ps(a, b); }
+ARPR__INLINE int arpr__vbits(arpr__vm m) { return _mm_movemask_ps(m); }
+ARPR__INLINE arpr__vf arpr__vsel(arpr__vm m, arpr__vf a, arpr__vf b) {
+  return _mm_or_ps(_mm_and_ps(m, a), _mm_andnot_ps(m, b));
+}
+/* lanes whose int32 value v satisfies (v & mask) == want */
+ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
+  __m128i v = _mm_loadu_si128((const __m128i *)(const void *)p);
+  v = _mm_and_si128(v, _mm_set1_epi32(mask));
+  return _mm_castsi128_ps(_mm_cmpeq_epi32(v, _mm_set1_epi32(want)));
+}
+ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
+  __m128i b = _mm_and_si128(_mm_set1_epi32(bits), _mm_setr_epi32(1, 2, 4, 8));
+  return _mm_castsi128_ps(_mm_cmpeq_epi32(b, _mm_setr_epi32(1, 2, 4, 8)));
+}
+#else
+typedef float arpr__vf;
+typedef int arpr__vm;
+ARPR__INLINE arpr__vf arpr__v1(float x) { return x; }
+ARPR__INLINE arpr__vf arpr__vld(const float *p) { return *p; }
+ARPR__INLINE void arpr__vst(float *p, arpr__vf v) { *p = v; }
+ARPR__INLINE arpr__vf arpr__vadd(arpr__vf a, arpr__vf b) { return a + b; }
+ARPR__INLINE arpr__vf arpr__vsub(arpr__vf a, arpr__vf b) { return a - b; }
+ARPR__INLINE arpr__vf arpr__vmul(arpr__vf a, arpr__vf b) { return a * b; }
+ARPR__INLINE arpr__vf arpr__vmulx(arpr__vf a, arpr__vf b) { return arpr__mulx(a, b); }
+ARPR__INLINE arpr__vf arpr__vdiv(arpr__vf a, arpr__vf b) { return a / b; }
+ARPR__INLINE arpr__vf arpr__vmin(arpr__vf a, arpr__vf b) { return arpr__minf(a, b); }
+ARPR__INLINE arpr__vf arpr__vmax(arpr__vf a, arpr__vf b) { return arpr__maxf(a, b); }
+ARPR__INLINE arpr__vm arpr__vle(arpr__vf a, arpr__vf b) { return a <= b; }
+ARPR__INLINE arpr__vm arpr__vlt(arpr__vf a, arpr__vf b) { return a < b; }
+ARPR__INLINE arpr__vm arpr__veq(arpr__vf a, arpr__vf b) { return a == b; }
+ARPR__INLINE arpr__vm arpr__vand(arpr__vm a, arpr__vm b) { return a & b; }
+ARPR__INLINE arpr__vm arpr__vor(arpr__vm a, arpr__vm b) { return a | b; }
+ARPR__INLINE int arpr__vbits(arpr__vm m) { return m; }
+ARPR__INLINE arpr__vf arpr__vsel(arpr__vm m, arpr__vf a, arpr__vf b) { return m ? a : b; }
+ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
+  return (*p & mask) == want;
+}
+ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return bits & 1; }
+#endif
+#define ARPR__WMASK ((1 << ARPR__W) - 1)
+
+ARPR__INLINE int arpr__popcount(unsigned x) {
+  int n = 0;
+  while (x) { x &= x - 1; n++; }
+  return n;
+}
+ARPR__INLINE int arpr__ctz(unsigned x) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctz(x);
+#else
+  int n = 0;
+  while (!(x & 1u)) { x >>= 1; n++; }
+  return n;
+#endif
+}
+
+/* >>scene: layout of a built scene ----------------------------------------- */
+/* A BVH node is 32 bytes. Inner nodes have count 0 and their two children at
+   `first` and `first + 1`; axis is the split axis (front-to-back order).
+   Leaves index `count` triangles from `first` in the leaf-ordered array. */
+typedef struct arpr__node {
+  float lo[3];
+  uint32_t first;
+  float hi[3];
+  uint32_t meta; /* count << 2 | axis */
+} arpr__node;
+typedef char arpr__check_node[(sizeof(arpr__node) == 32) ? 1 : -1];
+
+/* Triangles in leaf order, with the caller's index (40 bytes). */
+typedef struct arpr__tri {
+  float v0[3], v1[3], v2[3];
+  uint32_t id;
+} arpr__tri;
+
+struct arpr_scene {
+  arpr_allocator alloc;
+  void *block;             /* the one allocation holding all of this */
+  arpr__node *nodes;
+  arpr__tri *tris;         /* non-degenerate triangles in leaf order */
+  uint32_t tri_count;      /* entries of tris */
+  float *positions;        /* copy of the caller's vertices */
+  uint32_t *indices;       /* copy of the caller's indices */
+  float maxabs;            /* largest |coordinate| of any vertex */
+  int triangle_test, box_test;
+  arpr_scene_info info;
+};
+
+ARPR__INLINE uint32_t arpr__node_count(const arpr__node *n) { return n->meta >> 2; }
+ARPR__INLINE int arpr__node_axis(const arpr__node *n) { return (int)(n->meta & 3u); }
+
+static void *arpr__alloc(const arpr_allocator *a, size_t size) {
+  if (size == 0) size = 1;
+  if (a->alloc) return a->alloc(size, a->user);
+  return ARPR_MALLOC(size, a->user);
+}
+static void arpr__free(const arpr_allocator *a, void *p) {
+  if (!p) return;
+  if (a->free) a->free(p, a->user);
+  else ARPR_FREE(p, a->user);
+}
+
+static double arpr__now(void) {
+#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L && defined(TIME_UTC)
+  struct timespec ts;
+  if (timespec_get(&ts, TIME_UTC) == TIME_UTC) return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+#endif
+  return (double)clock() / (double)CLOCKS_PER_SEC;
+}
+
+/* >>bvh_build: binned SAH builder ------------------------------------------ */
+/* Binned SAH over all three axes (Wald 2007), C_trav = C_tri = 1. A node
+   becomes a leaf when it holds at most leaf_max triangles and splitting
+   does not pay, or at depth ARPR_STACK_MAX - 1. When the centroids cannot
+   be binned apart (all equal, or one bin takes all) the node is split at its
+   middle index, so the build terminates on every input. */
+typedef struct arpr__box { float lo[3], hi[3]; } arpr__box;
+
+typedef struct arpr__builder {
+  const arpr__box *tb;   /* bounds per triangle */
+  const float *cen;      /* centroid per triangle (3 floats) */
+  uint32_t *ids;         /* triangle permutation, partitioned in place */
+  arpr__node *nodes;
+  uint32_t node_count;
+  int bins, leaf_max;
+  uint32_t max_depth, leaf_count, max_leaf;
+} arpr__builder;
+
+static void arpr__box_empty(arpr__box *b) {
+  int k;
+  for (k = 0; k < 3; k++) { b->lo[k] = FLT_MAX; b->hi[k] = -FLT_MAX; }
+}
+static void arpr__box_grow(arpr__box *b, const arpr__box *o) {
+  int k;
+  for (k = 0; k < 3; k++) {
+    b->lo[k] = arpr__minf(b->lo[k], o->lo[k]);
+    b->hi[k] = arpr__maxf(b->hi[k], o->hi[k]);
+  }
+}
+static float arpr__box_area(const arpr__box *b) {
+  float x = b->hi[0] - b->lo[0], y = b->hi[1] - b->lo[1], z = b->hi[2] - b->lo[2];
+  if (x < 0 || y < 0 || z < 0) return 0;
+  return x * y + y * z + z * x;
+}
+
+typedef struct arpr__split { int axis, bin; float cost; } arpr__split;
+
+/* Bin of centroid coordinate c; clamped before the conversion to int, so a
+   NaN or huge product (tiny extents) cannot overflow it. */
+ARPR__INLINE int arpr__bin(float c, float cmin, float scale, int nb) {
+  float f = (c - cmin) * scale;
+  if (!(f >= 0)) return 0;
+  if (f >= (float)nb) return nb - 1;
+  return (int)f;
+}
+
+/* Best binned split of ids[begin,end) along one axis; updates *best. */
+static void arpr__split_axis(const arpr__builder *b, uint32_t begin, uint32_t end,
+                             int axis, float cmin, float cmax, float parent_area,
+                             arpr__split *best) {
+  enum { MAXB = 64 };
+  arpr__box bb[MAXB], right;
+  uint32_t cnt[MAXB];
+  float rarea[MAXB];
+  uint32_t rcnt[MAXB], i, nl = 0;
+  int k, nb = b->bins;
+  float scale = (float)nb / (cmax - cmin);
+  arpr__box left;
+  for (k = 0; k < nb; k++) { arpr__box_empty(&bb[k]); cnt[k] = 0; }
+  for (i = begin; i < end; i++) {
+    uint32_t t = b->ids[i];
+    int bin = arpr__bin(b->cen[3 * t + axis], cmin, scale, nb);
+    cnt[bin]++;
+    arpr__box_grow(&bb[bin], &b->tb[t]);
+  }
+  arpr__box_empty(&right);
+  for (k = nb - 1; k > 0; k--) {
+    arpr__box_grow(&right, &bb[k]);
+    nl += cnt[k];
+    rcnt[k - 1] = nl; /* triangles in bins k..nb-1 */
+    rarea[k - 1] = arpr__box_area(&right);
+  }
+  nl = 0;
+  arpr__box_empty(&left);
+  for (k = 0; k < nb - 1; k++) {
+    float cost;
+    arpr__box_grow(&left, &bb[k]);
+    nl += cnt[k];
+    if (nl == 0 || rcnt[k] == 0) continue;
+    cost = 1.0f + (arpr__box_area(&left) * (float)nl + rarea[k] * (float)rcnt[k]) / parent_area;
+    if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = k; }
+  }
+}
+
+/* Partitions ids[begin,end) by the split; returns the first right index. */
+static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end,
+                                const arpr__split *s, float cmin, float cmax) {
+  float scale = (float)b->bins / (cmax - cmin);
+  uint32_t i = begin, j = end;
+  while (i < j) {
+    uint32_t t = b->ids[i];
+    int bin = arpr__bin(b->cen[3 * t + s->axis], cmin, scale, b->bins);
+    if (bin <= s->bin) { i++; continue; }
+    b->ids[i] = b->ids[--j];
+    b->ids[j] = t;
+  }
+  return i;
+}
+
+static void arpr__make_leaf(arpr__builder *b, arpr__node *n, uint32_t begin,
+                            uint32_t end, uint32_t depth) {
+  n->first = begin;
+  n->meta = (end - begin) << 2;
+  b->leaf_count++;
+  if (end - begin > b->max_leaf) b->max_leaf = end - begin;
+  if (depth > b->max_depth) b->max_depth = depth;
+}
+
+static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin,
+                             uint32_t end, uint32_t depth) {
+  arpr__node *n = &b->nodes[ni];
+  arpr__box box, cb;
+  arpr__split best;
+  uint32_t i, mid, count = end - begin, child;
+  int k;
+  arpr__box_empty(&box);
+  arpr__box_empty(&cb);
+  for (i = begin; i < end; i++) {
+    uint32_t t = b->ids[i];
+    arpr__box_grow(&box, &b->tb[t]);
+    for (k = 0; k < 3; k++) {
+      cb.lo[k] = arpr__minf(cb.lo[k], b->cen[3 * t + k]);
+      cb.hi[k] = arpr__maxf(cb.hi[k], b->cen[3 * t + k]);
+    }
+  }
+  for (k = 0; k < 3; k++) { n->lo[k] = box.lo[k]; n->hi[k] = box.hi[k]; }
+  if (count <= 1 || depth + 1 >= ARPR_STACK_MAX) {
+    arpr__make_leaf(b, n, begin, end, depth);
+    return;
+  }
+  best.axis = -1; best.bin = 0; best.cost = FLT_MAX;
+  {
+    float area = arpr__box_area(&box);
+    if (!(area > 0)) area = 1;
+    for (k = 0; k < 3; k++)
+      if (cb.hi[k] > cb.lo[k]) arpr__split_axis(b, begin, end, k, cb.lo[k], cb.hi[k], area, &best);
+  }
+  if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (float)count <= best.cost)) {
+    arpr__make_leaf(b, n, begin, end, depth);
+    return;
+  }
+  mid = begin + count / 2;
+  if (best.axis >= 0) {
+    uint32_t m = arpr__partition(b, begin, end, &best, cb.lo[best.axis], cb.hi[best.axis]);
+    if (m > begin && m < end) mid = m;
+  }
+  child = b->node_count;
+  b->node_count += 2;
+  n->first = child;
+  n->meta = (uint32_t)(best.axis < 0 ? 0 : best.axis);
+  arpr__build_node(b, child, begin, mid, depth + 1);
+  arpr__build_node(b, child + 1, mid, end, depth + 1);
+}
+
+static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
+  arpr__box root;
+  double total = 0, ra;
+  uint32_t i;
+  int k;
+  for (k = 0; k < 3; k++) { root.lo[k] = nodes[0].lo[k]; root.hi[k] = nodes[0].hi[k]; }
+  ra = arpr__box_area(&root);
+  if (!(ra > 0)) return (double)arpr__node_count(&nodes[0]);
+  for (i = 0; i < count; i++) {
+    arpr__box nb;
+    for (k = 0; k < 3; k++) { nb.lo[k] = nodes[i].lo[k]; nb.hi[k] = nodes[i].hi[k]; }
+    total += arpr__box_area(&nb) / ra *
+             (arpr__node_count(&nodes[i]) ? (double)arpr__node_count(&nodes[i]) : 1.0);
+  }
+  return total;
+}
+
+/* >>scene_create: input validation, build, packing ------------------------ */
+static arpr_status arpr__check_options(const arpr_scene_options *o) {
+  if (!o) return ARPR_OK;
+  if (o->bins != 0 && (o->bins < 4 || o->bins > 64)) return ARPR_ERR_BAD_OPTION;
+  if (o->leaf_max != 0 && (o->leaf_max < 1 || o->leaf_max > 64)) return ARPR_ERR_BAD_OPTION;
+  if (o->triangle_test != ARPR_TRIANGLE_WATERTIGHT && o->triangle_test != ARPR_TRIANGLE_MOLLER)
+    return ARPR_ERR_BAD_OPTION;
+  if (o->box_test != ARPR_BOX_ROBUST && o->box_test != ARPR_BOX_PLAIN) return ARPR_ERR_BAD_OPTION;
+  if ((o->allocator.alloc == NULL) != (o->allocator.free == NULL)) return ARPR_ERR_BAD_OPTION;
+  return ARPR_OK;
+}
+
+static arpr_status arpr__check_input(const float *pos, uint32_t nv, const uint32_t *idx,
+                                     uint32_t nt) {
+  size_t i, n = (size_t)nv * 3;
+  if (!pos || !idx) return ARPR_ERR_NULL;
+  if (nv == 0 || nt == 0) return ARPR_ERR_EMPTY;
+  if (nv > 0x7fffffffu || nt > 0x7fffffffu) return ARPR_ERR_TOO_LARGE;
+  if ((double)nt * 128.0 > (double)(size_t)-1) return ARPR_ERR_TOO_LARGE;
+  for (i = 0; i < n; i++)
+    if (!arpr__finitef(pos[i])) return ARPR_ERR_NONFINITE;
+  n = (size_t)nt * 3;
+  for (i = 0; i < n; i++)
+    if (idx[i] >= nv) return ARPR_ERR_INDEX_RANGE;
+  return ARPR_OK;
+}
+
+/* Zero area in double precision: such a triangle is kept but never hit. */
+static int arpr__degenerate(const float *a, const float *b, const float *c) {
+  double e1[3], e2[3], x, y, z;
+  int k;
+  for (k = 0; k < 3; k++) {
+    e1[k] = (double)b[k] - (double)a[k];
+    e2[k] = (double)c[k] - (double)a[k];
+  }
+  x = e1[1] * e2[2] - e1[2] * e2[1];
+  y = e1[2] * e2[0] - e1[0] * e2[2];
+  z = e1[0] * e2[1] - e1[1] * e2[0];
+  return x == 0 && y == 0 && z == 0;
+}
+
+typedef struct arpr__temp {
+  arpr__box *tb;
+  float *cen;
+  uint32_t *ids, *live; /* live: caller index of each non-degenerate tri */
+  arpr__node *nodes;
+} arpr__temp;
+
+static void arpr__temp_free(const arpr_allocator *a, arpr__temp *t) {
+  arpr__free(a, t->tb); arpr__free(a, t->cen); arpr__free(a, t->ids);
+  arpr__free(a, t->live); arpr__free(a, t->nodes);
+}
+
+/* Bounds and centroids of the non-degenerate triangles; returns their count. */
+static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt,
+                              arpr__temp *t) {
+  uint32_t i, m = 0;
+  int k;
+  for (i = 0; i < nt; i++) {
+    const float *a = pos + 3 * (size_t)idx[3 * (size_t)i];
+    const float *b = pos + 3 * (size_t)idx[3 * (size_t)i + 1];
+    const float *c = pos + 3 * (size_t)idx[3 * (size_t)i + 2];
+    if (arpr__degenerate(a, b, c)) continue;
+    for (k = 0; k < 3; k++) {
+      t->tb[m].lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
+      t->tb[m].hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
+      t->cen[3 * m + k] = (t->tb[m].lo[k] + t->tb[m].hi[k]) * 0.5f;
+    }
+    t->ids[m] = m;
+    t->live[m] = i;
+    m++;
+  }
+  return m;
+}
+
+static size_t arpr__round16(size_t x) { return (x + 15) & ~(size_t)15; }
+
+/* Copies the build into one block: scene, nodes, triangles, positions, indices. */
+static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
+                              const arpr__temp *t, const float *pos, uint32_t nv,
+                              const uint32_t *idx, uint32_t nt) {
+  size_t o_nodes = arpr__round16(sizeof(arpr_scene));
+  size_t o_tris = o_nodes + arpr__round16(sizeof(arpr__node) * b->node_count);
+  size_t o_pos = o_tris + arpr__round16(sizeof(arpr__tri) * (size_t)m);
+  size_t o_idx = o_pos + arpr__round16(sizeof(float) * 3 * (size_t)nv);
+  size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 16;
+  char *raw = (char *)arpr__alloc(al, total), *base;
+  arpr_scene *s;
+  uint32_t i;
+  if (!raw) return NULL;
+  base = raw + ((16 - ((size_t)raw & 15)) & 15);
+  s = (arpr_scene *)(void *)base;
+  memset(s, 0, sizeof(*s));
+  s->alloc = *al;
+  s->info.bytes = total;
+  s->nodes = (arpr__node *)(void *)(base + o_nodes);
+  s->tris = (arpr__tri *)(void *)(base + o_tris);
+  s->positions = (float *)(void *)(base + o_pos);
+  s->indices = (uint32_t *)(void *)(base + o_idx);
+  s->tri_count = m;
+  memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
+  memcpy(s->positions, pos, sizeof(float) * 3 * (size_t)nv);
+  memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
+  for (i = 0; i < m; i++) {
+    uint32_t id = t->live[t->ids[i]];
+    int k;
+    for (k = 0; k < 3; k++) {
+      s->tris[i].v0[k] = pos[3 * (size_t)idx[3 * (size_t)id] + k];
+      s->tris[i].v1[k] = pos[3 * (size_t)idx[3 * (size_t)id + 1] + k];
+      s->tris[i].v2[k] = pos[3 * (size_t)idx[3 * (size_t)id + 2] + k];
+    }
+    s->tris[i].id = id;
+  }
+  s->block = raw;
+  return s;
+}
+
+static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt,
+                            const arpr_scene_options *o, double seconds) {
+  arpr_scene_info *in = &s->info;
+  uint32_t i;
+  int k;
+  in->triangle_count = nt;
+  in->degenerate_count = nt - s->tri_count;
+  in->node_count = b->node_count;
+  in->leaf_count = b->leaf_count;
+  in->max_depth = b->max_depth;
+  in->max_leaf_size = b->max_leaf;
+  in->build_seconds = seconds;
+  in->sah_cost = s->tri_count ? arpr__sah_cost(s->nodes, b->node_count) : 0;
+  in->bytes_per_triangle = (double)in->bytes / (double)nt;
+  in->bins = b->bins;
+  in->leaf_max = b->leaf_max;
+  for (k = 0; k < 3; k++) {
+    in->bounds_min[k] = s->tri_count ? s->nodes[0].lo[k] : 0;
+    in->bounds_max[k] = s->tri_count ? s->nodes[0].hi[k] : 0;
+  }
+  s->maxabs = 0;
+  for (i = 0; i < 3 * s->tri_count; i++) {
+    const float *v = i % 3 == 0 ? s->tris[i / 3].v0 : (i % 3 == 1 ? s->tris[i / 3].v1 : s->tris[i / 3].v2);
+    for (k = 0; k < 3; k++) s->maxabs = arpr__maxf(s->maxabs, arpr__absf(v[k]));
+  }
+  s->triangle_test = o ? (int)o->triangle_test : 0;
+  s->box_test = o ? (int)o->box_test : 0;
+}
+
+ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint32_t nv,
+                                        const uint32_t *idx, uint32_t nt,
+                                        const arpr_scene_options *o) {
+  arpr_allocator al;
+  arpr__temp t;
+  arpr__builder b;
+  arpr_status st;
+  uint32_t m;
+  double t0 = arpr__now();
+  if (!out) return ARPR_ERR_NULL;
+  *out = NULL;
+  if ((st = arpr__check_options(o)) != ARPR_OK) return st;
+  if ((st = arpr__check_input(pos, nv, idx, nt)) != ARPR_OK) return st;
+  memset(&al, 0, sizeof(al));
+  if (o) al = o->allocator;
+  memset(&t, 0, sizeof(t));
+  t.tb = (arpr__box *)arpr__alloc(&al, sizeof(arpr__box) * (size_t)nt);
+  t.cen = (float *)arpr__alloc(&al, sizeof(float) * 3 * (size_t)nt);
+  t.ids = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
+  t.live = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
+  t.nodes = (arpr__node *)arpr__alloc(&al, sizeof(arpr__node) * 2 * (size_t)nt);
+  if (!t.tb || !t.cen || !t.ids || !t.live || !t.nodes) {
+    arpr__temp_free(&al, &t);
+    return ARPR_ERR_OUT_OF_MEMORY;
+  }
+  m = arpr__prepare(pos, idx, nt, &t);
+  memset(&b, 0, sizeof(b));
+  b.tb = t.tb; b.cen = t.cen; b.ids = t.ids; b.nodes = t.nodes;
+  b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
+  b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
+  b.node_count = 1;
+  if (m) arpr__build_node(&b, 0, 0, m, 0);
+  else memset(t.nodes, 0, sizeof(arpr__node));
+  *out = arpr__pack(&al, &b, m, &t, pos, nv, idx, nt);
+  arpr__temp_free(&al, &t);
+  if (!*out) return ARPR_ERR_OUT_OF_MEMORY;
+  arpr__fill_info(*out, &b, nt, o, arpr__now() - t0);
+  (*out)->info.build_seconds = arpr__now() - t0;
+  return ARPR_OK;
+}
+
+ARPR__DEF void arpr_scene_destroy(arpr_scene *s) {
+  arpr_allocator al;
+  if (!s) return;
+  al = s->alloc;
+  arpr__free(&al, s->block);
+}
+
+ARPR__DEF arpr_status arpr_scene_get_info(const arpr_scene *s, arpr_scene_info *info) {
+  if (!s || !info) return ARPR_ERR_NULL;
+  *info = s->info;
+  return ARPR_OK;
+}
+
+ARPR__DEF arpr_status arpr_scene_get_triangle(const arpr_scene *s, uint32_t id, float v0[3],
+                                              float v1[3], float v2[3]) {
+  int k;
+  if (!s || !v0 || !v1 || !v2) return ARPR_ERR_NULL;
+  if (id >= s->info.triangle_count) return ARPR_ERR_INDEX_RANGE;
+  for (k = 0; k < 3; k++) {
+    v0[k] = s->positions[3 * (size_t)s->indices[3 * (size_t)id] + k];
+    v1[k] = s->positions[3 * (size_t)s->indices[3 * (size_t)id + 1] + k];
+    v2[k] = s->positions[3 * (size_t)s->indices[3 * (size_t)id + 2] + k];
+  }
+  return ARPR_OK;
+}
+
+ARPR__DEF arpr_status arpr_scene_get_normal(const arpr_scene *s, uint32_t id, float n[3]) {
+  float a[3], b[3], c[3], e1[3], e2[3], len;
+  arpr_status st;
+  int k;
+  if (!n) return ARPR_ERR_NULL;
+  if ((st = arpr_scene_get_triangle(s, id, a, b, c)) != ARPR_OK) return st;
+  for (k = 0; k < 3; k++) { e1[k] = b[k] - a[k]; e2[k] = c[k] - a[k]; }
+  n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  len = (float)sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
+  for (k = 0; k < 3; k++) n[k] = len > 0 ? n[k] / len : 0.0f;
+  return ARPR_OK;
+}
+
+/* Walks the tree: child boxes inside parents, triangles inside leaves, every
+   triangle slot in exactly one leaf, leaf sizes and depth within limits. */
+static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth, uint8_t *seen) {
+  const arpr__node *n = &s->nodes[ni];
+  uint32_t c = arpr__node_count(n), i;
+  int k;
+  if (depth >= ARPR_STACK_MAX) return 0;
+  if (c == 0) {
+    if (n->first + 1 >= s->info.node_count) return 0;
+    for (i = 0; i < 2; i++) {
+      const arpr__node *ch = &s->nodes[n->first + i];
+      for (k = 0; k < 3; k++)
+        if (ch->lo[k] < n->lo[k] || ch->hi[k] > n->hi[k]) return 0;
+      if (!arpr__validate_node(s, n->first + i, depth + 1, seen)) return 0;
+    }
+    return 1;
+  }
+  if (c > (uint32_t)s->info.leaf_max && depth + 1 < ARPR_STACK_MAX) return 0;
+  if ((size_t)n->first + c > s->tri_count) return 0;
+  for (i = n->first; i < n->first + c; i++) {
+    const arpr__tri *t = &s->tris[i];
+    if (seen[i]) return 0;
+    seen[i] = 1;
+    for (k = 0; k < 3; k++) {
+      float lo = arpr__minf(t->v0[k], arpr__minf(t->v1[k], t->v2[k]));
+      float hi = arpr__maxf(t->v0[k], arpr__maxf(t->v1[k], t->v2[k]));
+      if (lo < n->lo[k] || hi > n->hi[k]) return 0;
+    }
+  }
+  return 1;
+}
+
+ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
+  uint8_t *seen;
+  uint32_t i;
+  int ok;
+  if (!s) return ARPR_ERR_NULL;
+  if (s->tri_count == 0) return ARPR_OK;
+  seen = (uint8_t *)arpr__alloc(&s->alloc, s->tri_count);
+  if (!seen) return ARPR_ERR_OUT_OF_MEMORY;
+  memset(seen, 0, s->tri_count);
+  ok = arpr__validate_node(s, 0, 0, seen);
+  for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
+  arpr__free(&s->alloc, seen);
+  return ok ? ARPR_OK : ARPR_ERR_CORRUPT;
+}
+
+/* >>rays: the working copy of a packet ---------------------------------------- */
+/* Traversal works on a structure of arrays of the valid rays, with their
+   reciprocal directions, the watertight test's shear constants, the current
+   hit distance t and the culling distance tcull (t plus a slack that bounds
+   the triangle test's rounding error, so that the order in which a mode
+   visits boxes can never change which triangle wins). Compaction moves whole
+   records; idx says where each ray's answer goes in the caller's packet. */
+#define ARPR__N (ARPR_PACKET_MAX + ARPR__W)
+
+typedef struct arpr__rays {
+  float ox[ARPR__N], oy[ARPR__N], oz[ARPR__N];
+  float dx[ARPR__N], dy[ARPR__N], dz[ARPR__N];
+  float rx[ARPR__N], ry[ARPR__N], rz[ARPR__N];
+  float sx[ARPR__N], sy[ARPR__N], sz[ARPR__N];
+  float tmin[ARPR__N], tlo[ARPR__N], t[ARPR__N], tcull[ARPR__N], slack[ARPR__N];
+  int32_t k[ARPR__N];   /* kx | ky << 2 | kz << 4 (watertight axes) */
+  int32_t idx[ARPR__N]; /* slot in the caller's packet */
+  int n, live, occlusion, moller, robust;
+  arpr_packet *out;
+  const arpr_scene *scene;
+  arpr_stats *stats;
+} arpr__rays;
+
+#define ARPR__SWAPF(a, i, j) do { float t_ = (a)[i]; (a)[i] = (a)[j]; (a)[j] = t_; } while (0)
+#define ARPR__SWAPI(a, i, j) do { int32_t t_ = (a)[i]; (a)[i] = (a)[j]; (a)[j] = t_; } while (0)
+
+static void arpr__ray_swap(arpr__rays *r, int i, int j) {
+  ARPR__SWAPF(r->ox, i, j); ARPR__SWAPF(r->oy, i, j); ARPR__SWAPF(r->oz, i, j);
+  ARPR__SWAPF(r->dx, i, j); ARPR__SWAPF(r->dy, i, j); ARPR__SWAPF(r->dz, i, j);
+  ARPR__SWAPF(r->rx, i, j); ARPR__SWAPF(r->ry, i, j); ARPR__SWAPF(r->rz, i, j);
+  ARPR__SWAPF(r->sx, i, j); ARPR__SWAPF(r->sy, i, j); ARPR__SWAPF(r->sz, i, j);
+  ARPR__SWAPF(r->tmin, i, j); ARPR__SWAPF(r->tlo, i, j); ARPR__SWAPF(r->t, i, j);
+  ARPR__SWAPF(r->tcull, i, j); ARPR__SWAPF(r->slack, i, j);
+  ARPR__SWAPI(r->k, i, j); ARPR__SWAPI(r->idx, i, j);
+}
+
+/* Relative part of the culling slack: 2^-16 of the distance. */
+#define ARPR__SLACK_REL 1.52587890625e-05f
+ARPR__INLINE float arpr__cull(float t, float slack) {
+  return t + slack + arpr__absf(t) * ARPR__SLACK_REL;
+}
+
+static int arpr__ray_valid(const float o[3], const float d[3], float tmin, float tmax) {
+  int k;
+  for (k = 0; k < 3; k++)
+    if (!arpr__finitef(o[k]) || !arpr__finitef(d[k])) return 0;
+  if (d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
+  if (tmin != tmin || tmax != tmax || !(tmin <= tmax)) return 0;
+  return 1;
+}
+
+/* Watertight-test axes: kz the largest |d|, kx, ky the others in winding
+   order (swapped when d[kz] < 0); shear constants sx, sy, sz. */
+static void arpr__ray_shear(arpr__rays *r, int j, const float d[3]) {
+  int kz = 0, kx, ky, t;
+  if (arpr__absf(d[1]) > arpr__absf(d[kz])) kz = 1;
+  if (arpr__absf(d[2]) > arpr__absf(d[kz])) kz = 2;
+  kx = kz == 2 ? 0 : kz + 1;
+  ky = kx == 2 ? 0 : kx + 1;
+  if (d[kz] < 0) { t = kx; kx = ky; ky = t; }
+  r->k[j] = kx | ky << 2 | kz << 4;
+  r->sx[j] = d[kx] / d[kz];
+  r->sy[j] = d[ky] / d[kz];
+  r->sz[j] = 1.0f / d[kz];
+}
+
+/* An inert record: never hits a box or a triangle (padding lanes). */
+static void arpr__ray_inert(arpr__rays *r, int j) {
+  r->ox[j] = r->oy[j] = r->oz[j] = 0; r->dx[j] = r->dy[j] = 0; r->dz[j] = 1;
+  r->rx[j] = r->ry[j] = r->rz[j] = 1; r->sx[j] = r->sy[j] = 0; r->sz[j] = 1;
+  r->tmin[j] = r->tlo[j] = FLT_MAX; r->t[j] = r->tcull[j] = -FLT_MAX;
+  r->slack[j] = 0; r->k[j] = 0 | 1 << 2 | 2 << 4; r->idx[j] = 0;
+}
+
+static void arpr__ray_add(arpr__rays *r, int i, const float o[3], const float d[3],
+                          float tmin, float tmax) {
+  int j = r->n++;
+  float m = r->scene->maxabs;
+  m = arpr__maxf(m, arpr__maxf(arpr__absf(o[0]), arpr__maxf(arpr__absf(o[1]), arpr__absf(o[2]))));
+  r->ox[j] = o[0]; r->oy[j] = o[1]; r->oz[j] = o[2];
+  r->dx[j] = d[0]; r->dy[j] = d[1]; r->dz[j] = d[2];
+  r->rx[j] = 1.0f / d[0]; r->ry[j] = 1.0f / d[1]; r->rz[j] = 1.0f / d[2];
+  arpr__ray_shear(r, j, d);
+  /* slack: 2^-16 of the scene's magnitude in units of this ray's t */
+  r->slack[j] = m * ARPR__SLACK_REL * arpr__absf(r->sz[j]);
+  r->tmin[j] = tmin;
+  r->tlo[j] = tmin - r->slack[j];
+  r->t[j] = tmax;
+  r->tcull[j] = arpr__cull(tmax, r->slack[j]);
+  r->idx[j] = i;
+}
+
+/* Copies the valid rays of the packet in; clears the outputs. */
+static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, int occlusion,
+                            arpr_stats *st) {
+  int i;
+  r->n = 0;
+  r->scene = s;
+  r->out = p;
+  r->occlusion = occlusion;
+  r->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
+  r->robust = s->box_test == ARPR_BOX_ROBUST;
+  r->stats = st;
+  for (i = 0; i < p->count; i++) {
+    float o[3], d[3];
+    o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+    d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+    p->tri[i] = ARPR_NO_HIT;
+    p->u[i] = p->v[i] = 0;
+    p->occluded[i] = 0;
+    if (arpr__ray_valid(o, d, p->tmin[i], p->tmax[i]) && s->tri_count)
+      arpr__ray_add(r, i, o, d, p->tmin[i], p->tmax[i]);
+  }
+  for (i = r->n; i < r->n + ARPR__W; i++) arpr__ray_inert(r, i);
+  r->live = r->n;
+  ARPR__STAT(st, rays, r->n);
+}
+
+static void arpr__rays_store(const arpr__rays *r) {
+  int i;
+  if (r->occlusion) return;
+  for (i = 0; i < r->n; i++) r->out->tmax[r->idx[i]] = r->t[i];
+}
+
+/* >>triangle: watertight (Woop, Benthin, Wald 2013) and Moller-Trumbore ----- */
+/* Candidate hit of one ray; the caller applies [tmin, t] and the tie rule.
+   The vector kernels below perform exactly these operations, lane by lane. */
+static int arpr__tri_wt1(const arpr__tri *T, const arpr__rays *r, int i, float *t,
+                         float *u, float *v) {
+  const float o[3] = { r->ox[i], r->oy[i], r->oz[i] };
+  int kx = r->k[i] & 3, ky = (r->k[i] >> 2) & 3, kz = (r->k[i] >> 4) & 3;
+  float Akz = T->v0[kz] - o[kz], Bkz = T->v1[kz] - o[kz], Ckz = T->v2[kz] - o[kz];
+  float Ax = (T->v0[kx] - o[kx]) - arpr__mulx(r->sx[i], Akz);
+  float Ay = (T->v0[ky] - o[ky]) - arpr__mulx(r->sy[i], Akz);
+  float Bx = (T->v1[kx] - o[kx]) - arpr__mulx(r->sx[i], Bkz);
+  float By = (T->v1[ky] - o[ky]) - arpr__mulx(r->sy[i], Bkz);
+  float Cx = (T->v2[kx] - o[kx]) - arpr__mulx(r->sx[i], Ckz);
+  float Cy = (T->v2[ky] - o[ky]) - arpr__mulx(r->sy[i], Ckz);
+  float U = arpr__mulx(Cx, By) - arpr__mulx(Cy, Bx);
+  float V = arpr__mulx(Ax, Cy) - arpr__mulx(Ay, Cx);
+  float W = arpr__mulx(Bx, Ay) - arpr__mulx(By, Ax);
+  float det, T_, rcp;
+  if (U == 0 || V == 0 || W == 0) {
+    U = (float)((double)Cx * (double)By - (double)Cy * (double)Bx);
+    V = (float)((double)Ax * (double)Cy - (double)Ay * (double)Cx);
+    W = (float)((double)Bx * (double)Ay - (double)By * (double)Ax);
+  }
+  if ((U < 0 || V < 0 || W < 0) && (U > 0 || V > 0 || W > 0)) return 0;
+  det = (U + V) + W;
+  if (det == 0) return 0;
+  T_ = (arpr__mulx(U, arpr__mulx(r->sz[i], Akz)) + arpr__mulx(V, arpr__mulx(r->sz[i], Bkz))) +
+       arpr__mulx(W, arpr__mulx(r->sz[i], Ckz));
+  rcp = 1.0f / det;
+  *t = arpr__mulx(T_, rcp);
+  *u = arpr__mulx(V, rcp);
+  *v = arpr__mulx(W, rcp);
+  return 1;
+}
+
+static int arpr__tri_mt1(const arpr__tri *T, const arpr__rays *r, int i, float *t,
+                         float *u, float *v) {
+  float e1x = T->v1[0] - T->v0[0], e1y = T->v1[1] - T->v0[1], e1z = T->v1[2] - T->v0[2];
+  float e2x = T->v2[0] - T->v0[0], e2y = T->v2[1] - T->v0[1], e2z = T->v2[2] - T->v0[2];
+  float dx = r->dx[i], dy = r->dy[i], dz = r->dz[i];
+  float px = arpr__mulx(dy, e2z) - arpr__mulx(dz, e2y);
+  float py = arpr__mulx(dz, e2x) - arpr__mulx(dx, e2z);
+  float pz = arpr__mulx(dx, e2y) - arpr__mulx(dy, e2x);
+  float det = (arpr__mulx(e1x, px) + arpr__mulx(e1y, py)) + arpr__mulx(e1z, pz);
+  float inv, tx, ty, tz, qx, qy, qz, uu, vv;
+  if (det == 0) return 0;
+  inv = 1.0f / det;
+  tx = r->ox[i] - T->v0[0]; ty = r->oy[i] - T->v0[1]; tz = r->oz[i] - T->v0[2];
+  uu = arpr__mulx((arpr__mulx(tx, px) + arpr__mulx(ty, py)) + arpr__mulx(tz, pz), inv);
+  if (!(uu >= 0 && uu <= 1)) return 0;
+  qx = arpr__mulx(ty, e1z) - arpr__mulx(tz, e1y);
+  qy = arpr__mulx(tz, e1x) - arpr__mulx(tx, e1z);
+  qz = arpr__mulx(tx, e1y) - arpr__mulx(ty, e1x);
+  vv = arpr__mulx((arpr__mulx(dx, qx) + arpr__mulx(dy, qy)) + arpr__mulx(dz, qz), inv);
+  if (!(vv >= 0 && uu + vv <= 1)) return 0;
+  *t = arpr__mulx((arpr__mulx(e2x, qx) + arpr__mulx(e2y, qy)) + arpr__mulx(e2z, qz), inv);
+  *u = uu;
+  *v = vv;
+  return 1;
+}
+
+/* Records a candidate when it is within [tmin, t] and wins the tie rule
+   (equal t: lower triangle id). Returns 1 when recorded. */
+static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, float v) {
+  arpr_packet *p = r->out;
+  int slot = r->idx[i];
+  if (!(t >= r->tmin[i] && t <= r->t[i])) return 0;
+  if (t == r->t[i] && id >= p->tri[slot]) return 0;
+  if (r->occlusion) {
+    p->occluded[slot] = 1;
+    r->tlo[i] = FLT_MAX;
+    r->t[i] = r->tcull[i] = -FLT_MAX;
+    r->live--;
+    return 1;
+  }
+  r->t[i] = t;
+  r->tcull[i] = arpr__cull(t, r->slack[i]);
+  p->tri[slot] = id;
+  p->u[slot] = u;
+  p->v[slot] = v;
+  return 1;
+}
+
+static int arpr__tri1(arpr__rays *r, const arpr__tri *T, int i) {
+  float t, u, v;
+  int hit = r->moller ? arpr__tri_mt1(T, r, i, &t, &u, &v) : arpr__tri_wt1(T, r, i, &t, &u, &v);
+  return hit && arpr__accept(r, i, T->id, t, u, v);
+}
+
+/* The same tests on the W rays at p..p+W-1 whose bit is set in `mask`. */
+typedef struct arpr__wt_in { arpr__vf akx, aky, akz, bkx, bky, bkz, ckx, cky, ckz; } arpr__wt_in;
+
+/* Vertices relative to the origins, in each lane's own (kx, ky, kz) order.
+   When the active lanes share their axes (coherent rays), no selects. */
+static void arpr__wt_gather(const arpr__rays *r, const arpr__tri *T, int p, int mask,
+                            arpr__wt_in *w) {
+  int k0 = r->k[p + arpr__ctz((unsigned)mask)];
+  if ((arpr__vbits(arpr__vkeq(r->k + p, 0x3f, k0)) & mask) == mask) {
+    int kx = k0 & 3, ky = (k0 >> 2) & 3, kz = (k0 >> 4) & 3;
+    const float *oa[3];
+    arpr__vf okx, oky, okz;
+    oa[0] = r->ox + p; oa[1] = r->oy + p; oa[2] = r->oz + p;
+    okx = arpr__vld(oa[kx]); oky = arpr__vld(oa[ky]); okz = arpr__vld(oa[kz]);
+    w->akx = arpr__vsub(arpr__v1(T->v0[kx]), okx);
+    w->aky = arpr__vsub(arpr__v1(T->v0[ky]), oky);
+    w->akz = arpr__vsub(arpr__v1(T->v0[kz]), okz);
+    w->bkx = arpr__vsub(arpr__v1(T->v1[kx]), okx);
+    w->bky = arpr__vsub(arpr__v1(T->v1[ky]), oky);
+    w->bkz = arpr__vsub(arpr__v1(T->v1[kz]), okz);
+    w->ckx = arpr__vsub(arpr__v1(T->v2[kx]), okx);
+    w->cky = arpr__vsub(arpr__v1(T->v2[ky]), oky);
+    w->ckz = arpr__vsub(arpr__v1(T->v2[kz]), okz);
+  } else {
+    arpr__vf ox = arpr__vld(r->ox + p), oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
+    arpr__vm x0 = arpr__vkeq(r->k + p, 0x03, 0x00), x1 = arpr__vkeq(r->k + p, 0x03, 0x01);
+    arpr__vm y0 = arpr__vkeq(r->k + p, 0x0c, 0x00), y1 = arpr__vkeq(r->k + p, 0x0c, 0x04);
+    arpr__vm z0 = arpr__vkeq(r->k + p, 0x30, 0x00), z1 = arpr__vkeq(r->k + p, 0x30, 0x10);
+    const float *vs[3];
+    arpr__vf *dst[9];
+    int v;
+    vs[0] = T->v0; vs[1] = T->v1; vs[2] = T->v2;
+    dst[0] = &w->akx; dst[1] = &w->aky; dst[2] = &w->akz;
+    dst[3] = &w->bkx; dst[4] = &w->bky; dst[5] = &w->bkz;
+    dst[6] = &w->ckx; dst[7] = &w->cky; dst[8] = &w->ckz;
+    for (v = 0; v < 3; v++) {
+      arpr__vf ax = arpr__vsub(arpr__v1(vs[v][0]), ox);
+      arpr__vf ay = arpr__vsub(arpr__v1(vs[v][1]), oy);
+      arpr__vf az = arpr__vsub(arpr__v1(vs[v][2]), oz);
+      *dst[3 * v] = arpr__vsel(x0, ax, arpr__vsel(x1, ay, az));
+      *dst[3 * v + 1] = arpr__vsel(y0, ax, arpr__vsel(y1, ay, az));
+      *dst[3 * v + 2] = arpr__vsel(z0, ax, arpr__vsel(z1, ay, az));
+    }
+  }
+}
+
+/* Lanes whose U, V or W came out exactly 0 are recomputed in double. */
+static void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__vf *W, arpr__vf Ax,
+                            arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy) {
+  float ax[ARPR__W], ay[ARPR__W], bx[ARPR__W], by[ARPR__W], cx[ARPR__W], cy[ARPR__W];
+  float u[ARPR__W], v[ARPR__W], w[ARPR__W];
+  arpr__vst(ax, Ax); arpr__vst(ay, Ay); arpr__vst(bx, Bx); arpr__vst(by, By);
+  arpr__vst(cx, Cx); arpr__vst(cy, Cy);
+  arpr__vst(u, *U); arpr__vst(v, *V); arpr__vst(w, *W);
+  while (lanes) {
+    int l = arpr__ctz((unsigned)lanes);
+    lanes &= lanes - 1;
+    u[l] = (float)((double)cx[l] * (double)by[l] - (double)cy[l] * (double)bx[l]);
+    v[l] = (float)((double)ax[l] * (double)cy[l] - (double)ay[l] * (double)cx[l]);
+    w[l] = (float)((double)bx[l] * (double)ay[l] - (double)by[l] * (double)ax[l]);
+  }
+  *U = arpr__vld(u); *V = arpr__vld(v); *W = arpr__vld(w);
+}
+
+/* Hands the lanes that passed to arpr__accept; returns the recorded ones. */
+static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, arpr__vf t,
+                              arpr__vf u, arpr__vf v) {
+  float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
+  int got = 0;
+  ok &= arpr__vbits(arpr__vand(arpr__vle(arpr__vld(r->tmin + p), t), arpr__vle(t, arpr__vld(r->t + p))));
+  if (!ok) return 0;
+  arpr__vst(tt, t); arpr__vst(uu, u); arpr__vst(vv, v);
+  while (ok) {
+    int l = arpr__ctz((unsigned)ok);
+    ok &= ok - 1;
+    if (arpr__accept(r, p + l, T->id, tt[l], uu[l], vv[l])) got |= 1 << l;
+  }
+  return got;
+}
+
+static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  arpr__wt_in w;
+  arpr__vf sx = arpr__vld(r->sx + p), sy = arpr__vld(r->sy + p), sz = arpr__vld(r->sz + p);
+  arpr__vf Ax, Ay, Bx, By, Cx, Cy, U, V, W, det, T_, rcp, zero = arpr__v1(0);
+  int ok;
+  arpr__wt_gather(r, T, p, mask, &w);
+  Ax = arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)); Ay = arpr__vsub(w.aky, arpr__vmulx(sy, w.akz));
+  Bx = arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)); By = arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz));
+  Cx = arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)); Cy = arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz));
+  U = arpr__vsub(arpr__vmulx(Cx, By), arpr__vmulx(Cy, Bx));
+  V = arpr__vsub(arpr__vmulx(Ax, Cy), arpr__vmulx(Ay, Cx));
+  W = arpr__vsub(arpr__vmulx(Bx, Ay), arpr__vmulx(By, Ax));
+  ok = arpr__vbits(arpr__vor(arpr__vor(arpr__veq(U, zero), arpr__veq(V, zero)), arpr__veq(W, zero))) & mask;
+  if (ARPR__UNLIKELY(ok)) arpr__wt_double(ok, &U, &V, &W, Ax, Ay, Bx, By, Cx, Cy);
+  ok = arpr__vbits(arpr__vand(
+      arpr__vor(arpr__vor(arpr__vlt(U, zero), arpr__vlt(V, zero)), arpr__vlt(W, zero)),
+      arpr__vor(arpr__vor(arpr__vlt(zero, U), arpr__vlt(zero, V)), arpr__vlt(zero, W))));
+  det = arpr__vadd(arpr__vadd(U, V), W);
+  ok = mask & ~ok & ~arpr__vbits(arpr__veq(det, zero));
+  if (!ok) return 0;
+  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, arpr__vmulx(sz, w.akz)), arpr__vmulx(V, arpr__vmulx(sz, w.bkz))),
+                  arpr__vmulx(W, arpr__vmulx(sz, w.ckz)));
+  rcp = arpr__vdiv(arpr__v1(1.0f), det);
+  return arpr__accept_lanes(r, T, p, ok, arpr__vmulx(T_, rcp), arpr__vmulx(V, rcp), arpr__vmulx(W, rcp));
+}
+
+ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
+                                 arpr__vf bz) {
+  return arpr__vadd(arpr__vadd(arpr__vmulx(ax, bx), arpr__vmulx(ay, by)), arpr__vmulx(az, bz));
+}
+
+static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  arpr__vf e1x = arpr__v1(T->v1[0] - T->v0[0]), e1y = arpr__v1(T->v1[1] - T->v0[1]), e1z = arpr__v1(T->v1[2] - T->v0[2]);
+  arpr__vf e2x = arpr__v1(T->v2[0] - T->v0[0]), e2y = arpr__v1(T->v2[1] - T->v0[1]), e2z = arpr__v1(T->v2[2] - T->v0[2]);
+  arpr__vf dx = arpr__vld(r->dx + p), dy = arpr__vld(r->dy + p), dz = arpr__vld(r->dz + p);
+  arpr__vf px = arpr__vsub(arpr__vmulx(dy, e2z), arpr__vmulx(dz, e2y));
+  arpr__vf py = arpr__vsub(arpr__vmulx(dz, e2x), arpr__vmulx(dx, e2z));
+  arpr__vf pz = arpr__vsub(arpr__vmulx(dx, e2y), arpr__vmulx(dy, e2x));
+  arpr__vf det = arpr__vdot(e1x, e1y, e1z, px, py, pz), inv, tx, ty, tz, qx, qy, qz, u, v, zero = arpr__v1(0), one = arpr__v1(1);
+  int ok = mask & ~arpr__vbits(arpr__veq(det, zero));
+  if (!ok) return 0;
+  inv = arpr__vdiv(one, det);
+  tx = arpr__vsub(arpr__vld(r->ox + p), arpr__v1(T->v0[0]));
+  ty = arpr__vsub(arpr__vld(r->oy + p), arpr__v1(T->v0[1]));
+  tz = arpr__vsub(arpr__vld(r->oz + p), arpr__v1(T->v0[2]));
+  u = arpr__vmulx(arpr__vdot(tx, ty, tz, px, py, pz), inv);
+  ok &= arpr__vbits(arpr__vand(arpr__vle(zero, u), arpr__vle(u, one)));
+  if (!ok) return 0;
+  qx = arpr__vsub(arpr__vmulx(ty, e1z), arpr__vmulx(tz, e1y));
+  qy = arpr__vsub(arpr__vmulx(tz, e1x), arpr__vmulx(tx, e1z));
+  qz = arpr__vsub(arpr__vmulx(tx, e1y), arpr__vmulx(ty, e1x));
+  v = arpr__vmulx(arpr__vdot(dx, dy, dz, qx, qy, qz), inv);
+  ok &= arpr__vbits(arpr__vand(arpr__vle(zero, v), arpr__vle(arpr__vadd(u, v), one)));
+  if (!ok) return 0;
+  return arpr__accept_lanes(r, T, p, ok, arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv), u, v);
+}
+
+ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  return r->moller ? arpr__tri_mtv(r, T, p, mask) : arpr__tri_wtv(r, T, p, mask);
+}
+
+/* >>box: slab test of one ray and of W rays --------------------------------- */
+/* Entry = max of the near slab distances and tlo; exit = min of the far ones
+   (scaled by 1+2*gamma(3) when robust) and tcull. A slab distance 0*inf is
+   NaN and is dropped by the min/max rule (NaN operand first). */
+ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__rays *r, int i, float *tnear) {
+  float t0x = (n->lo[0] - r->ox[i]) * r->rx[i], t1x = (n->hi[0] - r->ox[i]) * r->rx[i];
+  float t0y = (n->lo[1] - r->oy[i]) * r->ry[i], t1y = (n->hi[1] - r->oy[i]) * r->ry[i];
+  float t0z = (n->lo[2] - r->oz[i]) * r->rz[i], t1z = (n->hi[2] - r->oz[i]) * r->rz[i];
+  float tn = arpr__maxf(arpr__minf(t0x, t1x), arpr__maxf(arpr__minf(t0y, t1y),
+                        arpr__maxf(arpr__minf(t0z, t1z), r->tlo[i])));
+  float tf = arpr__minf(arpr__maxf(t0x, t1x), arpr__minf(arpr__maxf(t0y, t1y),
+                        arpr__minf(arpr__maxf(t0z, t1z), INFINITY)));
+  if (r->robust) tf *= ARPR__ROBUST_SCALE;
+  *tnear = tn;
+  return tn <= arpr__minf(tf, r->tcull[i]);
+}
+
+ARPR__INLINE arpr__vm arpr__boxv(const arpr__node *n, const arpr__rays *r, int p, arpr__vf *tnear) {
+  arpr__vf ox = arpr__vld(r->ox + p), oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
+  arpr__vf rx = arpr__vld(r->rx + p), ry = arpr__vld(r->ry + p), rz = arpr__vld(r->rz + p);
+  arpr__vf t0x = arpr__vmul(arpr__vsub(arpr__v1(n->lo[0]), ox), rx);
+  arpr__vf t1x = arpr__vmul(arpr__vsub(arpr__v1(n->hi[0]), ox), rx);
+  arpr__vf t0y = arpr__vmul(arpr__vsub(arpr__v1(n->lo[1]), oy), ry);
+  arpr__vf t1y = arpr__vmul(arpr__vsub(arpr__v1(n->hi[1]), oy), ry);
+  arpr__vf t0z = arpr__vmul(arpr__vsub(arpr__v1(n->lo[2]), oz), rz);
+  arpr__vf t1z = arpr__vmul(arpr__vsub(arpr__v1(n->hi[2]), oz), rz);
+  arpr__vf tn = arpr__vmax(arpr__vmin(t0x, t1x), arpr__vmax(arpr__vmin(t0y, t1y),
+                           arpr__vmax(arpr__vmin(t0z, t1z), arpr__vld(r->tlo + p))));
+  arpr__vf tf = arpr__vmin(arpr__vmax(t0x, t1x), arpr__vmin(arpr__vmax(t0y, t1y),
+                           arpr__vmin(arpr__vmax(t0z, t1z), arpr__v1(INFINITY))));
+  if (r->robust) tf = arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE));
+  *tnear = tn;
+  return arpr__vle(tn, arpr__vmin(tf, arpr__vld(r->tcull + p)));
+}
+
+ARPR__INLINE float arpr__dir(const arpr__rays *r, int axis, int i) {
+  return axis == 0 ? r->dx[i] : (axis == 1 ? r->dy[i] : r->dz[i]);
+}
+ARPR__INLINE int arpr__tail(int n) { return n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1; }
+ARPR__INLINE int arpr__depth_bucket(int d) { return d < ARPR_STATS_DEPTHS ? d : ARPR_STATS_DEPTHS - 1; }
+
+/* >>trav_single: one ray at a time, scalar (the reference order) --------- */
+static void arpr__trace_single(arpr__rays *r, int i) {
+  const arpr__node *nodes = r->scene->nodes;
+  uint32_t stack[ARPR_STACK_MAX + 1], ni = 0;
+  uint8_t dstack[ARPR_STACK_MAX + 1];
+  int sp = 0, depth = 0;
+  arpr_stats *st = r->stats;
+  (void)st; (void)dstack;
+  for (;;) {
+    const arpr__node *n = &nodes[ni];
+    float tn;
+    ARPR__STAT(st, traversal_steps, 1);
+    ARPR__STAT(st, box_tests, 1);
+    if (arpr__box1(n, r, i, &tn)) {
+      uint32_t c = arpr__node_count(n), k;
+      ARPR__STAT(st, depth_active_rays[arpr__depth_bucket(depth)], 1);
+      if (!c) {
+        int neg = arpr__dir(r, arpr__node_axis(n), i) < 0;
+        dstack[sp] = (uint8_t)(depth + 1);
+        stack[sp++] = n->first + (uint32_t)!neg;
+        ni = n->first + (uint32_t)neg;
+        depth++;
+        continue;
+      }
+      ARPR__STAT(st, primitive_visits, 1);
+      ARPR__STAT(st, triangle_tests, c);
+      for (k = 0; k < c; k++)
+        if (arpr__tri1(r, &r->scene->tris[n->first + k], i) && r->occlusion) return;
+    }
+    if (!sp) return;
+    ni = stack[--sp];
+    depth = dstack[sp];
+  }
+}
+
+/* >>trav_simd: W rays at a time, descending where any of them hits ------- */
+static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, int depth) {
+  const arpr__node *nodes = r->scene->nodes;
+  uint32_t stack[ARPR_STACK_MAX + 1], ni = start;
+  uint8_t dstack[ARPR_STACK_MAX + 1];
+  int sp = 0;
+  arpr_stats *st = r->stats;
+  (void)st; (void)dstack;
+  for (;;) {
+    const arpr__node *n = &nodes[ni];
+    arpr__vf tn;
+    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & lanes;
+    ARPR__STAT(st, traversal_steps, 1);
+    ARPR__STAT(st, box_tests, 1);
+    if (m) {
+      uint32_t c = arpr__node_count(n), k;
+      ARPR__STAT(st, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
+      if (!c) {
+        int neg = arpr__dir(r, arpr__node_axis(n), p + arpr__ctz((unsigned)m)) < 0;
+        dstack[sp] = (uint8_t)(depth + 1);
+        stack[sp++] = n->first + (uint32_t)!neg;
+        ni = n->first + (uint32_t)neg;
+        depth++;
+        continue;
+      }
+      ARPR__STAT(st, primitive_visits, 1);
+      ARPR__STAT(st, triangle_tests, c);
+      for (k = 0; k < c; k++) {
+        int got = arpr__triv(r, &r->scene->tris[n->first + k], p, m);
+        if (r->occlusion && got) {
+          lanes &= ~got;
+          m &= ~got;
+          if (!lanes) return;
+          if (!m) break;
+        }
+      }
+    }
+    if (!sp) return;
+    ni = stack[--sp];
+    depth = dstack[sp];
+  }
+}
+
+/* >>interval: the interval-arithmetic ray of a packet ------------------------ */
+/* Bounds of the rays of a range: origins, directions, reciprocal directions
+   (only for axes where every direction has one sign and a finite
+   reciprocal: sgn = +1 or -1; sgn = 0 means the axis constrains nothing),
+   and the ray segments [s0, s1] in which hits still matter. With tight
+   bounds the origins are first moved to their entry points into the node
+   (s measured from there). Every bound is widened outward (arpr__down/up),
+   so the all-miss test is conservative in floating point. */
+typedef struct arpr__ia {
+  float olo[3], ohi[3], dlo[3], dhi[3], rlo[3], rhi[3];
+  int sgn[3];
+  float s0lo, s1hi; /* all-miss: every segment lies inside [s0lo, s1hi] */
+  float s0hi, s1lo; /* all-hit: every segment contains [s0hi, s1lo] */
+} arpr__ia;
+
+static void arpr__ia_axis(arpr__ia *I, int a, float lo, float hi, float dlo, float dhi) {
+  I->olo[a] = arpr__down(lo); I->ohi[a] = arpr__up(hi);
+  I->dlo[a] = dlo; I->dhi[a] = dhi;
+  I->sgn[a] = dlo > 0 ? 1 : (dhi < 0 ? -1 : 0);
+  I->rlo[a] = arpr__down(1.0f / dhi);
+  I->rhi[a] = arpr__up(1.0f / dlo);
+  if (!arpr__finitef(I->rlo[a]) || !arpr__finitef(I->rhi[a])) I->sgn[a] = 0;
+}
+
+/* tn: entry distances into the current node, or NULL for loose bounds. */
+static void arpr__ia_compute(arpr__ia *I, const arpr__rays *r, const float *tn, int first,
+                             int last) {
+  float lo[3] = { INFINITY, INFINITY, INFINITY }, hi[3] = { -INFINITY, -INFINITY, -INFINITY };
+  float dlo[3] = { INFINITY, INFINITY, INFINITY }, dhi[3] = { -INFINITY, -INFINITY, -INFINITY };
+  float s0lo = INFINITY, s0hi = -INFINITY, s1lo = INFINITY, s1hi = -INFINITY;
+  int i, a;
+  for (i = first; i < last; i++) {
+    float d[3], o[3], sh = 0, s0, s1;
+    d[0] = r->dx[i]; d[1] = r->dy[i]; d[2] = r->dz[i];
+    if (tn) {
+      /* a little before the entry point: the computed entry may be late */
+      sh = arpr__maxf(tn[i] - arpr__absf(tn[i]) * ARPR__WIDEN_REL * 4.0f, r->tlo[i]);
+      if (!arpr__finitef(sh)) sh = 0;
+    }
+    o[0] = r->ox[i]; o[1] = r->oy[i]; o[2] = r->oz[i];
+    /* the moved point and the shifted segment are rounded: pad each by a
+       bound on its error, relative to the terms' magnitudes */
+    s0 = (r->tlo[i] - sh) - (arpr__absf(r->tlo[i]) + arpr__absf(sh)) * ARPR__WIDEN_REL;
+    s1 = (r->tcull[i] - sh) + (arpr__absf(r->tcull[i]) + arpr__absf(sh)) * ARPR__WIDEN_REL;
+    /* hits before the node's entry are outside it and all its children */
+    if (tn) s0 = arpr__maxf(s0, 0.0f);
+    for (a = 0; a < 3; a++) {
+      float m = o[a] + sh * d[a];
+      float pad = (arpr__absf(o[a]) + arpr__absf(sh * d[a])) * ARPR__WIDEN_REL;
+      lo[a] = arpr__minf(lo[a], m - pad); hi[a] = arpr__maxf(hi[a], m + pad);
+      dlo[a] = arpr__minf(dlo[a], d[a]); dhi[a] = arpr__maxf(dhi[a], d[a]);
+    }
+    s0lo = arpr__minf(s0lo, s0); s0hi = arpr__maxf(s0hi, s0);
+    s1lo = arpr__minf(s1lo, s1); s1hi = arpr__maxf(s1hi, s1);
+  }
+  for (a = 0; a < 3; a++) arpr__ia_axis(I, a, lo[a], hi[a], dlo[a], dhi[a]);
+  I->s0lo = arpr__down(s0lo); I->s1hi = arpr__up(s1hi);
+  I->s0hi = s0hi; I->s1lo = s1lo;
+}
+
+ARPR__INLINE float arpr__min4(float a, float b, float c, float d) {
+  return arpr__minf(arpr__minf(a, b), arpr__minf(c, d));
+}
+ARPR__INLINE float arpr__max4(float a, float b, float c, float d) {
+  return arpr__maxf(arpr__maxf(a, b), arpr__maxf(c, d));
+}
+
+/* Range of (plane - O) * R over the interval ray on axis a. */
+static void arpr__ia_plane(const arpr__ia *I, int a, float plane, float *lo, float *hi) {
+  float n0 = plane - I->ohi[a], n1 = plane - I->olo[a];
+  *lo = arpr__down(arpr__min4(n0 * I->rlo[a], n0 * I->rhi[a], n1 * I->rlo[a], n1 * I->rhi[a]));
+  *hi = arpr__up(arpr__max4(n0 * I->rlo[a], n0 * I->rhi[a], n1 * I->rlo[a], n1 * I->rhi[a]));
+}
+
+/* 1 when no ray of the interval ray can hit the box within its segment. */
+static int arpr__ia_all_miss(const arpr__ia *I, const arpr__node *n) {
+  float tn = I->s0lo, tf = I->s1hi, lo, hi;
+  int a;
+  for (a = 0; a < 3; a++) {
+    if (!I->sgn[a]) continue;
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->lo[a] : n->hi[a], &lo, &hi);
+    tn = arpr__maxf(tn, lo);
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->hi[a] : n->lo[a], &lo, &hi);
+    tf = arpr__minf(tf, hi);
+  }
+  return tn > tf;
+}
+
+/* 1 when one parameter s, inside every ray's segment, puts every ray of the
+   interval ray inside the box: s is chosen between the latest entry and the
+   earliest exit, and the claim is checked with outward-rounded points. */
+static int arpr__ia_all_hit(const arpr__ia *I, const arpr__node *n) {
+  float enter = I->s0hi, leave = I->s1lo, lo, hi, s;
+  int a;
+  for (a = 0; a < 3; a++) {
+    if (!I->sgn[a]) continue;
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->lo[a] : n->hi[a], &lo, &hi);
+    enter = arpr__maxf(enter, hi);
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->hi[a] : n->lo[a], &lo, &hi);
+    leave = arpr__minf(leave, lo);
+  }
+  if (!(enter <= leave)) return 0;
+  s = arpr__finitef(leave) ? 0.5f * enter + 0.5f * leave : enter;
+  if (!(s >= I->s0hi && s <= I->s1lo) || !arpr__finitef(s)) return 0;
+  for (a = 0; a < 3; a++) {
+    float p0 = s * I->dlo[a], p1 = s * I->dhi[a];
+    if (arpr__down(I->olo[a] + arpr__minf(p0, p1)) < n->lo[a]) return 0;
+    if (arpr__up(I->ohi[a] + arpr__maxf(p0, p1)) > n->hi[a]) return 0;
+  }
+  return 1;
+}
+
+/* >>stats_sim: counts for simulated SIMD widths (only with ARPR_STATS) --- */
+#ifdef ARPR_STATS
+static const int arpr__sim_width[ARPR_STATS_WIDTHS] = { 4, 8, 16, 32, 64 };
+/* groups of width w overlapping [first, last); aligned to 0 or to first */
+ARPR__INLINE uint64_t arpr__groups(int first, int last, int w, int aligned) {
+  if (last <= first) return 0;
+  if (!aligned) return (uint64_t)((last - first + w - 1) / w);
+  return (uint64_t)((last - 1) / w - first / w + 1);
+}
+/* one box test of a range with `active` rays that reached it */
+static void arpr__sim_box(arpr_stats *st, int first, int last, int aligned, int active, int depth,
+                          int hits) {
+  int w, d = arpr__depth_bucket(depth);
+  if (!st) return;
+  for (w = 0; w < ARPR_STATS_WIDTHS; w++)
+    st->sim_box_tests[w] += arpr__groups(first, last, arpr__sim_width[w], aligned);
+  st->sim_box_scalar += (uint64_t)active;
+  st->depth_scalar_tests[d] += (uint64_t)active;
+  st->depth_active_rays[d] += (uint64_t)hits;
+  st->depth_lanes[d] += 16 * arpr__groups(first, last, 16, aligned);
+}
+/* one leaf of `tris` triangles tested on the rays flagged in act[first..last) */
+static void arpr__sim_leaf(arpr_stats *st, const uint8_t *act, int first, int last, int aligned,
+                           uint32_t tris) {
+  int w, i;
+  if (!st) return;
+  for (w = 0; w < ARPR_STATS_WIDTHS; w++) {
+    int width = arpr__sim_width[w], g0 = aligned ? first - first % width : first, g;
+    uint64_t groups = 0;
+    for (g = g0; g < last; g += width) {
+      for (i = g < first ? first : g; i < g + width && i < last; i++)
+        if (act[i]) { groups++; break; }
+    }
+    st->sim_leaf_tests[w] += groups * tris;
+  }
+  for (i = first; i < last; i++) st->sim_leaf_scalar += act[i] ? tris : 0;
+}
+#define ARPR__SIM_BOX(st, f, l, al, act, d, h) arpr__sim_box(st, f, l, al, act, d, h)
+#define ARPR__SIM_LEAF(st, a, f, l, al, n) arpr__sim_leaf(st, a, f, l, al, n)
+#else
+#define ARPR__SIM_BOX(st, f, l, al, act, d, h) ((void)0)
+#define ARPR__SIM_LEAF(st, a, f, l, al, n) ((void)0)
+#endif
+
+/* >>trav_packet: large packets (Wald, Boulos, Shirley 2007) ----------------- */
+/* The packet descends together and rays never move. At a node: test the
+   first active ray (speculatively descend with all when it hits), else the
+   interval all-miss test, else sweep to the first ray that hits. Groups are
+   aligned to the packet start, as in a real SIMD implementation. */
+typedef struct arpr__pentry { uint32_t node; int first, depth; } arpr__pentry;
+
+/* First ray at or after `first` that hits n, or -1; counts the groups tested. */
+static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int group_end,
+                              uint8_t *act) {
+  int p;
+  for (p = first - first % ARPR__W; p < group_end; p += ARPR__W) {
+    arpr__vf tn;
+    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & arpr__tail(r->n - p);
+    if (p < first) m &= ~((1 << (first - p)) - 1);
+    ARPR__STAT(r->stats, box_tests, 1);
+    if (m) return p + arpr__ctz((unsigned)m);
+  }
+  (void)act;
+  return -1;
+}
+
+static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uint8_t *act) {
+  uint32_t c = arpr__node_count(n), k;
+  int p, i;
+  ARPR__STAT(r->stats, primitive_visits, 1);
+  for (i = first; i < r->n; i++) act[i] = r->tlo[i] <= r->tcull[i];
+  ARPR__SIM_LEAF(r->stats, act, first, r->n, 1, c);
+  for (k = 0; k < c; k++) {
+    const arpr__tri *T = &r->scene->tris[n->first + k];
+    for (p = first - first % ARPR__W; p < r->n; p += ARPR__W) {
+      int m = arpr__tail(r->n - p);
+      if (p < first) m &= ~((1 << (first - p)) - 1);
+      ARPR__STAT(r->stats, triangle_tests, 1);
+      arpr__triv(r, T, p, m);
+    }
+  }
+}
+
+static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
+  arpr__pentry stack[ARPR_STACK_MAX + 1];
+  uint8_t act[ARPR__N];
+  arpr__ia I;
+  int sp = 0, useful_n = (int)(opt->usefulness_k * ARPR__W);
+  arpr_stats *st = r->stats;
+  arpr__ia_compute(&I, r, NULL, 0, r->n);
+  stack[sp].node = 0; stack[sp].first = 0; stack[sp].depth = 0; sp++;
+  while (sp && r->live) {
+    arpr__pentry e = stack[--sp];
+    const arpr__node *n = &r->scene->nodes[e.node];
+    int first;
+    ARPR__STAT(st, traversal_steps, 1);
+    ARPR__SIM_BOX(st, e.first, r->n, 1, r->n - e.first, e.depth, 0);
+    /* speculative: the group of the first active ray */
+    first = arpr__packet_sweep(r, n, e.first, e.first - e.first % ARPR__W + 1, act);
+    if (first < 0) {
+      if (opt->all_miss && r->n - e.first >= useful_n) {
+        ARPR__STAT(st, interval_tests, 1);
+        ARPR__STAT(st, allmiss_tests, 1);
+        if (arpr__ia_all_miss(&I, n)) {
+          ARPR__STAT(st, allmiss_success, 1);
+          ARPR__STAT(st, depth_ia_skipped[arpr__depth_bucket(e.depth)], r->n - e.first);
+          continue;
+        }
+      }
+      first = arpr__packet_sweep(r, n, e.first - e.first % ARPR__W + ARPR__W, r->n, act);
+      if (first < 0) continue;
+    }
+    if (arpr__node_count(n)) {
+      arpr__packet_leaf(r, n, first, act);
+      continue;
+    }
+    {
+      int neg = arpr__dir(r, arpr__node_axis(n), first) < 0;
+      stack[sp].node = n->first + (uint32_t)!neg; stack[sp].first = first; stack[sp].depth = e.depth + 1; sp++;
+      stack[sp].node = n->first + (uint32_t)neg; stack[sp].first = first; stack[sp].depth = e.depth + 1; sp++;
+    }
+  }
+}
+
+/* >>trav_adaptive: adaptive reordering (Boulos, Wald, Benthin 2008), EXACT -- */
+/* The packet is a range [first, last) of the ray records; children inherit
+   their parent's range and subtrees permute rays only inside it (in-place
+   compaction, no second buffer). At a node: (1) the interval all-hit test
+   when possible (the range's intervals are exact: every ray active) and
+   useful (at least k*W active rays); (2) the all-miss test when useful;
+   (3) otherwise a SIMD test of the range; (4) trim to the first and last
+   active ray; (5) compact when SIMD utilisation is under the threshold,
+   then recompute the intervals when still useful. A range of one SIMD group
+   continues as SIMD traversal. EXACT compacts after every box test. */
+typedef struct arpr__aentry {
+  uint32_t node;
+  int first, last, active, exact, depth, slot;
+} arpr__aentry;
+
+typedef struct arpr__awork {
+  arpr__aentry stack[ARPR_STACK_MAX + 2];
+  arpr__ia pool[ARPR_STACK_MAX + 3];
+  float tnear[ARPR__N + ARPR__W];
+  uint8_t act[ARPR__N + ARPR__W];
+  float threshold;
+  int useful, to_simd, recompute, all_hit, all_miss;
+} arpr__awork;
+
+/* Moves the active rays of [first, last) to its front; returns rays moved. */
+static int arpr__compact(arpr__rays *r, arpr__awork *w, int first, int last) {
+  int i = first, j = last - 1, moves = 0;
+  for (;;) {
+    float t;
+    while (i < j && w->act[i]) i++;
+    while (i < j && !w->act[j]) j--;
+    if (i >= j) break;
+    arpr__ray_swap(r, i, j);
+    t = w->tnear[i]; w->tnear[i] = w->tnear[j]; w->tnear[j] = t;
+    w->act[i] = 1; w->act[j] = 0;
+    moves += 2;
+    i++; j--;
+  }
+  return moves;
+}
+
+/* SIMD test of the whole range; sets act[] and tnear[]; returns the hits
+   and the first and last active ray. */
+static int arpr__sweep(arpr__rays *r, arpr__awork *w, const arpr__node *n, const arpr__aentry *e,
+                       int *fa, int *la) {
+  int p, l, count = 0;
+  *fa = -1; *la = -1;
+  for (p = e->first; p < e->last; p += ARPR__W) {
+    arpr__vf tn;
+    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & arpr__tail(e->last - p);
+    int lanes = e->last - p < ARPR__W ? e->last - p : ARPR__W;
+    ARPR__STAT(r->stats, box_tests, 1);
+    arpr__vst(w->tnear + p, tn);
+    for (l = 0; l < lanes; l++) w->act[p + l] = (uint8_t)((m >> l) & 1);
+    if (!m) continue;
+    if (*fa < 0) *fa = p + arpr__ctz((unsigned)m);
+    for (l = ARPR__W - 1; !((m >> l) & 1); l--) {}
+    *la = p + l;
+    count += arpr__popcount((unsigned)m);
+  }
+  return count;
+}
+
+#ifdef ARPR_STATS
+static void arpr__allhit_check(arpr__rays *r, const arpr__node *n, int first, int last) {
+  int i;
+  float tn;
+  for (i = first; i < last; i++)
+    if (r->tlo[i] <= r->tcull[i] && !arpr__box1(n, r, i, &tn)) {
+      ARPR__STAT(r->stats, allhit_wrong, 1);
+      return;
+    }
+}
+#endif
+
+/* Interval tests of step (1) and (2): returns 1 all hit, -1 all miss, 0. */
+static int arpr__ia_tests(arpr__rays *r, arpr__awork *w, const arpr__node *n, const arpr__aentry *e) {
+  int size = e->last - e->first;
+  if (e->active < w->useful) return 0;
+  if (w->all_hit && e->exact) {
+    ARPR__STAT(r->stats, interval_tests, 1);
+    ARPR__STAT(r->stats, allhit_tests, 1);
+    if (arpr__ia_all_hit(&w->pool[e->slot], n)) {
+      ARPR__STAT(r->stats, allhit_success, 1);
+      ARPR__STAT(r->stats, depth_ia_skipped[arpr__depth_bucket(e->depth)], size);
+#ifdef ARPR_STATS
+      if (r->stats) arpr__allhit_check(r, n, e->first, e->last);
+#endif
+      return 1;
+    }
+  }
+  if (w->all_miss) {
+    ARPR__STAT(r->stats, interval_tests, 1);
+    ARPR__STAT(r->stats, allmiss_tests, 1);
+    if (arpr__ia_all_miss(&w->pool[e->slot], n)) {
+      ARPR__STAT(r->stats, allmiss_success, 1);
+      ARPR__STAT(r->stats, depth_ia_skipped[arpr__depth_bucket(e->depth)], size);
+      return -1;
+    }
+  }
+  return 0;
+}
+
+/* Steps (3)-(5): the range that goes on, in *out; 0 when no ray hit. */
+static int arpr__node_rays(arpr__rays *r, arpr__awork *w, const arpr__node *n, const arpr__aentry *e,
+                           arpr__aentry *out) {
+  int fa, la, count = arpr__sweep(r, w, n, e, &fa, &la), lanes;
+  ARPR__SIM_BOX(r->stats, e->first, e->last, 0, e->active, e->depth, count);
+  if (!count) return 0;
+  *out = *e;
+  out->first = fa;
+  out->last = la + 1;
+  out->active = count;
+  out->exact = count == e->last - e->first ? e->exact : 0;
+  lanes = (out->last - out->first + ARPR__W - 1) / ARPR__W * ARPR__W;
+  if ((float)count < w->threshold * (float)lanes) {
+    int moves = arpr__compact(r, w, out->first, out->last);
+    ARPR__STAT(r->stats, reorder_moves, moves);
+    ARPR__STAT(r->stats, compactions, 1);
+    out->last = out->first + count;
+    if (count >= w->useful && w->recompute != ARPR_RECOMPUTE_NONE) {
+      out->slot = e->slot + 1;
+      arpr__ia_compute(&w->pool[out->slot], r,
+                       w->recompute == ARPR_RECOMPUTE_TIGHT ? w->tnear : NULL, out->first, out->last);
+      out->exact = 1;
+    }
+  }
+  return 1;
+}
+
+static void arpr__adaptive_leaf(arpr__rays *r, arpr__awork *w, const arpr__node *n, int first,
+                                int last) {
+  int gm[ARPR__N / ARPR__W + 2], g, p, l;
+  uint32_t c = arpr__node_count(n), k;
+  ARPR__STAT(r->stats, primitive_visits, 1);
+  ARPR__SIM_LEAF(r->stats, w->act, first, last, 0, c);
+  for (g = 0, p = first; p < last; p += ARPR__W, g++) {
+    int lanes = last - p < ARPR__W ? last - p : ARPR__W;
+    gm[g] = 0;
+    for (l = 0; l < lanes; l++) gm[g] |= w->act[p + l] << l;
+  }
+  for (k = 0; k < c; k++) {
+    const arpr__tri *T = &r->scene->tris[n->first + k];
+    for (g = 0, p = first; p < last; p += ARPR__W, g++) {
+      int got;
+      if (!gm[g]) continue;
+      ARPR__STAT(r->stats, triangle_tests, 1);
+      got = arpr__triv(r, T, p, gm[g]);
+      if (r->occlusion) gm[g] &= ~got;
+    }
+  }
+}
+
+static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int exact) {
+  w->threshold = exact ? 1.0f : o->reorder_threshold;
+  w->useful = (int)ceil((double)o->usefulness_k * ARPR__W);
+  if (w->useful < 1) w->useful = 1;
+  w->to_simd = exact ? 0 : o->switch_to_simd;
+  w->recompute = (int)o->recompute;
+  w->all_hit = o->all_hit;
+  w->all_miss = o->all_miss;
+}
+
+static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
+  arpr__awork w;
+  arpr__aentry *stack = w.stack;
+  int sp = 0, i;
+  arpr__awork_init(&w, o, exact);
+  arpr__ia_compute(&w.pool[0], r, NULL, 0, r->n);
+  stack[0].node = 0; stack[0].first = 0; stack[0].last = r->n; stack[0].active = r->n;
+  stack[0].exact = 1; stack[0].depth = 0; stack[0].slot = 0;
+  sp = 1;
+  while (sp && r->live) {
+    arpr__aentry e = stack[--sp], next;
+    const arpr__node *n = &r->scene->nodes[e.node];
+    int ia;
+    if (w.to_simd && e.last - e.first <= ARPR__W) {
+      arpr__trace_simd(r, e.first, arpr__tail(e.last - e.first), e.node, e.depth);
+      continue;
+    }
+    ARPR__STAT(r->stats, traversal_steps, 1);
+    ia = arpr__ia_tests(r, &w, n, &e);
+    if (ia < 0) continue;
+    if (ia > 0) {
+      next = e;
+      for (i = e.first; i < e.last; i++) w.act[i] = r->tlo[i] <= r->tcull[i];
+    } else if (!arpr__node_rays(r, &w, n, &e, &next)) {
+      continue;
+    }
+    if (arpr__node_count(n)) {
+      arpr__adaptive_leaf(r, &w, n, next.first, next.last);
+      continue;
+    }
+    {
+      int neg = arpr__dir(r, arpr__node_axis(n), next.first) < 0;
+      next.depth = e.depth + 1;
+      next.node = n->first + (uint32_t)!neg;
+      stack[sp++] = next;
+      next.node = n->first + (uint32_t)neg;
+      stack[sp++] = next;
+    }
+  }
+}
+
+/* >>api_trace: public entry points of traversal ------------------------------ */
+ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
+  arpr_trace_options o;
+  o.reorder_threshold = 0.5f; /* the paper's value */
+  o.usefulness_k = 2.0f;
+  o.all_hit = 1;
+  o.all_miss = 1;
+  o.recompute = ARPR_RECOMPUTE_TIGHT;
+  o.switch_to_simd = 1;
+  return o;
+}
+
+static arpr_status arpr__check_trace(const arpr_scene *s, const arpr_packet *p, arpr_mode mode,
+                                     const arpr_trace_options *o) {
+  if (!s || !p) return ARPR_ERR_NULL;
+  if ((int)mode < 0 || (int)mode >= ARPR_MODE_COUNT) return ARPR_ERR_BAD_MODE;
+  if (p->count < 1 || p->count > ARPR_PACKET_MAX) return ARPR_ERR_PACKET_SIZE;
+  if (o) {
+    if (!(o->reorder_threshold >= 0 && o->reorder_threshold <= 1)) return ARPR_ERR_BAD_OPTION;
+    if (!(o->usefulness_k >= 0 && o->usefulness_k <= 1e6f)) return ARPR_ERR_BAD_OPTION;
+    if ((int)o->recompute < 0 || (int)o->recompute > 2) return ARPR_ERR_BAD_OPTION;
+  }
+  return ARPR_OK;
+}
+
+static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                               const arpr_trace_options *o, arpr_stats *st, int occlusion) {
+  arpr__rays r;
+  arpr_trace_options def;
+  arpr_status status = arpr__check_trace(s, p, mode, o);
+  int i;
+  if (status != ARPR_OK) return status;
+  if (!o) { def = arpr_trace_options_default(); o = &def; }
+#ifndef ARPR_STATS
+  st = NULL;
+#endif
+#ifdef ARPR_USE_REFERENCE
+  mode = ARPR_MODE_SINGLE;
+#endif
+  arpr__rays_load(&r, s, p, occlusion, st);
+  if (r.n) {
+    switch (mode) {
+    case ARPR_MODE_SINGLE:
+      for (i = 0; i < r.n; i++) arpr__trace_single(&r, i);
+      break;
+    case ARPR_MODE_SIMD:
+      for (i = 0; i < r.n; i += ARPR__W) arpr__trace_simd(&r, i, arpr__tail(r.n - i), 0, 0);
+      break;
+    case ARPR_MODE_PACKET: arpr__trace_packet(&r, o); break;
+    case ARPR_MODE_EXACT: arpr__trace_adaptive(&r, o, 1); break;
+    default: arpr__trace_adaptive(&r, o, 0); break;
+    }
+  }
+  arpr__rays_store(&r);
+  return ARPR_OK;
+}
+
+ARPR__DEF arpr_status arpr_intersect(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                     arpr_stats *st) {
+  return arpr__trace(s, p, mode, NULL, st, 0);
+}
+ARPR__DEF arpr_status arpr_occluded(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                    arpr_stats *st) {
+  return arpr__trace(s, p, mode, NULL, st, 1);
+}
+ARPR__DEF arpr_status arpr_intersect_ex(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                        const arpr_trace_options *o, arpr_stats *st) {
+  return arpr__trace(s, p, mode, o, st, 0);
+}
+ARPR__DEF arpr_status arpr_occluded_ex(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                       const arpr_trace_options *o, arpr_stats *st) {
+  return arpr__trace(s, p, mode, o, st, 1);
+}
+
+static arpr_status arpr__reference(const arpr_scene *s, arpr_packet *p, int occlusion) {
+  arpr__rays r;
+  arpr_status status = arpr__check_trace(s, p, ARPR_MODE_SINGLE, NULL);
+  int i;
+  uint32_t k;
+  if (status != ARPR_OK) return status;
+  arpr__rays_load(&r, s, p, occlusion, NULL);
+  for (i = 0; i < r.n; i++)
+    for (k = 0; k < s->tri_count; k++)
+      if (arpr__tri1(&r, &s->tris[k], i) && occlusion) break;
+  arpr__rays_store(&r);
+  return ARPR_OK;
+}
+ARPR__DEF arpr_status arpr_intersect_reference(const arpr_scene *s, arpr_packet *p) {
+  return arpr__reference(s, p, 0);
+}
+ARPR__DEF arpr_status arpr_occluded_reference(const arpr_scene *s, arpr_packet *p) {
+  return arpr__reference(s, p, 1);
+}
+
+ARPR__DEF void arpr_packet_set_ray(arpr_packet *p, int i, const float o[3], const float d[3],
+                                   float tmin, float tmax) {
+  ARPR_ASSERT(p && i >= 0 && i < ARPR_PACKET_MAX);
+  p->ox[i] = o[0]; p->oy[i] = o[1]; p->oz[i] = o[2];
+  p->dx[i] = d[0]; p->dy[i] = d[1]; p->dz[i] = d[2];
+  p->tmin[i] = tmin;
+  p->tmax[i] = tmax;
+}
+
+/* >>offset: secondary-ray origins off a surface (Waechter, Binder 2019) --- */
+ARPR__DEF void arpr_offset_origin(const float p[3], const float n[3], float out[3]) {
+  const float origin = 1.0f / 32.0f, float_scale = 1.0f / 65536.0f, int_scale = 256.0f;
+  float len = (float)sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
+  float q[3];
+  int k;
+  if (!(len > 0) || !arpr__finitef(len)) { out[0] = p[0]; out[1] = p[1]; out[2] = p[2]; return; }
+  for (k = 0; k < 3; k++) {
+    float nk = n[k] / len, pi;
+    int32_t of = (int32_t)(int_scale * nk), bits;
+    memcpy(&bits, &p[k], 4);
+    bits += p[k] < 0 ? -of : of;
+    memcpy(&pi, &bits, 4);
+    q[k] = arpr__absf(p[k]) < origin ? p[k] + float_scale * nk : pi;
+  }
+  out[0] = q[0]; out[1] = q[1]; out[2] = q[2];
+}
+
+/* >>stats: counters ------------------------------------------------------------ */
+ARPR__DEF void arpr_stats_reset(arpr_stats *st) {
+  if (st) memset(st, 0, sizeof(*st));
+}
+ARPR__DEF void arpr_stats_add(arpr_stats *total, const arpr_stats *part) {
+  uint64_t *t = (uint64_t *)(void *)total;
+  const uint64_t *q = (const uint64_t *)(const void *)part;
+  size_t i;
+  if (!total || !part) return;
+  for (i = 0; i < sizeof(arpr_stats) / sizeof(uint64_t); i++) t[i] += q[i];
+}
+ARPR__DEF int arpr_stats_enabled(void) { return ARPR__STATS_ON; }
+
+/* >>names: statuses and modes ---------------------------------------------------- */
+ARPR__DEF const char *arpr_status_string(arpr_status status) {
+  switch (status) {
+#define ARPR__STATUS_CASE(name, value, text) case name: return #name ": " text;
+    ARPR__STATUS_LIST(ARPR__STATUS_CASE)
+#undef ARPR__STATUS_CASE
+  default: return "ARPR_ERR_UNKNOWN: unknown status";
+  }
+}
+
+static const char *const arpr__mode_names[ARPR_MODE_COUNT] = { "adaptive", "single", "simd", "packet", "exact" };
+ARPR__DEF const char *arpr_mode_name(arpr_mode mode) {
+  if ((int)mode < 0 || (int)mode >= ARPR_MODE_COUNT) return "unknown";
+  return arpr__mode_names[mode];
+}
+ARPR__DEF arpr_status arpr_mode_parse(const char *name, arpr_mode *mode) {
+  int i;
+  if (!name || !mode) return ARPR_ERR_NULL;
+  for (i = 0; i < ARPR_MODE_COUNT; i++)
+    if (strcmp(name, arpr__mode_names[i]) == 0) { *mode = (arpr_mode)i; return ARPR_OK; }
+  return ARPR_ERR_BAD_MODE;
+}
+
+/* >>render: the rendering driver and its shading callback -------------------- */
+/* Tiles are handed out in order to the threads; every pixel's value depends
+   only on its own samples, summed in sample order, so the image does not
+   depend on the thread count. A tile larger than ARPR_PACKET_MAX rays is
+   traced in several packets. */
+ARPR__DEF uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample) {
+  uint32_t h = seed * 0x9E3779B9u ^ (uint32_t)x * 0x85EBCA6Bu ^ (uint32_t)y * 0xC2B2AE35u ^
+               (uint32_t)sample * 0x27D4EB2Fu;
+  h ^= h >> 16; h *= 0x7FEB352Du;
+  h ^= h >> 15; h *= 0x846CA68Bu;
+  h ^= h >> 16;
+  return h;
+}
+
+typedef struct arpr__render {
+  const arpr_render_desc *d;
+  int tile, tiles_x, tiles, next, done;
+  arpr_status status;
+#if ARPR__THREADS
+  pthread_mutex_t lock;
+#endif
+} arpr__render;
+
+typedef struct arpr__worker {
+  arpr__render *job;
+  int thread;
+  arpr_stats stats;
+  arpr_packet packet;
+  int x[ARPR_PACKET_MAX], y[ARPR_PACKET_MAX];
+  uint32_t seed[ARPR_PACKET_MAX];
+  float rgb[3 * ARPR_PACKET_MAX];
+} arpr__worker;
+
+static void arpr__lock(arpr__render *j) {
+#if ARPR__THREADS
+  pthread_mutex_lock(&j->lock);
+#else
+  (void)j;
+#endif
+}
+static void arpr__unlock(arpr__render *j) {
+#if ARPR__THREADS
+  pthread_mutex_unlock(&j->lock);
+#else
+  (void)j;
+#endif
+}
+
+/* One packet of primary rays (pixels first..first+count of the tile). */
+static void arpr__render_batch(arpr__worker *w, int x0, int y0, int tw, int first, int count,
+                               int sample) {
+  const arpr_render_desc *d = w->job->d;
+  arpr_shade_batch b;
+  int i;
+  for (i = 0; i < count; i++) {
+    float o[3], dir[3];
+    w->x[i] = x0 + (first + i) % tw;
+    w->y[i] = y0 + (first + i) / tw;
+    w->seed[i] = arpr_pixel_seed(d->seed, w->x[i], w->y[i], sample);
+    d->camera(d->user, w->x[i], w->y[i], sample, w->seed[i], o, dir);
+    arpr_packet_set_ray(&w->packet, i, o, dir, 0.0f, INFINITY);
+  }
+  w->packet.count = count;
+  arpr_intersect_ex(d->scene, &w->packet, d->mode, d->options, &w->stats);
+  b.scene = d->scene; b.hits = &w->packet; b.count = count;
+  b.x = w->x; b.y = w->y; b.sample = sample; b.seed = w->seed; b.rgb = w->rgb;
+  b.mode = d->mode; b.options = d->options; b.stats = &w->stats; b.thread = w->thread;
+  d->shade(d->user, &b);
+}
+
+static void arpr__render_tile(arpr__worker *w, int tile, float *acc) {
+  const arpr_render_desc *d = w->job->d;
+  int ts = w->job->tile, x0 = tile % w->job->tiles_x * ts, y0 = tile / w->job->tiles_x * ts;
+  int tw = d->width - x0 < ts ? d->width - x0 : ts, th = d->height - y0 < ts ? d->height - y0 : ts;
+  int s, first, i, c, n = tw * th;
+  for (i = 0; i < 3 * n; i++) acc[i] = 0;
+  for (s = 0; s < d->samples; s++)
+    for (first = 0; first < n; first += ARPR_PACKET_MAX) {
+      int count = n - first < ARPR_PACKET_MAX ? n - first : ARPR_PACKET_MAX;
+      arpr__render_batch(w, x0, y0, tw, first, count, s);
+      for (i = 0; i < 3 * count; i++) acc[3 * first + i] += w->rgb[i];
+    }
+  for (i = 0; i < n; i++)
+    for (c = 0; c < 3; c++)
+      d->image[3 * ((size_t)(y0 + i / tw) * (size_t)d->width + (size_t)(x0 + i % tw)) + c] =
+          acc[3 * i + c] / (float)d->samples;
+}
+
+static void *arpr__render_thread(void *arg) {
+  arpr__worker *w = (arpr__worker *)arg;
+  arpr__render *j = w->job;
+  float *acc = (float *)ARPR_MALLOC(sizeof(float) * 3 * (size_t)j->tile * (size_t)j->tile, NULL);
+  if (!acc) {
+    arpr__lock(j); j->status = ARPR_ERR_OUT_OF_MEMORY; arpr__unlock(j);
+    return NULL;
+  }
+  for (;;) {
+    int tile;
+    arpr__lock(j);
+    tile = j->status == ARPR_OK && j->next < j->tiles ? j->next++ : -1;
+    arpr__unlock(j);
+    if (tile < 0) break;
+    arpr__render_tile(w, tile, acc);
+    arpr__lock(j);
+    j->done++;
+    if (j->d->progress) j->d->progress(j->d->user, j->done, j->tiles);
+    arpr__unlock(j);
+  }
+  ARPR_FREE(acc, NULL);
+  return NULL;
+}
+
+static arpr_status arpr__check_render(const arpr_render_desc *d) {
+  if (!d || !d->scene || !d->camera || !d->shade || !d->image) return ARPR_ERR_NULL;
+  if (d->width < 1 || d->height < 1 || d->samples < 1 || d->threads < 0 || d->threads > 1024 ||
+      d->tile_size < 0 || d->tile_size > 4096)
+    return ARPR_ERR_BAD_OPTION;
+  if ((int)d->mode < 0 || (int)d->mode >= ARPR_MODE_COUNT) return ARPR_ERR_BAD_MODE;
+  return ARPR_OK;
+}
+
+/* Runs workers on threads-1 new threads and the calling thread. */
+static void arpr__render_run(arpr__worker *w, int threads) {
+  int t;
+#if ARPR__THREADS
+  pthread_t tid[64];
+  int started = 0;
+  if (threads > 65) threads = 65;
+  for (t = 1; t < threads; t++, started++)
+    if (pthread_create(&tid[t - 1], NULL, arpr__render_thread, &w[t]) != 0) break;
+  arpr__render_thread(&w[0]);
+  for (t = 0; t < started; t++) pthread_join(tid[t], NULL);
+#else
+  (void)threads;
+  arpr__render_thread(&w[0]);
+  t = 0;
+  (void)t;
+#endif
+}
+
+ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
+  arpr__render job;
+  arpr__worker *w;
+  arpr_status status = arpr__check_render(d);
+  int threads, t;
+  if (status != ARPR_OK) return status;
+  threads = d->threads < 1 ? 1 : (d->threads > 65 ? 65 : d->threads);
+  memset(&job, 0, sizeof(job));
+  job.d = d;
+  job.tile = d->tile_size ? d->tile_size : ARPR_TILE_SIZE;
+  job.tiles_x = (d->width + job.tile - 1) / job.tile;
+  job.tiles = job.tiles_x * ((d->height + job.tile - 1) / job.tile);
+  job.status = ARPR_OK;
+  w = (arpr__worker *)ARPR_MALLOC(sizeof(arpr__worker) * (size_t)threads, NULL);
+  if (!w) return ARPR_ERR_OUT_OF_MEMORY;
+#if ARPR__THREADS
+  if (pthread_mutex_init(&job.lock, NULL) != 0) { ARPR_FREE(w, NULL); return ARPR_ERR_THREAD; }
+#endif
+  for (t = 0; t < threads; t++) {
+    w[t].job = &job;
+    w[t].thread = t;
+    arpr_stats_reset(&w[t].stats);
+  }
+  arpr__render_run(w, threads);
+  for (t = 0; t < threads; t++) arpr_stats_add(d->stats, &w[t].stats);
+#if ARPR__THREADS
+  pthread_mutex_destroy(&job.lock);
+#endif
+  ARPR_FREE(w, NULL);
+  return job.status;
+}
+
+#endif /* ARPR__IMPLEMENTED */
+#endif /* ARPR_IMPLEMENTATION */
+
+/*
+   REVISION HISTORY
+      0.1  (2026-12-13) first release: binned SAH BVH, SINGLE, SIMD, PACKET,
+           ADAPTIVE and EXACT traversal, rendering driver, counters.
+
+   ------------------------------------------------------------------------------
+   This software is available under 2 licenses -- choose whichever you prefer.
+   ------------------------------------------------------------------------------
+   ALTERNATIVE A - MIT License
+   Copyright (c) 2026 the arpr authors
+   Permission is hereby granted, free of charge, to any person obtaining a copy
+   of this software and associated documentation files (the "Software"), to
+   deal in the Software without restriction, including without limitation the
+   rights to use, copy, modify, merge, publish, distribute, sublicense, and/or
+   sell copies of the Software, and to permit persons to whom the Software is
+   furnished to do so, subject to the following conditions:
+   The above copyright notice and this permission notice shall be included in
+   all copies or substantial portions of the Software.
+   THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND, EXPRESS OR
+   IMPLIED, INCLUDING BUT NOT LIMITED TO THE WARRANTIES OF MERCHANTABILITY,
+   FITNESS FOR A PARTICULAR PURPOSE AND NONINFRINGEMENT. IN NO EVENT SHALL THE
+   AUTHORS OR COPYRIGHT HOLDERS BE LIABLE FOR ANY CLAIM, DAMAGES OR OTHER
+   LIABILITY, WHETHER IN AN ACTION OF CONTRACT, TORT OR OTHERWISE, ARISING
+   FROM, OUT OF OR IN CONNECTION WITH THE SOFTWARE OR THE USE OR OTHER DEALINGS
+   IN THE SOFTWARE.
+   ------------------------------------------------------------------------------
+   ALTERNATIVE B - Public Domain (www.unlicense.org)
+   This is free and unencumbered software released into the public domain.
+   Anyone is free to copy, modify, publish, use, compile, sell, or distribute
+   this software, either in source code form or as a compiled binary, for any
+   purpose, commercial or non-commercial, and by any means.
+   ------------------------------------------------------------------------------
+*/
