@@ -142,16 +142,18 @@ static int parse_args(options *o, int argc, char **argv) {
 typedef struct progress {
   pthread_mutex_t lock;
   double start;
-  int shown;
+  int shown, last; /* printed anything; last percentage printed */
 } progress;
 
 static void on_progress(void *user, int done, int total) {
   progress *p = (progress *)user;
+  int pct = total > 0 ? (int)(100.0 * done / total) : 0;
   pthread_mutex_lock(&p->lock);
-  if (wl_now() - p->start > 1.0 && total > 0) {
-    fprintf(stderr, "\rpathtrace: %3d%% (%d/%d tiles)", (int)(100.0 * done / total), done, total);
+  if (pct != p->last && wl_now() - p->start > 1.0) {
+    fprintf(stderr, "\rpathtrace: %3d%% (%d/%d tiles)", pct, done, total);
     fflush(stderr);
     p->shown = 1;
+    p->last = pct;
   }
   pthread_mutex_unlock(&p->lock);
 }
@@ -224,6 +226,7 @@ static int render(options *o, const wl_scene *s) {
   pthread_mutex_init(&pr.lock, NULL);
   pr.start = wl_now();
   pr.shown = 0;
+  pr.last = -1;
   o->cfg.progress = on_progress;
   o->cfg.progress_user = &pr;
   rc = wl_render(s, &o->cfg, img, &res);

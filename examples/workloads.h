@@ -29,13 +29,14 @@
      1..N, one reflected ray. No Russian roulette: a path only ends when
      it leaves the scene (or, glossy, when the lobe sample falls below the
      surface). A path of N bounces traces 2N+2 rays (6 for diffuse 2).
-       WL_DIFFUSE   every surface Lambertian with the MTL's Kd (0.7 grey
-                    without a material); cosine-sampled bounces
-       WL_GLOSSY    every surface a glossy Phong reflector: 0.3 Kd diffuse
+       WL_DIFFUSE   every surface Lambertian with albedo A = Kd + Ks of the
+                    MTL (capped at 0.95; 0.7 grey without a material), so a
+                    mirror keeps its brightness; cosine-sampled bounces
+       WL_GLOSSY    every surface a glossy Phong reflector: 0.3 A diffuse
                     (direct light only) + 0.6 white Phong lobe of exponent
                     glossy_exponent (64); every bounce samples the lobe
        WL_SPECULAR  every surface a perfect mirror of reflectance 0.5 over
-                    a 0.5 Kd Lambertian base lit by the shadow ray; every
+                    a 0.5 A Lambertian base lit by the shadow ray; every
                     bounce is the mirror direction
        WL_MATERIAL  what the MTL says: Kd diffuse, Ks/Ns Phong lobe, illum
                     3 or 5 a perfect mirror of colour Ks, Ke emission; the
@@ -374,11 +375,15 @@ WL__FN void wl__surface(const wl__ctx *c, uint32_t tri, wl__surf *sf) {
   const obj_mesh *m = &c->s->mesh;
   int mi = m->tri_material ? m->tri_material[tri] : -1;
   const obj_material *mt = mi >= 0 ? &m->materials[mi] : NULL;
-  float grey[3] = {0.7f, 0.7f, 0.7f}, white[3] = {1.0f, 1.0f, 1.0f};
-  const float *albedo = mt ? mt->kd : grey;
+  float albedo[3] = {0.7f, 0.7f, 0.7f}, white[3] = {1.0f, 1.0f, 1.0f};
   float md, ms;
+  int k;
   memset(sf, 0, sizeof *sf);
-  if (mt) memcpy(sf->ke, mt->ke, sizeof sf->ke);
+  if (mt) {
+    memcpy(sf->ke, mt->ke, sizeof sf->ke);
+    for (k = 0; k < 3; k++) /* the material's whole reflectance as a tint */
+      albedo[k] = mt->kd[k] + mt->ks[k] < 0.95f ? mt->kd[k] + mt->ks[k] : 0.95f;
+  }
   switch (c->cfg->workload) {
   case WL_DIFFUSE: memcpy(sf->kd, albedo, sizeof sf->kd); return;
   case WL_GLOSSY:
@@ -391,8 +396,8 @@ WL__FN void wl__surface(const wl__ctx *c, uint32_t tri, wl__surf *sf) {
     return;
   default: break;
   }
-  memcpy(sf->kd, albedo, sizeof sf->kd);
-  if (!mt) return;
+  if (!mt) { memcpy(sf->kd, albedo, sizeof sf->kd); return; }
+  memcpy(sf->kd, mt->kd, sizeof sf->kd);
   memcpy(sf->ks, mt->ks, sizeof sf->ks);
   sf->ns = mt->ns < 1.0f ? 1.0f : mt->ns;
   if (mt->illum == 3 || mt->illum == 5) sf->lobe = WL__LOBE_MIRROR;
