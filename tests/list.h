@@ -1,5 +1,19 @@
 /* tests/list.h - the test registry: every test function, in run order */
 #define TESTS(X)                                                                \
+  X(test_api_status_and_mode_names) X(test_api_bad_scene_input)                \
+  X(test_api_bad_options) X(test_api_bad_trace_input) X(test_api_packet_set_ray) \
+  X(test_api_invalid_rays) X(test_api_counting_allocator)                      \
+  X(test_api_failing_allocator) X(test_api_stats_basics)                       \
+  X(test_api_stats_counters)                                                   \
   X(test_modes_soup) X(test_modes_mixed_scene) X(test_modes_closed_meshes)     \
   X(test_modes_grid_ties) X(test_modes_duplicates) X(test_modes_packet_sizes)  \
-  X(test_modes_trace_options) X(test_modes_moller_plain) X(test_modes_axis_planes)
+  X(test_modes_trace_options) X(test_modes_moller_plain) X(test_modes_axis_planes) \
+  X(test_double_soup) X(test_double_closed) X(test_double_far)                 \
+  X(test_build_options) X(test_build_one_triangle) X(test_build_equal_centroids) \
+  X(test_build_identical_triangles) X(test_build_degenerate)                   \
+  X(test_build_extreme_coordinates) X(test_build_get_triangle_normal)          \
+  X(test_build_million)                                                        \
+  X(test_render_deterministic) X(test_render_seeds_coverage)                   \
+  X(test_render_average) X(test_render_invalid_desc) X(test_render_stats)      \
+  X(test_offset_origin)                                                        \
+  X(test_obj_valid) X(test_obj_errors) X(test_scene_cornell) X(test_scene_atrium)
