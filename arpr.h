@@ -1506,7 +1506,7 @@ ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) 
 
 /* >>box: slab test of one ray and of W rays --------------------------------- */
 /* Entry = max of the near slab distances and tlo; exit = min of the far ones
-   (scaled by 1+2*gamma(3) when robust) and tcull. A slab distance 0*inf is
+   (moved outward by a factor 1+2*gamma(3) when robust) and tcull. A slab distance 0*inf is
    NaN and is dropped by the min/max rule (NaN operand first). */
 ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__rays *r, int i, float *tnear) {
   float t0x = (n->lo[0] - r->ox[i]) * r->rx[i], t1x = (n->hi[0] - r->ox[i]) * r->rx[i];
@@ -1516,7 +1516,8 @@ ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__rays *r, int i, flo
                         arpr__maxf(arpr__minf(t0z, t1z), r->tlo[i])));
   float tf = arpr__minf(arpr__maxf(t0x, t1x), arpr__minf(arpr__maxf(t0y, t1y),
                         arpr__minf(arpr__maxf(t0z, t1z), INFINITY)));
-  if (r->robust) tf *= ARPR__ROBUST_SCALE;
+  /* outward: up for a positive exit, and for a negative one too */
+  if (r->robust) tf = arpr__maxf(tf * ARPR__ROBUST_SCALE, tf * (1.0f / ARPR__ROBUST_SCALE));
   *tnear = tn;
   return tn <= arpr__minf(tf, r->tcull[i]);
 }
@@ -1534,7 +1535,8 @@ ARPR__INLINE arpr__vm arpr__boxv(const arpr__node *n, const arpr__rays *r, int p
                            arpr__vmax(arpr__vmin(t0z, t1z), arpr__vld(r->tlo + p))));
   arpr__vf tf = arpr__vmin(arpr__vmax(t0x, t1x), arpr__vmin(arpr__vmax(t0y, t1y),
                            arpr__vmin(arpr__vmax(t0z, t1z), arpr__v1(INFINITY))));
-  if (r->robust) tf = arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE));
+  if (r->robust)
+    tf = arpr__vmax(arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE)), arpr__vmul(tf, arpr__v1(1.0f / ARPR__ROBUST_SCALE)));
   *tnear = tn;
   return arpr__vle(tn, arpr__vmin(tf, arpr__vld(r->tcull + p)));
 }

@@ -11,16 +11,20 @@
      Camera: --camera / wl_config.camera, else the file's "# arpr-camera"
      line, else a default derived from the bounds alone (so a scaled or
      moved scene renders the same picture): an interior view down the long
-     horizontal axis when the scene encloses that eye point (26 probe rays,
-     at least 60% hit), else an exterior view of the bounding sphere. +Y is
-     up.
+     horizontal axis from the first of 15 candidate eye points (near one
+     end, at 25-45% of the height) that the scene encloses (26 probe rays,
+     60% hit), that is not boxed in (no hit within 1% of the diagonal),
+     stands above a floor (a hit straight down within the lowest 8% of
+     the height) and sees at least a quarter of the length ahead (an eye
+     inside a closed object fails these); else an exterior
+     view of the bounding sphere. +Y is up.
      Light: the file's emissive (Ke > 0) triangles, chosen by area and
      treated as two-sided; else one default quad light facing down, not in
      the BVH (only shadow rays aim at it): for an interior scene half the
      horizontal extent wide at 90% of the height, for an exterior one
      1.5x the extent at one height above the top; its radiance is scaled
      with its distance so the floor below receives an irradiance of about
-     pi whatever the scene's scale.
+     1.5 pi whatever the scene's scale.
 
    WORKLOADS (the rays follow the paper; the colours come from the MTL)
      Every path: one primary ray; at every hit ONE shadow ray to a random
@@ -219,26 +223,59 @@ WL__FN int wl__find_lights(wl_scene *s) {
   return 0;
 }
 
-/* Fraction of 26 probe directions from p that hit the scene. */
-WL__FN float wl__enclosed(const wl_scene *s, const float p[3]) {
+/* Probes the scene from p with 26 rays (the cube's directions) and one
+   towards look: fraction of the 26 that hit, nearest hit over the
+   diagonal, the free distance towards look over the diagonal, and the
+   height of the floor below p over the bounds' height (1 if none). */
+static void wl__probe(const wl_scene *s, const float p[3], const float look[3], float diag,
+                      float *hit_frac, float *nearest, float *ahead, float *floor_h) {
   arpr_packet *pk = (arpr_packet *)malloc(sizeof *pk);
   int dx, dy, dz, hits = 0, i;
-  float frac;
-  if (!pk) return 0.0f;
+  float d[3], tmin = INFINITY;
+  *hit_frac = 0.0f; *nearest = 0.0f; *ahead = 0.0f; *floor_h = 1.0f;
+  if (!pk) return;
   pk->count = 0;
   for (dx = -1; dx <= 1; dx++)
     for (dy = -1; dy <= 1; dy++)
       for (dz = -1; dz <= 1; dz++) {
-        float d[3];
         if (!dx && !dy && !dz) continue;
         d[0] = (float)dx; d[1] = (float)dy; d[2] = (float)dz;
+        wl__normalize(d);
         arpr_packet_set_ray(pk, pk->count++, p, d, 0.0f, INFINITY);
       }
-  if (arpr_intersect(s->scene, pk, ARPR_MODE_SINGLE, NULL) == ARPR_OK)
-    for (i = 0; i < pk->count; i++) hits += pk->tri[i] != ARPR_NO_HIT;
-  frac = (float)hits / (float)pk->count;
+  wl__sub(d, look, p);
+  wl__normalize(d);
+  arpr_packet_set_ray(pk, pk->count++, p, d, 0.0f, INFINITY);
+  if (arpr_intersect(s->scene, pk, ARPR_MODE_SINGLE, NULL) == ARPR_OK) {
+    for (i = 0; i < 26; i++)
+      if (pk->tri[i] != ARPR_NO_HIT) { hits++; if (pk->tmax[i] < tmin) tmin = pk->tmax[i]; }
+    *hit_frac = (float)hits / 26.0f;
+    *nearest = tmin / diag;
+    *ahead = pk->tmax[26] / diag;
+    if (pk->tri[10] != ARPR_NO_HIT) /* dx = 0, dy = -1, dz = 0 */
+      *floor_h = (p[1] - pk->tmax[10] - s->bmin[1]) / (s->bmax[1] - s->bmin[1]);
+  }
   free(pk);
-  return frac;
+}
+
+/* Default eye: the first of a few points near one end of the long axis
+   that is enclosed by the scene, not boxed in, and sees far ahead.
+   Returns 1 (interior view) or 0 (none qualifies). */
+static int wl__interior_eye(const wl_scene *s, const float c[3], const float e[3], int lx, int lz,
+                            float eye[3], float look[3]) {
+  static const float along[5] = {0.42f, 0.36f, 0.30f, 0.22f, 0.12f};
+  static const float up[3] = {0.25f, 0.35f, 0.45f};
+  float diag = sqrtf(wl__dot(e, e)), frac, nearest, ahead, floor_h;
+  int a, h;
+  for (a = 0; a < 5; a++)
+    for (h = 0; h < 3; h++) {
+      eye[lx] = c[lx] - along[a] * e[lx]; eye[lz] = c[lz]; eye[1] = s->bmin[1] + up[h] * e[1];
+      look[lx] = s->bmax[lx]; look[lz] = c[lz]; look[1] = s->bmin[1] + (up[h] + 0.15f) * e[1];
+      wl__probe(s, eye, look, diag, &frac, &nearest, &ahead, &floor_h);
+      if (frac >= 0.6f && nearest >= 0.01f && ahead >= 0.25f * e[lx] / diag && floor_h < 0.08f)
+        return 1;
+    }
+  return 0;
 }
 
 /* Default camera and light from the bounds (see the header comment). */
@@ -247,9 +284,7 @@ WL__FN void wl__defaults(wl_scene *s) {
   int i, lx = 0, lz = 2;
   for (i = 0; i < 3; i++) { c[i] = 0.5f * (s->bmin[i] + s->bmax[i]); e[i] = s->bmax[i] - s->bmin[i]; }
   if (e[2] > e[0]) { lx = 2; lz = 0; } /* lx: the long horizontal axis */
-  eye[lx] = c[lx] - 0.42f * e[lx]; eye[lz] = c[lz]; eye[1] = s->bmin[1] + 0.25f * e[1];
-  look[lx] = s->bmax[lx]; look[lz] = c[lz]; look[1] = s->bmin[1] + 0.4f * e[1];
-  s->interior = wl__enclosed(s, eye) >= 0.6f;
+  s->interior = wl__interior_eye(s, c, e, lx, lz, eye, look);
   r = 0.5f * sqrtf(wl__dot(e, e));
   if (!s->interior) {
     dist = 1.15f * r / tanf(0.5f * 45.0f * WL_PI / 180.0f);
@@ -268,7 +303,7 @@ WL__FN void wl__defaults(wl_scene *s) {
     s->quad_v[0] = 2.0f * hx; s->quad_v[1] = 0.0f; s->quad_v[2] = 0.0f;
     area = 4.0f * hx * hz;
     d = h - s->bmin[1];
-    le = (area > 0.0f && d > 0.0f) ? WL_PI * d * d / area : 1.0f;
+    le = (area > 0.0f && d > 0.0f) ? 1.5f * WL_PI * d * d / area : 1.0f;
     s->quad_le[0] = s->quad_le[1] = s->quad_le[2] = le;
     s->light_area = s->light_count ? s->light_area : area;
   }

@@ -157,8 +157,10 @@ void gen_dups(tmesh *m, rng *r, int groups, int copies) {
     }
   }
 }
+static arpr_scene_options last_options; /* of the last tm_scene, for minimize */
 arpr_scene *tm_scene(const tmesh *m, const arpr_scene_options *opt) {
   arpr_scene *s = NULL;
+  if (opt) last_options = *opt; else memset(&last_options, 0, sizeof last_options);
   arpr_status st = arpr_scene_create(&s, m->p, m->nv, m->ix, m->nt, opt);
   CHECKF(st == ARPR_OK && s != NULL, "arpr_scene_create: %s", arpr_status_string(st));
   return st == ARPR_OK ? s : NULL;
@@ -275,6 +277,39 @@ void trace_ref(const arpr_scene *s, const arpr_packet *in, arpr_packet *isect, a
   if (occ) { *occ = *in; CHECK(arpr_occluded_reference(s, occ) == ARPR_OK); }
 }
 
+/* On a mismatch: does it persist with only the triangle(s) involved? Prints
+   a self-contained reproduction (vertices, ray, per-mode answers). */
+static void minimize(const arpr_scene *s, const arpr_packet *in, int i, uint32_t ta, uint32_t tb) {
+  static int shown;
+  float v[6][3];
+  uint32_t ix[6] = { 0, 1, 2, 3, 4, 5 }, n = 0, k;
+  arpr_scene *ms = NULL;
+  arpr_packet *p = pk_new();
+  int mi;
+  if (shown++ >= 4) { free(p); return; }
+  if (ta != ARPR_NO_HIT && arpr_scene_get_triangle(s, ta, v[0], v[1], v[2]) == ARPR_OK) n++;
+  if (tb != ARPR_NO_HIT && tb != ta && arpr_scene_get_triangle(s, tb, v[3 * n], v[3 * n + 1], v[3 * n + 2]) == ARPR_OK) n++;
+  if (n == 0 || arpr_scene_create(&ms, &v[0][0], 3 * n, ix, n, &last_options) != ARPR_OK) { free(p); return; }
+  printf("    minimal: %u triangle(s) (ids %u, %u), triangle_test %d box_test %d:\n", n, ta, tb,
+         last_options.triangle_test, last_options.box_test);
+  for (k = 0; k < 3 * n; k++) printf("      v%u = (%a, %a, %a)\n", k, v[k][0], v[k][1], v[k][2]);
+  p->count = 1;
+  pk_ray(p, 0, &in->ox[i] - 0 + 0, &in->dx[i], in->tmin[i], in->tmax[i]);
+  p->ox[0] = in->ox[i]; p->oy[0] = in->oy[i]; p->oz[0] = in->oz[i];
+  p->dx[0] = in->dx[i]; p->dy[0] = in->dy[i]; p->dz[0] = in->dz[i];
+  print_ray(p, 0);
+  for (mi = 0; mi < 6; mi++) {
+    arpr_packet *g = pk_new();
+    *g = *p;
+    if (mi == 5) arpr_intersect_reference(ms, g); else arpr_intersect(ms, g, all_modes[mi], NULL);
+    printf("      %-9s tri %u t %a u %a v %a\n", mi == 5 ? "reference" : arpr_mode_name(all_modes[mi]), g->tri[0],
+           g->tmax[0], g->u[0], g->v[0]);
+    free(g);
+  }
+  arpr_scene_destroy(ms);
+  free(p);
+}
+
 static int inputs_kept(const arpr_packet *a, const arpr_packet *b, int i) {
   return same_f(a->ox[i], b->ox[i]) && same_f(a->oy[i], b->oy[i]) && same_f(a->oz[i], b->oz[i]) &&
          same_f(a->dx[i], b->dx[i]) && same_f(a->dy[i], b->dy[i]) && same_f(a->dz[i], b->dz[i]) &&
@@ -307,7 +342,7 @@ int check_modes(const arpr_scene *s, const arpr_packet *in, const char *what,
              g->tri[i], g->tmax[i], g->u[i], g->v[i]);
       CHECKF(inputs_kept(g, in, i), "%s: %s intersect changed the inputs of ray %d", what,
              arpr_mode_name(m), i);
-      if (!ok) { bad++; if (shown++ < 3) print_ray(in, i); }
+      if (!ok) { bad++; if (shown++ < 3) { print_ray(in, i); minimize(s, in, i, ri->tri[i], g->tri[i]); } }
     }
     *g = *in;
     st = opt ? arpr_occluded_ex(s, g, m, opt, NULL) : arpr_occluded(s, g, m, NULL);
