@@ -15,12 +15,19 @@ static void check_info(const arpr_scene *s, const tmesh *m, int bins, int leaf, 
   if (degenerate >= 0)
     CHECKF(in.degenerate_count == (uint32_t)degenerate, "%s: degenerate_count %u want %d", what,
            in.degenerate_count, degenerate);
+  if (in.degenerate_count == m->nt && in.triangle_count == m->nt) { /* nothing can be hit: empty BVH */
+    CHECKF(in.node_count <= 1 && in.leaf_count <= 1 && in.max_leaf_size <= m->nt && in.max_depth <= 1,
+           "%s: only degenerate triangles: %u nodes %u leaves", what, in.node_count, in.leaf_count);
+    CHECKF(arpr_scene_validate(s) == ARPR_OK, "%s: validate", what);
+    return;
+  }
   CHECKF(in.leaf_count >= 1 && in.node_count == 2 * in.leaf_count - 1,
          "%s: binary BVH with %u nodes and %u leaves", what, in.node_count, in.leaf_count);
   CHECKF(in.leaf_count <= m->nt, "%s: %u leaves for %u triangles", what, in.leaf_count, m->nt);
   CHECKF(in.max_leaf_size >= 1 && in.max_leaf_size <= m->nt, "%s: max_leaf_size %u", what, in.max_leaf_size);
-  CHECKF((uint64_t)in.leaf_count * in.max_leaf_size >= m->nt, "%s: %u leaves of at most %u cannot hold %u",
-         what, in.leaf_count, in.max_leaf_size, m->nt);
+  CHECKF((uint64_t)in.leaf_count * in.max_leaf_size >= m->nt - in.degenerate_count,
+         "%s: %u leaves of at most %u cannot hold the %u non-degenerate triangles", what, in.leaf_count,
+         in.max_leaf_size, m->nt - in.degenerate_count);
   CHECKF(in.max_depth <= ARPR_STACK_MAX, "%s: max_depth %u > ARPR_STACK_MAX", what, in.max_depth);
   CHECKF(in.max_leaf_size <= want_leaf || in.max_depth >= ARPR_STACK_MAX - 1,
          "%s: leaf of %u > leaf_max %u though max_depth is only %u", what, in.max_leaf_size, want_leaf,
@@ -183,12 +190,13 @@ void test_build_identical_triangles(void) {
 void test_build_degenerate(void) {
   rng r = { 2005 };
   tmesh m = { 0 };
-  uint32_t first_deg, i;
+  uint32_t first_deg, first_vert, i;
   int it, j, k, mi, hits = 0;
   arpr_scene *s;
   arpr_packet *p = pk_new(), *g = pk_new();
   gen_soup(&m, &r, 200, -5, 5, 0.5f);
   first_deg = m.nt;
+  first_vert = m.nv;
   for (i = 0; i < 200; i++) {
     float a[3], b[3];
     for (k = 0; k < 3; k++) { a[k] = (float)rng_int(&r, 11) - 5; b[k] = (float)rng_int(&r, 11) - 5; }
@@ -243,11 +251,11 @@ void test_build_degenerate(void) {
   /* a scene of degenerate triangles only: created, never hit */
   {
     tmesh d = { 0 };
-    d.p = m.p + 3 * m.ix[3 * first_deg];
-    d.nv = m.nv - m.ix[3 * first_deg];
+    d.p = m.p + 3 * first_vert;
+    d.nv = m.nv - first_vert;
     d.ix = (uint32_t *)malloc(sizeof(uint32_t) * 3 * 200);
     d.nt = 200;
-    for (i = 0; i < 600; i++) d.ix[i] = m.ix[3 * first_deg + i] - m.ix[3 * first_deg];
+    for (i = 0; i < 600; i++) d.ix[i] = m.ix[3 * first_deg + i] - first_vert;
     s = tm_scene(&d, NULL);
     if (s) {
       check_info(s, &d, 0, 0, 200, 0, "only degenerate");

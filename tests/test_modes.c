@@ -300,16 +300,17 @@ void test_modes_trace_options(void) {
 void test_modes_moller_plain(void) {
   rng r = { 808 };
   int v;
-  for (v = 0; v < 3; v++) {
+  static const char *names[4] = { "watertight+robust", "moller+plain", "watertight+plain", "moller+robust" };
+  for (v = 0; v < 4; v++) {
     tmesh m = { 0 };
     arpr_scene_options o;
     memset(&o, 0, sizeof o);
     o.triangle_test = v & 1 ? ARPR_TRIANGLE_MOLLER : ARPR_TRIANGLE_WATERTIGHT;
-    o.box_test = v >= 1 ? ARPR_BOX_PLAIN : ARPR_BOX_ROBUST;
+    o.box_test = v == 1 || v == 2 ? ARPR_BOX_PLAIN : ARPR_BOX_ROBUST;
     gen_soup(&m, &r, 800, -5, 5, 0.7f);
     gen_grid(&m, 6, 6, 0.25f, &r);
     gen_dups(&m, &r, 10, 4);
-    CHECK(sweep(&m, &o, &r, scaled(28, 14), v == 0 ? "plain box" : v == 1 ? "moller+plain" : "moller") == 0);
+    CHECKF(sweep(&m, &o, &r, scaled(28, 14), names[v]) == 0, "%s", names[v]);
     tm_free(&m);
   }
 }

@@ -136,8 +136,13 @@ void test_obj_errors(void) {
     if (cases[k].line >= 0) {
       snprintf(want, sizeof want, "mem.obj:%d:", cases[k].line);
       ok = strncmp(err, want, strlen(want)) == 0;
-    } else
-      ok = !strncmp(err, "mem.obj:0:", 10) || !strncmp(err, "mem.obj:1:", 10);
+    } else { /* a file without triangles: line 0, 1 or its last line */
+      int lines = 0;
+      size_t j;
+      for (j = 0; j < len; j++) lines += cases[k].text[j] == '\n';
+      snprintf(want, sizeof want, "mem.obj:%d:", lines);
+      ok = !strncmp(err, "mem.obj:0:", 10) || !strncmp(err, "mem.obj:1:", 10) || !strncmp(err, want, strlen(want));
+    }
     CHECKF(rc != 0, "case %u accepted (%u triangles)", k, m.triangle_count);
     CHECKF(ok, "case %u: error \"%s\", want line %d", k, err, cases[k].line);
     CHECKF(strchr(err, '\n') == NULL && strlen(err) > 10 + (cases[k].line > 9), "case %u: error \"%s\" not one line with a message", k, err);

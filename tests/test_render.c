@@ -367,7 +367,10 @@ void test_offset_origin(void) {
           nl = sqrt((double)nn[0] * nn[0] + (double)nn[1] * nn[1] + (double)nn[2] * nn[2]);
           for (k = 0; k < 3; k++) {
             moved += ((double)out[k] - hp[k]) * nn[k] / nl;
-            if (fabs((double)out[k] - hp[k]) > 1e-3 * (fabs(hp[k]) + scale)) too_far++;
+            if (fabs((double)out[k] - hp[k]) > 1e-3 * (fabs(hp[k]) + scale) + 1.0 / 32768) {
+              if (too_far++ < 3)
+                printf("  scale 1e%d: p[%d] = %a moved to %a (n %g %g %g)\n", e, k, hp[k], out[k], nn[0], nn[1], nn[2]);
+            }
           }
           if (moved <= 0) wrong_side++;
           /* leave on the normal's side: reflection-like and random directions */

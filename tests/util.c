@@ -294,9 +294,12 @@ static void minimize(const arpr_scene *s, const arpr_packet *in, int i, uint32_t
          last_options.triangle_test, last_options.box_test);
   for (k = 0; k < 3 * n; k++) printf("      v%u = (%a, %a, %a)\n", k, v[k][0], v[k][1], v[k][2]);
   p->count = 1;
-  pk_ray(p, 0, &in->ox[i] - 0 + 0, &in->dx[i], in->tmin[i], in->tmax[i]);
-  p->ox[0] = in->ox[i]; p->oy[0] = in->oy[i]; p->oz[0] = in->oz[i];
-  p->dx[0] = in->dx[i]; p->dy[0] = in->dy[i]; p->dz[0] = in->dz[i];
+  {
+    float o[3], d[3];
+    o[0] = in->ox[i]; o[1] = in->oy[i]; o[2] = in->oz[i];
+    d[0] = in->dx[i]; d[1] = in->dy[i]; d[2] = in->dz[i];
+    pk_ray(p, 0, o, d, in->tmin[i], in->tmax[i]);
+  }
   print_ray(p, 0);
   for (mi = 0; mi < 6; mi++) {
     arpr_packet *g = pk_new();
