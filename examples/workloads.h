@@ -10,7 +10,9 @@
      The OBJ (obj_load) becomes an arpr_scene; materials stay per triangle.
      Camera: --camera / wl_config.camera, else the file's "# arpr-camera"
      line, else a default derived from the bounds alone (so a scaled or
-     moved scene renders the same picture): an interior view down the long
+     moved scene renders the same picture). A building (total triangle
+     area at least 0.9 of its bounding box's surface area, which no convex
+     object reaches) gets an interior view down the long
      horizontal axis from the first of 15 candidate eye points (near one
      end, at 25-45% of the height) that the scene encloses (26 probe rays,
      60% hit), that is not boxed in (no hit within 1% of the diagonal),
@@ -21,7 +23,10 @@
      Light: the file's emissive (Ke > 0) triangles, chosen by area and
      treated as two-sided; else one default quad light facing down, not in
      the BVH (only shadow rays aim at it): for an interior scene half the
-     horizontal extent wide at 90% of the height, for an exterior one
+     horizontal extent wide, 90% of the way up from a quarter of the
+     height above the centre to the ceiling there (the first surface
+     above in the upper half of the bounds; else at 90% of the
+     height), for an exterior one
      1.5x the extent at one height above the top; its radiance is scaled
      with its distance so the floor below receives an irradiance of about
      1.5 pi whatever the scene's scale.
@@ -278,16 +283,60 @@ static int wl__interior_eye(const wl_scene *s, const float c[3], const float e[3
   return 0;
 }
 
+/* Total triangle area over the bounding box's surface area: a convex
+   object never exceeds 1 (a closed object stays below it: the bunny is
+   0.47), while rooms with walls, floors and furniture do (Cornell 1.08,
+   Conference 1.57, Sponza 2.7). */
+static double wl__area_ratio(const wl_scene *s) {
+  const obj_mesh *m = &s->mesh;
+  double a = 0.0, x = s->bmax[0] - s->bmin[0], y = s->bmax[1] - s->bmin[1];
+  double z = s->bmax[2] - s->bmin[2], box = 2.0 * (x * y + y * z + z * x);
+  uint32_t t;
+  for (t = 0; t < m->triangle_count; t++) {
+    float e[3], f[3], c[3];
+    wl__sub(e, m->positions + 3 * m->indices[3 * t + 1], m->positions + 3 * m->indices[3 * t]);
+    wl__sub(f, m->positions + 3 * m->indices[3 * t + 2], m->positions + 3 * m->indices[3 * t]);
+    wl__cross(c, e, f);
+    a += 0.5 * sqrt((double)wl__dot(c, c));
+  }
+  return box > 0.0 ? a / box : 0.0;
+}
+
+/* Height of the default interior light: 90% of the way from a point at a
+   quarter of the height above the centre to the first surface above it
+   in the upper half (the ceiling), or 90% of the bounds' height. */
+static float wl__light_height(const wl_scene *s, const float c[3], const float e[3]) {
+  arpr_packet *pk = (arpr_packet *)malloc(sizeof *pk);
+  float p[3], d[3] = {0.0f, 1.0f, 0.0f}, h = s->bmin[1] + 0.9f * e[1];
+  float y0 = s->bmin[1] + 0.25f * e[1];
+  int i;
+  if (!pk) return h;
+  p[0] = c[0]; p[1] = y0; p[2] = c[2];
+  pk->count = 1;
+  for (i = 0; i < 16; i++) { /* furniture in the lower half is not the ceiling */
+    arpr_packet_set_ray(pk, 0, p, d, 0.0f, INFINITY);
+    if (arpr_intersect(s->scene, pk, ARPR_MODE_SINGLE, NULL) != ARPR_OK || pk->tri[0] == ARPR_NO_HIT) break;
+    if (p[1] + pk->tmax[0] > s->bmin[1] + 0.5f * e[1]) {
+      h = y0 + 0.9f * (p[1] + pk->tmax[0] - y0);
+      break;
+    }
+    p[1] += pk->tmax[0];
+    arpr_offset_origin(p, d, p);
+  }
+  free(pk);
+  return h;
+}
+
 /* Default camera and light from the bounds (see the header comment). */
 WL__FN void wl__defaults(wl_scene *s) {
   float c[3], e[3], eye[3], look[3], r, dist;
   int i, lx = 0, lz = 2;
   for (i = 0; i < 3; i++) { c[i] = 0.5f * (s->bmin[i] + s->bmax[i]); e[i] = s->bmax[i] - s->bmin[i]; }
   if (e[2] > e[0]) { lx = 2; lz = 0; } /* lx: the long horizontal axis */
-  s->interior = wl__interior_eye(s, c, e, lx, lz, eye, look);
   r = 0.5f * sqrtf(wl__dot(e, e));
+  dist = 1.15f * r / tanf(0.5f * 45.0f * WL_PI / 180.0f);
+  s->interior = wl__area_ratio(s) >= 0.9 && wl__interior_eye(s, c, e, lx, lz, eye, look);
   if (!s->interior) {
-    dist = 1.15f * r / tanf(0.5f * 45.0f * WL_PI / 180.0f);
     for (i = 0; i < 3; i++) look[i] = c[i];
     eye[0] = c[0]; eye[1] = c[1] + 0.3f * dist; eye[2] = c[2] + 0.954f * dist;
   }
@@ -297,7 +346,7 @@ WL__FN void wl__defaults(wl_scene *s) {
     float half = s->interior ? 0.25f : 0.75f, h, d, area, le;
     float size = e[0] > e[2] ? e[0] : e[2];
     float hx = s->interior ? half * e[0] : half * size, hz = s->interior ? half * e[2] : half * size;
-    h = s->interior ? s->bmin[1] + 0.9f * e[1] : s->bmax[1] + e[1];
+    h = s->interior ? wl__light_height(s, c, e) : s->bmax[1] + e[1];
     s->quad_corner[0] = c[0] - hx; s->quad_corner[1] = h; s->quad_corner[2] = c[2] - hz;
     s->quad_u[0] = 0.0f; s->quad_u[1] = 0.0f; s->quad_u[2] = 2.0f * hz; /* u x v points down */
     s->quad_v[0] = 2.0f * hx; s->quad_v[1] = 0.0f; s->quad_v[2] = 0.0f;
