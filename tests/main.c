@@ -2,8 +2,8 @@
    whose name contains an argument), each in its own process where fork()
    exists so that a crash fails one test, not the run.
      runner [--scale X] [--big] [--nofork] [--digest FILE] [--list] [names]
-   Prints one line per test and "runner: N passed, N failed"; exit status 1
-   when any test failed. */
+   Prints one line per test and "runner: N passed, N failed, N skipped";
+   exit status 1 when any test failed. */
 #define _POSIX_C_SOURCE 200809L
 #include "harness.h"
 #include <stdlib.h>

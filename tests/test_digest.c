@@ -19,8 +19,12 @@ static void int_scene(tmesh *m, rng *r, int n) {
     uint32_t v[3];
     int c[3];
     for (k = 0; k < 3; k++) c[k] = rng_int(r, 129) - 64;
-    for (k = 0; k < 3; k++)
-      v[k] = tm_vert(m, (float)(c[0] + rng_int(r, 9) - 4), (float)(c[1] + rng_int(r, 9) - 4), (float)(c[2] + rng_int(r, 9) - 4));
+    for (k = 0; k < 3; k++) { /* one rng call per statement: argument order is unspecified */
+      int x = c[0] + rng_int(r, 9) - 4, y, z;
+      y = c[1] + rng_int(r, 9) - 4;
+      z = c[2] + rng_int(r, 9) - 4;
+      v[k] = tm_vert(m, (float)x, (float)y, (float)z);
+    }
     tm_tri(m, v[0], v[1], v[2]);
   }
   gen_box(m, lo, hi, 4);
@@ -109,7 +113,8 @@ int digest_write(const char *path) {
   for (i = 0; i < 4000; i++) {
     float q[3], n[3], out[3];
     for (k = 0; k < 3; k++) {
-      q[k] = (float)(rng_int(&r, 2001) - 1000) * (1.0f / 1024) * (float)(1 << rng_int(&r, 24));
+      int mant = rng_int(&r, 2001) - 1000, ex = rng_int(&r, 24);
+      q[k] = (float)mant * (1.0f / 1024) * (float)(1 << ex);
       n[k] = (float)(rng_int(&r, 21) - 10);
     }
     arpr_offset_origin(q, n, out);

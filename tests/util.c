@@ -64,9 +64,12 @@ void gen_soup(tmesh *m, rng *r, int n, float lo, float hi, float size) {
     float c[3], s = size * (rng_int(r, 8) == 0 ? 8.0f : rng_range(r, 0.05f, 1.0f));
     uint32_t v[3];
     for (k = 0; k < 3; k++) c[k] = rng_range(r, lo, hi);
-    for (k = 0; k < 3; k++)
-      v[k] = tm_vert(m, c[0] + s * rng_range(r, -1, 1), c[1] + s * rng_range(r, -1, 1),
-                     c[2] + s * rng_range(r, -1, 1));
+    for (k = 0; k < 3; k++) { /* one rng call per statement: argument order is unspecified */
+      float x = c[0] + s * rng_range(r, -1, 1), y, z;
+      y = c[1] + s * rng_range(r, -1, 1);
+      z = c[2] + s * rng_range(r, -1, 1);
+      v[k] = tm_vert(m, x, y, z);
+    }
     tm_tri(m, v[0], v[1], v[2]);
   }
 }

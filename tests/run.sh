@@ -1,0 +1,262 @@
+#!/bin/sh
+# tests/run.sh - the whole arpr test suite ("make test").
+#
+# Builds the test runner (tests/*.c) in several configurations and runs it:
+#   a  gcc -O2, SSE back end (default)           + the 1M-triangle test (--big)
+#   b  gcc -O2 -DARPR_NO_SIMD (scalar back end)
+#   c  gcc -O1 -g ASan+UBSan, -fno-sanitize-recover=all (smaller random sizes)
+#   d  clang -O3 -mavx2 -mfma -ffp-contract=fast (when clang exists)
+#   e  gcc -O2 -DARPR_STATS (counters compiled in)
+# plus compile checks of arpr.h (C99 with gcc and clang, C++11 with g++ and
+# clang++, all -Wall -Wextra -Wpedantic -Werror; two ARPR_STATIC TUs linked
+# together; arpr.h included twice; ARPR_MALLOC/ARPR_FREE), a cross-config
+# digest (every configuration computes the same bits), and end-to-end checks
+# of build/pathtrace (malformed OBJ error; byte-identical PNGs across modes
+# and thread counts). Every runner test and every check counts once in the
+# final line "N passed, N failed"; the exit status is 1 when any failed.
+#
+# Environment: TEST_CONFIGS="a b c d e" to choose configurations,
+# TEST_SCALE_ASAN (default 0.3) for the sanitizer run's random sizes.
+
+cd "$(dirname "$0")/.." || exit 1
+T=build/test
+R=$T/results
+rm -rf "$R"
+mkdir -p "$T" "$R"
+CONFIGS=${TEST_CONFIGS:-"a b c d e"}
+WARN="-Wall -Wextra -Wpedantic -Werror"
+LIBS="-lm -lpthread"
+have() { command -v "$1" >/dev/null 2>&1; }
+START=$(date +%s)
+
+# result NAME STATUS [LOGFILE]: records one check (0 = pass)
+result() {
+  if [ "$2" -eq 0 ]; then
+    echo pass > "$R/$1"
+    echo "ok   $1"
+  else
+    echo fail > "$R/$1"
+    echo "FAIL $1"
+    if [ -n "$3" ] && [ -f "$3" ]; then sed -n '1,40p' "$3" | sed 's/^/    | /'; fi
+  fi
+}
+
+# check NAME CMD...: runs CMD (output to a log) and records it
+check() {
+  name=$1
+  shift
+  log="$T/check_$name.log"
+  "$@" > "$log" 2>&1
+  result "$name" $? "$log"
+}
+
+# ---- compile checks ---------------------------------------------------------
+compile_run() { # compiler flags... -- sources... ; builds and runs $T/cc_bin_$$
+  out="$T/cc_$(echo "$*" | cksum | cut -d' ' -f1)"
+  cc=$1
+  shift
+  flags=""
+  while [ "$1" != "--" ]; do flags="$flags $1"; shift; done
+  shift
+  # shellcheck disable=SC2086
+  $cc $flags -I. -o "$out" "$@" $LIBS && "$out"
+}
+
+compile_checks() {
+  check compile_gcc_c99 compile_run gcc -std=c99 $WARN -O2 -- tests/compile/impl.c
+  check compile_gcc_c99_no_simd compile_run gcc -std=c99 $WARN -O2 -DARPR_NO_SIMD -- tests/compile/impl.c
+  check compile_gcc_c99_stats compile_run gcc -std=c99 $WARN -O2 -DARPR_STATS -- tests/compile/impl.c
+  check compile_gcc_c99_no_threads compile_run gcc -std=c99 $WARN -O2 -DARPR_NO_THREADS -- tests/compile/impl.c
+  check compile_gpp_cxx11 compile_run g++ -x c++ -std=c++11 $WARN -O2 -- tests/compile/impl.c
+  check compile_static_two_tus compile_run gcc -std=c99 $WARN -O2 -- tests/compile/static_a.c tests/compile/static_b.c tests/compile/static_main.c
+  check compile_static_two_tus_link compile_run gcc -std=c99 -w -O2 -- tests/compile/static_a.c tests/compile/static_b.c tests/compile/static_main.c
+  check compile_included_twice compile_run gcc -std=c99 $WARN -O2 -- tests/compile/twice.c
+  check compile_malloc_macros compile_run gcc -std=c99 $WARN -O2 -- tests/compile/malloc_macros.c
+  if have clang; then
+    check compile_clang_c99 compile_run clang -std=c99 $WARN -O2 -- tests/compile/impl.c
+    check compile_clang_c99_avx2 compile_run clang -std=c99 $WARN -O2 -mavx2 -mfma -ffp-contract=fast -- tests/compile/impl.c
+  else
+    result compile_clang_c99 1
+    echo "    | clang not found"
+  fi
+  if have clang++; then
+    check compile_clangpp_cxx11 compile_run clang++ -x c++ -std=c++11 $WARN -O2 -- tests/compile/impl.c
+  else
+    result compile_clangpp_cxx11 1
+    echo "    | clang++ not found"
+  fi
+}
+
+# ---- runner configurations --------------------------------------------------
+cfg_cc() {
+  case $1 in
+  d) echo clang ;;
+  *) echo gcc ;;
+  esac
+}
+cfg_flags() {
+  case $1 in
+  a) echo "-std=c99 -O2 -g -msse2" ;;
+  b) echo "-std=c99 -O2 -g -DARPR_NO_SIMD" ;;
+  c) echo "-std=c99 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" ;;
+  d) echo "-std=c99 -O3 -mavx2 -mfma -ffp-contract=fast" ;;
+  e) echo "-std=c99 -O2 -g -DARPR_STATS" ;;
+  esac
+}
+cfg_args() {
+  case $1 in
+  a) echo "--big" ;;
+  c) echo "--scale ${TEST_SCALE_ASAN:-0.3}" ;;
+  *) echo "" ;;
+  esac
+}
+
+run_config() {
+  c=$1
+  bin="$T/runner_$c"
+  log="$T/runner_$c.log"
+  cc=$(cfg_cc "$c")
+  if ! have "$cc"; then
+    echo "runner: 0 passed, 1 failed, 0 skipped ($cc not found)" > "$log"
+    return
+  fi
+  if [ "$c" = d ] && ! grep -q avx2 /proc/cpuinfo 2>/dev/null; then
+    echo "runner: 0 passed, 1 failed, 0 skipped (no AVX2 on this CPU)" > "$log"
+    return
+  fi
+  # shellcheck disable=SC2046
+  if ! $cc $(cfg_flags "$c") -Wall -Wextra -I. -Iexamples -o "$bin" tests/*.c $LIBS > "$T/build_$c.log" 2>&1; then
+    { cat "$T/build_$c.log"; echo "runner: 0 passed, 1 failed, 0 skipped (build failed)"; } > "$log"
+    return
+  fi
+  t0=$(date +%s)
+  # shellcheck disable=SC2046
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
+    "$bin" $(cfg_args "$c") > "$log" 2>&1 < /dev/null
+  echo "config $c: $(($(date +%s) - t0))s" >> "$log"
+  ASAN_OPTIONS=detect_leaks=1 "$bin" --digest "$T/digest_$c" >> "$log" 2>&1 < /dev/null ||
+    echo "digest failed" > "$T/digest_$c"
+}
+
+# ---- end to end: build/pathtrace --------------------------------------------
+pathtrace_bad_obj() {
+  printf 'v 0 0 0\nv 1 0 0\nf 1 2 7\n' > "$T/bad.obj"
+  build/pathtrace "$T/bad.obj" --out "$T/bad.png" --res 8x8 --spp 1 > "$T/bad.out" 2>&1 < /dev/null
+  rc=$?
+  cat "$T/bad.out"
+  [ "$rc" -ne 0 ] || { echo "exit status 0"; return 1; }
+  [ "$(wc -l < "$T/bad.out")" -eq 1 ] || { echo "not exactly one line"; return 1; }
+  grep -q "$T/bad.obj:3:" "$T/bad.out" || { echo "does not name $T/bad.obj:3:"; return 1; }
+  printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nv 1 1 nan\n' > "$T/bad2.obj"
+  build/pathtrace "$T/bad2.obj" --out "$T/bad.png" --res 8x8 --spp 1 > "$T/bad.out" 2>&1 < /dev/null
+  rc=$?
+  cat "$T/bad.out"
+  [ "$rc" -ne 0 ] && [ "$(wc -l < "$T/bad.out")" -eq 1 ] && grep -q "$T/bad2.obj:5:" "$T/bad.out"
+}
+
+pathtrace_missing_file() {
+  build/pathtrace "$T/does-not-exist.obj" --out "$T/bad.png" > "$T/missing.out" 2>&1 < /dev/null
+  rc=$?
+  cat "$T/missing.out"
+  [ "$rc" -ne 0 ] && [ "$(wc -l < "$T/missing.out")" -eq 1 ] && grep -q "does-not-exist.obj" "$T/missing.out"
+}
+
+pathtrace_golden() { # scene res extra...: all five modes, threads 1 and 2, byte-identical PNGs
+  scene=$1
+  res=$2
+  shift 2
+  base=$(basename "$scene" .obj)
+  first=""
+  status=0
+  for mode in single simd packet adaptive exact; do
+    for th in 1 2; do
+      png="$T/${base}_${mode}_$th.png"
+      rm -f "$png"
+      if ! build/pathtrace "$scene" --out "$png" --res "$res" --mode "$mode" --threads "$th" "$@" \
+        > "$T/pt.out" 2> "$T/pt.err" < /dev/null; then
+        echo "$mode threads $th: exit status $?"; cat "$T/pt.err"; status=1; continue
+      fi
+      if [ "$(wc -l < "$T/pt.out")" -ne 1 ] || ! grep -q '^{.*}$' "$T/pt.out"; then
+        echo "$mode threads $th: stdout is not one JSON line:"; cat "$T/pt.out"; status=1
+      fi
+      if [ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" != 89504e470d0a1a0a ]; then
+        echo "$png is not a PNG"; status=1; continue
+      fi
+      if [ -z "$first" ]; then first=$png
+      elif ! cmp "$first" "$png"; then echo "$png differs from $first"; status=1
+      fi
+    done
+  done
+  return $status
+}
+
+digest_check() {
+  ref=""
+  status=0
+  for c in $CONFIGS; do
+    [ -f "$T/digest_$c" ] || continue
+    echo "config $c: $(cat "$T/digest_$c")"
+    if [ -z "$ref" ]; then ref=$c
+    elif ! cmp -s "$T/digest_$ref" "$T/digest_$c"; then echo "config $c differs from config $ref"; status=1
+    fi
+  done
+  [ -n "$ref" ] || { echo "no digests"; return 1; }
+  return $status
+}
+
+# ---- schedule on two cores ----------------------------------------------------
+echo "== compile checks, runner builds and runs (2 jobs)"
+(
+  compile_checks > "$T/group1.log" 2>&1
+  for c in c; do case " $CONFIGS " in *" $c "*) run_config "$c" ;; esac; done
+) &
+PID1=$!
+(
+  for c in a b d e; do case " $CONFIGS " in *" $c "*) run_config "$c" ;; esac; done
+  make -s build/pathtrace > "$T/pathtrace_build.log" 2>&1
+) &
+PID2=$!
+wait $PID1
+wait $PID2
+cat "$T/group1.log"
+
+RPASS=0
+RFAIL=0
+for c in $CONFIGS; do
+  log="$T/runner_$c.log"
+  echo "== config $c: $(cfg_cc "$c") $(cfg_flags "$c") $(cfg_args "$c")"
+  grep -v '^ok  \|^skip\|^  skipped' "$log" | grep -v '^runner: ' | sed -n '1,300p'
+  line=$(grep '^runner: [0-9]* passed, [0-9]* failed' "$log" | tail -n 1)
+  if [ -z "$line" ]; then
+    echo "   runner crashed or was killed (no summary line); counted as 1 failure"
+    RFAIL=$((RFAIL + 1))
+    continue
+  fi
+  p=$(echo "$line" | sed 's/^runner: \([0-9]*\) passed, \([0-9]*\) failed.*/\1/')
+  f=$(echo "$line" | sed 's/^runner: \([0-9]*\) passed, \([0-9]*\) failed.*/\2/')
+  echo "   config $c: $line"
+  RPASS=$((RPASS + p))
+  RFAIL=$((RFAIL + f))
+done
+
+echo "== cross-configuration digest"
+check digest_all_configs_equal digest_check
+sed 's/^/    /' "$T/check_digest_all_configs_equal.log"
+
+echo "== end to end: build/pathtrace"
+if [ -x build/pathtrace ]; then
+  check pathtrace_malformed_obj pathtrace_bad_obj
+  check pathtrace_missing_file pathtrace_missing_file
+  check pathtrace_cornell_identical pathtrace_golden scenes/cornell.obj 64x64 --spp 2 --workload diffuse --bounces 2
+  check pathtrace_atrium_identical pathtrace_golden scenes/atrium.obj 48x32 --spp 1 --workload material --bounces 2
+else
+  result pathtrace_build 1 "$T/pathtrace_build.log"
+fi
+
+CPASS=$(grep -l '^pass$' "$R"/* 2>/dev/null | wc -l)
+CFAIL=$(grep -l '^fail$' "$R"/* 2>/dev/null | wc -l)
+echo "== runner tests: $RPASS passed, $RFAIL failed; checks: $CPASS passed, $CFAIL failed; $(($(date +%s) - START))s"
+PASS=$((RPASS + CPASS))
+FAIL=$((RFAIL + CFAIL))
+echo "$PASS passed, $FAIL failed"
+[ "$FAIL" -eq 0 ]
