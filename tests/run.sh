@@ -19,9 +19,11 @@
 # TEST_SCALE_ASAN (default 0.3) for the sanitizer run's random sizes.
 
 cd "$(dirname "$0")/.." || exit 1
-T=build/test
+# a private work directory (two "make test" at once must not share logs);
+# it becomes build/test when the run ends
+T=build/test.$$
 R=$T/results
-rm -rf "$R"
+rm -rf "$T"
 mkdir -p "$T" "$R"
 CONFIGS=${TEST_CONFIGS:-"a b c d e"}
 WARN="-Wall -Wextra -Wpedantic -Werror"
@@ -258,5 +260,8 @@ CFAIL=$(grep -l '^fail$' "$R"/* 2>/dev/null | wc -l)
 echo "== runner tests: $RPASS passed, $RFAIL failed; checks: $CPASS passed, $CFAIL failed; $(($(date +%s) - START))s"
 PASS=$((RPASS + CPASS))
 FAIL=$((RFAIL + CFAIL))
+rm -rf build/test
+mv "$T" build/test 2>/dev/null || true
+echo "(logs in build/test)"
 echo "$PASS passed, $FAIL failed"
 [ "$FAIL" -eq 0 ]
