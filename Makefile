@@ -60,8 +60,8 @@ SCENES_DIR ?= $(shell if [ -d ../shared/scenes ]; then echo ../shared/scenes; el
 # bench_big.o one with ARPR_PACKET_MAX=4096 (packet sizes).
 BENCH_CFLAGS = $(ALL_CFLAGS) -O3 -Ibench
 BENCH_HEADERS = bench/bench.h bench/capture.h bench/svg.h arpr.h $(EXAMPLE_HEADERS)
-BENCH_RUN = --scenes-dir $(SCENES_DIR) --res 512x512 --repeats 3 --single-repeats 2 --render-repeats 1 --study-repeats 2
-EMBREE_PC = $$(pkg-config --exists embree3 && echo embree3 || (pkg-config --exists embree4 && echo embree4))
+BENCH_RUN = --scenes-dir $(SCENES_DIR) --res 384x384 --bar-res 512x512 --repeats 3 --single-repeats 2 --render-repeats 1 --study-repeats 2
+EMBREE_FOUND = $$(sh bench/embree-flags.sh found $(CC))
 
 $(BUILD)/bench_stats.o: bench/bench_stats.c bench/bench.h arpr.h | $(BUILD)
 	$(CC) $(BENCH_CFLAGS) -DARPR_STATS -c -o $@ bench/bench_stats.c
@@ -70,13 +70,14 @@ $(BUILD)/bench_big.o: bench/bench_big.c bench/bench.h arpr.h | $(BUILD)
 	$(CC) $(BENCH_CFLAGS) -DARPR_PACKET_MAX=4096 -c -o $@ bench/bench_big.c
 
 $(BUILD)/bench: bench/bench.c $(BENCH_HEADERS) $(BUILD)/bench_stats.o $(BUILD)/bench_big.o | $(BUILD)
-	$(CC) $(BENCH_CFLAGS) -DBENCH_FLAGS='"$(CC) $(CFLAGS) $(WARN) $(SIMD) -O3"' -o $@ bench/bench.c \
+	$(CC) $(BENCH_CFLAGS) -DBENCH_FLAGS='"$(CC) $(CFLAGS) $(WARN) $(SIMD) -O3"' \
+	  -DBENCH_GIT="\"$$(git rev-parse --short HEAD 2>/dev/null)$$(git diff --quiet HEAD -- arpr.h 2>/dev/null || echo ' + uncommitted arpr.h changes')\"" -o $@ bench/bench.c \
 	  $(BUILD)/bench_stats.o $(BUILD)/bench_big.o $(LDLIBS)
 
 # the full bench (under 30 minutes here): writes bench/RESULTS.md and bench/figures/*.svg;
 # runs bench-embree first when Embree is installed (nothing needs it)
 bench: $(BUILD)/bench
-	@pc=$(EMBREE_PC); if [ -n "$$pc" ]; then $(MAKE) --no-print-directory bench-embree && \
+	@if [ -n "$(EMBREE_FOUND)" ]; then $(MAKE) --no-print-directory bench-embree && \
 	  $(BUILD)/bench $(BENCH_RUN) --out-md bench/RESULTS.md --svg-dir bench/figures --embree-md bench/EMBREE.md; \
 	else echo "bench: Embree not installed: skipping bench-embree"; \
 	  $(BUILD)/bench $(BENCH_RUN) --out-md bench/RESULTS.md --svg-dir bench/figures; fi
@@ -85,17 +86,19 @@ bench: $(BUILD)/bench
 bench-quick: $(BUILD)/bench
 	$(BUILD)/bench --quick --out-md $(BUILD)/RESULTS-quick.md --svg-dir $(BUILD)/figures-quick
 
-# Embree 3 (or 4) on the same captured rays; only when its header is installed
-$(BUILD)/bench_embree: bench/bench_embree.c $(BENCH_HEADERS) | $(BUILD)
-	@pc=$(EMBREE_PC); if [ -z "$$pc" ]; then echo "bench-embree: Embree not found (pkg-config embree3/embree4); install libembree-dev"; exit 1; fi; \
-	echo $(CC) $(BENCH_CFLAGS) $$(pkg-config --cflags $$pc) -o $@ bench/bench_embree.c $$(pkg-config --libs $$pc) $(LDLIBS); \
-	$(CC) $(BENCH_CFLAGS) -DBENCH_FLAGS='"$(CC) $(CFLAGS) $(WARN) $(SIMD) -O3"' $$(pkg-config --cflags $$pc) -o $@ bench/bench_embree.c $$(pkg-config --libs $$pc) $(LDLIBS)
+# Embree 3 (or 4) on the same captured rays: built only when Embree is installed
+# (pkg-config embree3/embree4, else the header <embree3/rtcore.h>: see bench/embree-flags.sh)
+$(BUILD)/bench_embree: bench/bench_embree.c bench/embree-flags.sh $(BENCH_HEADERS) | $(BUILD)
+	@if [ -z "$(EMBREE_FOUND)" ]; then echo "bench-embree: Embree is not installed (apt-get install libembree-dev)"; exit 1; fi
+	$(CC) $(BENCH_CFLAGS) -DBENCH_FLAGS='"$(CC) $(CFLAGS) $(WARN) $(SIMD) -O3"' \
+	  -DBENCH_EMBREE_VERSION=$$(sh bench/embree-flags.sh version $(CC)) $$(sh bench/embree-flags.sh cflags $(CC)) \
+	  -o $@ bench/bench_embree.c $$(sh bench/embree-flags.sh libs $(CC)) $(LDLIBS)
 
 bench-embree:
-	@pc=$(EMBREE_PC); if [ -z "$$pc" ]; then \
-	  echo "bench-embree: Embree is not installed (no pkg-config embree3 or embree4): nothing to do (apt-get install libembree-dev)"; \
-	else $(MAKE) --no-print-directory $(BUILD)/bench_embree && \
-	  $(BUILD)/bench_embree --scenes-dir $(SCENES_DIR) --res 512x512 --repeats 3 --out-md bench/EMBREE.md; fi
+	@if [ -z "$(EMBREE_FOUND)" ]; then \
+	  echo "bench-embree: Embree is not installed (no pkg-config embree3/embree4, no <embree3/rtcore.h>): nothing to do; apt-get install libembree-dev"; \
+	else echo "bench-embree: using $(EMBREE_FOUND)"; $(MAKE) --no-print-directory $(BUILD)/bench_embree && \
+	  $(BUILD)/bench_embree --scenes-dir $(SCENES_DIR) --res 512x512 --repeats 2 --out-md bench/EMBREE.md; fi
 
 clean:
 	rm -rf $(BUILD)

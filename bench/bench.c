@@ -37,6 +37,9 @@
 #ifndef BENCH_FLAGS
 #define BENCH_FLAGS "(not recorded: build with the Makefile)"
 #endif
+#ifndef BENCH_GIT
+#define BENCH_GIT "unknown"
+#endif
 #ifndef __VERSION__
 #define __VERSION__ "unknown"
 #endif
@@ -85,6 +88,7 @@ static const scene_def scene_defs[] = {
 typedef struct opts {
   const char *scenes_dir, *out_md, *svg_dir, *embree_md;
   char scene_list[256];
+  int bar_width, bar_height;
   int quick, width, height, repeats, render_repeats, single_repeats, study_repeats, json;
 } opts;
 
@@ -159,8 +163,7 @@ static void json_meas(const char *scene, const char *what, const char *workload,
   printf("{\"scene\":\"%s\",\"what\":\"%s\",\"workload\":\"%s\",\"bounces\":%d,\"mode\":\"%s\"", scene,
          what, workload, bounces, mode);
   if (extra && *extra) printf(",%s", extra);
-  printf(",\"res\":\"%dx%d\",\"rays\":%llu,\"median_s\":%.6f,\"spread_pct\":%.2f,\"samples\":[", O.width,
-         O.height, (unsigned long long)rays, med(m), spread(m));
+  printf(",\"rays\":%llu,\"median_s\":%.6f,\"spread_pct\":%.2f,\"samples\":[", (unsigned long long)rays, med(m), spread(m));
   for (i = 0; i < m->n; i++) printf("%s%.6f", i ? "," : "", m->v[i]);
   printf("]}\n");
 }
@@ -168,6 +171,7 @@ static void json_meas(const char *scene, const char *what, const char *workload,
 /* ---- results ---- */
 typedef struct scene_res {
   const scene_def *def;
+  int width, height;
   char path[1024];
   int ok;
   arpr_scene_info info;
@@ -243,7 +247,7 @@ static void wl_name(int w, char *buf, size_t n) {
 
 static void base_config(wl_config *c, const scene_res *s, int w) {
   wl_config_default(c);
-  c->width = O.width; c->height = O.height; c->spp = 1; c->threads = 1;
+  c->width = s->width; c->height = s->height; c->spp = 1; c->threads = 1;
   c->workload = wls[w].w; c->bounces = wls[w].bounces;
   c->seed = 0;
   if (s->def->has_camera) {
@@ -354,7 +358,7 @@ static void run_scene(scene_res *s) {
     meas_add(&s->build, inf.build_seconds);
     arpr_scene_destroy(sc);
   }
-  img = (float *)malloc((size_t)O.width * (size_t)O.height * 3 * sizeof(float));
+  img = (float *)malloc((size_t)s->width * (size_t)s->height * 3 * sizeof(float));
   if (!img) exit(1);
   for (w = 0; w < NWL; w++) {
     bench_rays r;
@@ -565,7 +569,7 @@ static void bar_table(void) {
       "included). The four \"bar\" columns are DESIGN.md's numbers (measured elsewhere: Embree 3 "
       "and tinybvh on a 2-core AMD EPYC with AVX-512, Conference 512x512); they are copied, not "
       "re-measured here (see EMBREE.md for Embree on these very rays).%s\n\n",
-      s->def->name, O.width, O.height, O.repeats,
+      s->def->name, s->width, s->height, O.repeats,
       strcmp(s->def->name, "conference") ? " **This scene is not Conference: the bar does not apply.**" : "");
   out("| rays | count | bar: Embree3 1 | bar: Embree3 16 | bar: Embree3 stream | bar: tinybvh BVH8 |"
       " SINGLE | SIMD | PACKET | ADAPTIVE | EXACT | best arpr / best bar |\n");
@@ -825,16 +829,18 @@ static void header(time_t start) {
       "for the method and what each table means.\n\n");
   out("- date: %s\n- machine: %s, %d logical cores (/proc/cpuinfo); one thread unless said\n", date, model, cores);
   out("- compiler: %s\n- flags: `%s`\n", __VERSION__, BENCH_FLAGS);
-  out("- arpr.h %d.%d.%d, SIMD back end: %s\n", ARPR_VERSION_MAJOR, ARPR_VERSION_MINOR, ARPR_VERSION_PATCH,
+  out("- arpr.h %d.%d.%d (git %s), SIMD back end: %s\n", ARPR_VERSION_MAJOR, ARPR_VERSION_MINOR, ARPR_VERSION_PATCH, BENCH_GIT,
 #if defined(ARPR__SSE)
       ARPR__SSE ? "SSE (4 lanes)" : "scalar (1 lane)"
 #else
       "see the flags"
 #endif
   );
-  out("- resolution %dx%d, 1 path per pixel, 16x16 tiles = 256-ray packets; %d timing repeats "
+  out("- resolution:");
+  for (i = 0; i < nsr; i++) out(" %s %dx%d%s", SR[i].def->name, SR[i].width, SR[i].height, i + 1 < nsr ? "," : ";");
+  out(" 1 path per pixel, 16x16 tiles = 256-ray packets; %d timing repeats "
       "(trace; SINGLE %d) and %d (full renders), %d for the threshold and packet-size studies; "
-      "modes interleaved\n", O.width, O.height, O.repeats, O.single_repeats, O.render_repeats,
+      "modes interleaved\n", O.repeats, O.single_repeats, O.render_repeats,
       O.study_repeats);
   out("- scenes dir `%s`:", O.scenes_dir);
   for (i = 0; i < nsr; i++) out(" %s (`%s`, %s)%s", SR[i].def->name, SR[i].def->file, SR[i].def->paper, i + 1 < nsr ? "," : "");
@@ -843,7 +849,7 @@ static void header(time_t start) {
 
 static void usage(FILE *f) {
   fprintf(f, "usage: bench [--scenes-dir DIR] [--scenes a,b,c] [--quick] [--res WxH] [--repeats N]\n"
-             "  [--render-repeats N] [--single-repeats N] [--study-repeats N] [--out-md FILE] [--svg-dir DIR] [--json] [--embree-md FILE]\n"
+             "  [--bar-res WxH] [--render-repeats N] [--single-repeats N] [--study-repeats N] [--out-md FILE] [--svg-dir DIR] [--json] [--embree-md FILE]\n"
              "scenes: sponza, fairy (sibenik when no fairy folder), sibenik, conference, atrium\n"
              "default: sponza,fairy,conference from ../shared/scenes (else scenes/), 512x512, 3 repeats\n"
              "--quick: the shipped scenes/atrium.obj at 128x128\n");
@@ -872,6 +878,9 @@ static int parse_args(int argc, char **argv) {
         if (sscanf(v, "%dx%d", &O.width, &O.height) != 2 || O.width < 16 || O.height < 16 ||
             O.width > 8192 || O.height > 8192) { fprintf(stderr, "bench: bad --res %s\n", v); return 2; }
         res = 1;
+      } else if (!strcmp(a, "--bar-res")) {
+        if (sscanf(v, "%dx%d", &O.bar_width, &O.bar_height) != 2 || O.bar_width < 16 || O.bar_height < 16 ||
+            O.bar_width > 8192 || O.bar_height > 8192) { fprintf(stderr, "bench: bad --bar-res %s\n", v); return 2; }
       } else if (!strcmp(a, "--repeats")) {
         O.repeats = atoi(v); rep = 1;
         if (O.repeats < 1 || O.repeats > MAXREP) { fprintf(stderr, "bench: --repeats 1..%d\n", MAXREP); return 2; }
@@ -902,11 +911,11 @@ static int parse_args(int argc, char **argv) {
 /* the scene list: names to definitions and paths (fairy -> sibenik) */
 static int resolve_scenes(void) {
   char list[256], *tok, *save = NULL;
+  int j;
   struct stat sb;
   snprintf(list, sizeof list, "%s", O.scene_list);
   for (tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
     const scene_def *d = NULL;
-    int j;
     char dir[1024];
     for (j = 0; j < NDEFS; j++) if (!strcmp(tok, scene_defs[j].name)) d = &scene_defs[j];
     if (!d) { fprintf(stderr, "bench: unknown scene '%s' (see --help)\n", tok); return 2; }
@@ -929,6 +938,10 @@ static int resolve_scenes(void) {
   }
   if (nsr == 0) { fprintf(stderr, "bench: no scenes\n"); return 2; }
   if (bar_scene < 0) bar_scene = nsr - 1;
+  for (j = 0; j < nsr; j++) {
+    SR[j].width = O.width; SR[j].height = O.height;
+    if (j == bar_scene && O.bar_width) { SR[j].width = O.bar_width; SR[j].height = O.bar_height; }
+  }
   return -1;
 }
 

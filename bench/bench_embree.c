@@ -1,0 +1,429 @@
+/* bench_embree.c - Embree on the bench's captured rays, beside arpr's modes.
+
+   build/bench_embree [--scenes-dir DIR] [--scenes a,b] [--res WxH]
+       [--repeats N] [--out-md FILE] [--json]
+
+   Per scene and workload (the bench's nine): capture the rays of one render
+   (bench/capture.h, the same cameras as build/bench), then time, modes
+   interleaved across repeats, one thread:
+     Embree per ray   rtcIntersect1 / rtcOccluded1
+     Embree 16-wide   rtcIntersect16 / rtcOccluded16 (each 256-ray packet as
+                      16 groups of 16 in the renderer's order)
+     Embree stream    rtcIntersect1M / rtcOccluded1M (Embree 3 only; Embree 4
+                      removed the stream calls), COHERENT context flag for
+                      primary packets, INCOHERENT for the rest
+     arpr             SINGLE, SIMD, PACKET, ADAPTIVE, EXACT
+   Each time includes loading the rays from the capture into the API's
+   structures. Hit agreement: the share of rays where Embree's primID (or a
+   miss) equals arpr SINGLE's triangle id, and occlusion flags agree.
+   Embree: default scene flags and build quality (not ROBUST), device
+   "threads=1". Built only when Embree is installed (make bench-embree). */
+#define _POSIX_C_SOURCE 200809L
+#define ARPR_IMPLEMENTATION
+#include "arpr.h"
+#include "obj.h"
+#include "workloads.h"
+
+#include "bench.h"
+#include "capture.h"
+
+#ifndef BENCH_EMBREE_VERSION
+#define BENCH_EMBREE_VERSION 3
+#endif
+#if BENCH_EMBREE_VERSION >= 4
+#include <embree4/rtcore.h>
+#else
+#include <embree3/rtcore.h>
+#endif
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+typedef struct RTCRay RTCRay;
+typedef struct RTCRayHit RTCRayHit;
+typedef struct RTCRay16 RTCRay16;
+typedef struct RTCRayHit16 RTCRayHit16;
+
+#if RTC_VERSION_MAJOR >= 4
+#define HAVE_STREAM 0
+#else
+#define HAVE_STREAM 1
+#endif
+
+#define NMETH 8 /* E1, E16, EM, SINGLE, SIMD, PACKET, ADAPTIVE, EXACT */
+#define MAXREP 16
+static const char *const meth_label[NMETH] = {"Embree 1", "Embree 16", "Embree stream", "SINGLE",
+                                              "SIMD",     "PACKET",    "ADAPTIVE",      "EXACT"};
+static const arpr_mode amode[5] = {ARPR_MODE_SINGLE, ARPR_MODE_SIMD, ARPR_MODE_PACKET, ARPR_MODE_ADAPTIVE,
+                                   ARPR_MODE_EXACT};
+
+typedef struct workload { wl_workload w; int bounces; } workload;
+static const workload wls[9] = {{WL_SPECULAR, 2}, {WL_SPECULAR, 5}, {WL_SPECULAR, 10},
+                                {WL_GLOSSY, 0},   {WL_GLOSSY, 1},   {WL_GLOSSY, 2},
+                                {WL_DIFFUSE, 0},  {WL_DIFFUSE, 1},  {WL_DIFFUSE, 2}};
+
+/* the bench's cameras (bench.c's scene_defs) */
+typedef struct scene_def { const char *name, *file; int has_camera; float camera[7]; } scene_def;
+static const scene_def defs[] = {
+    {"sponza", "sponza/sponza.obj", 1, {-13.0f, 2.0f, 0.0f, 17.0f, 4.5f, 0.0f, 65.0f}},
+    {"sibenik", "sibenik/sibenik.obj", 1, {-17.0f, -11.5f, 0.0f, 20.0f, -7.0f, 0.0f, 65.0f}},
+    {"conference", "conference/conference.obj", 1, {1550.0f, 400.0f, 550.0f, 200.0f, 100.0f, -500.0f, 60.0f}},
+    {"atrium", "atrium.obj", 0, {0, 0, 0, 0, 0, 0, 0}},
+};
+
+static struct {
+  const char *dir, *out_md;
+  char scenes[256];
+  int width, height, repeats, json;
+} O;
+
+static char *md;
+static size_t md_len, md_cap;
+static void out(const char *fmt, ...) {
+  char tmp[4096];
+  va_list ap;
+  int n;
+  va_start(ap, fmt);
+  n = vsnprintf(tmp, sizeof tmp, fmt, ap);
+  va_end(ap);
+  if (n < 0) return;
+  if ((size_t)n >= sizeof tmp) n = (int)sizeof tmp - 1;
+  fputs(tmp, stdout);
+  if (md_len + (size_t)n + 1 > md_cap) {
+    md_cap = (md_cap ? md_cap * 2 : 65536) + (size_t)n;
+    md = (char *)realloc(md, md_cap);
+    if (!md) exit(1);
+  }
+  memcpy(md + md_len, tmp, (size_t)n + 1);
+  md_len += (size_t)n;
+}
+
+typedef struct meas { double v[MAXREP]; int n; } meas;
+static int cmp_d(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return x < y ? -1 : x > y;
+}
+static double med(const meas *m) {
+  double t[MAXREP];
+  if (!m->n) return NAN;
+  memcpy(t, m->v, (size_t)m->n * sizeof(double));
+  qsort(t, (size_t)m->n, sizeof(double), cmp_d);
+  return m->n % 2 ? t[m->n / 2] : 0.5 * (t[m->n / 2 - 1] + t[m->n / 2]);
+}
+static double spread(const meas *m) {
+  double lo = INFINITY, hi = -INFINITY, d = med(m);
+  int i;
+  if (m->n < 2 || !(d > 0)) return 0.0;
+  for (i = 0; i < m->n; i++) { if (m->v[i] < lo) lo = m->v[i]; if (m->v[i] > hi) hi = m->v[i]; }
+  return 100.0 * (hi - lo) / d;
+}
+
+/* ---- Embree calls ---- */
+static RTCRayHit SRH[ARPR_PACKET_MAX];
+static RTCRay SRY[ARPR_PACKET_MAX];
+static struct { RTCRayHit16 rh; RTCRay16 r; int valid[16]; } E16;
+static uint32_t e_tri[ARPR_PACKET_MAX];
+static uint8_t e_occ[ARPR_PACKET_MAX];
+
+static void fill_ray(RTCRay *y, const bench_rays *r, size_t j) {
+  y->org_x = r->ox[j]; y->org_y = r->oy[j]; y->org_z = r->oz[j]; y->tnear = r->tmin[j];
+  y->dir_x = r->dx[j]; y->dir_y = r->dy[j]; y->dir_z = r->dz[j]; y->time = 0.0f;
+  y->tfar = r->tmax[j]; y->mask = 0xFFFFFFFFu; y->id = 0; y->flags = 0;
+}
+
+#if RTC_VERSION_MAJOR >= 4
+#define E_INTERSECT1(sc, rh) rtcIntersect1(sc, rh, NULL)
+#define E_OCCLUDED1(sc, y) rtcOccluded1(sc, y, NULL)
+#define E_INTERSECT16(v, sc, rh) rtcIntersect16(v, sc, rh, NULL)
+#define E_OCCLUDED16(v, sc, y) rtcOccluded16(v, sc, y, NULL)
+#else
+static struct RTCIntersectContext CTX;
+#define E_INTERSECT1(sc, rh) rtcIntersect1(sc, &CTX, rh)
+#define E_OCCLUDED1(sc, y) rtcOccluded1(sc, &CTX, y)
+#define E_INTERSECT16(v, sc, rh) rtcIntersect16(v, sc, &CTX, rh)
+#define E_OCCLUDED16(v, sc, y) rtcOccluded16(v, sc, &CTX, y)
+#endif
+
+/* traces packet k with method meth (0..2); answers into e_tri / e_occ */
+static void e_packet(RTCScene sc, const bench_rays *r, size_t k, int meth) {
+  size_t f = r->pk_first[k], n = r->pk_count[k], i, g, l;
+  int occl = r->pk_occl[k];
+  if (meth == 0) {
+    for (i = 0; i < n; i++) {
+      if (occl) {
+        RTCRay y;
+        fill_ray(&y, r, f + i);
+        E_OCCLUDED1(sc, &y);
+        e_occ[i] = y.tfar < 0.0f;
+      } else {
+        RTCRayHit rh;
+        fill_ray(&rh.ray, r, f + i);
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID; rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        E_INTERSECT1(sc, &rh);
+        e_tri[i] = rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? ARPR_NO_HIT : rh.hit.primID;
+      }
+    }
+  } else if (meth == 1) {
+    for (g = 0; g < n; g += 16) {
+      size_t m = n - g < 16 ? n - g : 16;
+      RTCRay16 *q = occl ? &E16.r : &E16.rh.ray;
+      for (l = 0; l < 16; l++) {
+        size_t j = f + g + (l < m ? l : 0);
+        E16.valid[l] = l < m ? -1 : 0;
+        q->org_x[l] = r->ox[j]; q->org_y[l] = r->oy[j]; q->org_z[l] = r->oz[j]; q->tnear[l] = r->tmin[j];
+        q->dir_x[l] = r->dx[j]; q->dir_y[l] = r->dy[j]; q->dir_z[l] = r->dz[j]; q->time[l] = 0.0f;
+        q->tfar[l] = r->tmax[j]; q->mask[l] = 0xFFFFFFFFu; q->id[l] = 0; q->flags[l] = 0;
+        if (!occl) { E16.rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID; E16.rh.hit.instID[0][l] = RTC_INVALID_GEOMETRY_ID; }
+      }
+      if (occl) {
+        E_OCCLUDED16(E16.valid, sc, &E16.r);
+        for (l = 0; l < m; l++) e_occ[g + l] = E16.r.tfar[l] < 0.0f;
+      } else {
+        E_INTERSECT16(E16.valid, sc, &E16.rh);
+        for (l = 0; l < m; l++)
+          e_tri[g + l] = E16.rh.hit.geomID[l] == RTC_INVALID_GEOMETRY_ID ? ARPR_NO_HIT : E16.rh.hit.primID[l];
+      }
+    }
+  } else {
+#if HAVE_STREAM
+    struct RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = r->pk_kind[k] == WL_KIND_PRIMARY ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT
+                                                 : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    if (occl) {
+      for (i = 0; i < n; i++) fill_ray(&SRY[i], r, f + i);
+      rtcOccluded1M(sc, &ctx, SRY, (unsigned)n, sizeof(RTCRay));
+      for (i = 0; i < n; i++) e_occ[i] = SRY[i].tfar < 0.0f;
+    } else {
+      for (i = 0; i < n; i++) {
+        fill_ray(&SRH[i].ray, r, f + i);
+        SRH[i].hit.geomID = RTC_INVALID_GEOMETRY_ID; SRH[i].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      }
+      rtcIntersect1M(sc, &ctx, SRH, (unsigned)n, sizeof(RTCRayHit));
+      for (i = 0; i < n; i++)
+        e_tri[i] = SRH[i].hit.geomID == RTC_INVALID_GEOMETRY_ID ? ARPR_NO_HIT : SRH[i].hit.primID;
+    }
+#endif
+  }
+}
+
+static double e_pass(RTCScene sc, const bench_rays *r, const cap_kind_index *ki, int meth, double ks[BENCH_KINDS]) {
+  double tot = 0.0;
+  int j;
+  for (j = 0; j < BENCH_KINDS; j++) {
+    size_t a;
+    double t0;
+    ks[j] = 0.0;
+    if (ki->start[j] == ki->start[j + 1]) continue;
+    t0 = cap_now();
+    for (a = ki->start[j]; a < ki->start[j + 1]; a++) e_packet(sc, r, ki->idx[a], meth);
+    ks[j] = cap_now() - t0;
+    tot += ks[j];
+  }
+  return tot;
+}
+
+static arpr_packet PK;
+
+static void run_scene(RTCDevice dev, const scene_def *d) {
+  char path[1024], err[2048];
+  wl_scene ws;
+  RTCScene sc;
+  RTCGeometry g;
+  float *vb;
+  unsigned *ib;
+  double t0, build_s;
+  int w, rep, m, j;
+  static meas T[9][NMETH], K[9][NMETH][BENCH_KINDS];
+  static double agree[9][3], agree_occ[9][3];
+  static uint64_t nrays[9], kr[9][BENCH_KINDS];
+  struct stat sb;
+  memset(T, 0, sizeof T); memset(K, 0, sizeof K);
+  if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
+  else snprintf(path, sizeof path, "%s/%s", O.dir, d->file);
+  if (stat(path, &sb) != 0) { fprintf(stderr, "bench_embree: %s: no such file\n", path); exit(1); }
+  fprintf(stderr, "bench_embree: %s: loading\n", d->name);
+  if (wl_scene_load(&ws, path, NULL, err, sizeof err)) { fprintf(stderr, "bench_embree: %s\n", err); exit(1); }
+  t0 = cap_now();
+  sc = rtcNewScene(dev);
+  g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  vb = (float *)rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                        ws.mesh.vertex_count);
+  ib = (unsigned *)rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                           ws.mesh.triangle_count);
+  memcpy(vb, ws.mesh.positions, (size_t)ws.mesh.vertex_count * 3 * sizeof(float));
+  memcpy(ib, ws.mesh.indices, (size_t)ws.mesh.triangle_count * 3 * sizeof(unsigned));
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(sc, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(sc);
+  build_s = cap_now() - t0;
+  for (w = 0; w < 9; w++) {
+    bench_rays r;
+    cap_kind_index ki;
+    wl_config cfg;
+    double ks[BENCH_KINDS];
+    size_t k, i;
+    wl_config_default(&cfg);
+    cfg.width = O.width; cfg.height = O.height; cfg.threads = 1;
+    cfg.workload = wls[w].w; cfg.bounces = wls[w].bounces;
+    if (d->has_camera) { cfg.has_camera = 1; memcpy(cfg.camera, d->camera, sizeof cfg.camera); }
+    fprintf(stderr, "bench_embree: %s %s-%d\n", d->name, wl_workload_name(wls[w].w), wls[w].bounces);
+    if (cap_capture(&ws, &cfg, &r, &PK)) exit(1);
+    nrays[w] = r.n;
+    memcpy(kr[w], r.kind_rays, sizeof r.kind_rays);
+    cap_kind_index_build(&ki, &r);
+    for (m = 0; m < 3; m++) { /* hit agreement */
+      uint64_t same = 0, n_int = 0, same_o = 0, n_occ = 0;
+      if (m == 2 && !HAVE_STREAM) { agree[w][m] = agree_occ[w][m] = NAN; continue; }
+      for (k = 0; k < r.npk; k++) {
+        size_t f = r.pk_first[k];
+        e_packet(sc, &r, k, m);
+        for (i = 0; i < r.pk_count[k]; i++) {
+          if (r.pk_occl[k]) { n_occ++; same_o += e_occ[i] == (r.ref_occ[f + i] != 0); }
+          else { n_int++; same += e_tri[i] == r.ref_tri[f + i]; }
+        }
+      }
+      agree[w][m] = n_int ? 100.0 * (double)same / (double)n_int : NAN;
+      agree_occ[w][m] = n_occ ? 100.0 * (double)same_o / (double)n_occ : NAN;
+    }
+    for (rep = 0; rep < O.repeats; rep++)
+      for (m = 0; m < NMETH; m++) {
+        int mm = (m + rep) % NMETH;
+        double t;
+        if (mm == 2 && !HAVE_STREAM) continue;
+        if (mm == 3 && rep >= 2) continue; /* SINGLE: two repeats */
+        t = mm < 3 ? e_pass(sc, &r, &ki, mm, ks) : cap_time_pass(ws.scene, &r, &ki, amode[mm - 3], NULL, ks, &PK);
+        if (T[w][mm].n < MAXREP) T[w][mm].v[T[w][mm].n++] = t;
+        for (j = 0; j < BENCH_KINDS; j++)
+          if (K[w][mm][j].n < MAXREP) K[w][mm][j].v[K[w][mm][j].n++] = ks[j];
+      }
+    if (O.json)
+      for (m = 0; m < NMETH; m++)
+        if (T[w][m].n)
+          printf("{\"scene\":\"%s\",\"what\":\"embree_compare\",\"workload\":\"%s\",\"bounces\":%d,"
+                 "\"method\":\"%s\",\"rays\":%llu,\"median_s\":%.6f,\"spread_pct\":%.2f}\n",
+                 d->name, wl_workload_name(wls[w].w), wls[w].bounces, meth_label[m],
+                 (unsigned long long)r.n, med(&T[w][m]), spread(&T[w][m]));
+    free(ki.idx);
+    cap_free(&r);
+  }
+  out("\n### %s (%u triangles; Embree build %.3f s with threads=1, arpr %.3f s)\n\n", d->name,
+      ws.info.triangle_count, build_s, ws.info.build_seconds);
+  out("Seconds to trace all captured rays of one frame (median of %d; SINGLE of up to 2), and the "
+      "hit agreement with arpr SINGLE (same triangle id / same occlusion flag).\n\n", O.repeats);
+  out("| workload | rays |");
+  for (m = 0; m < NMETH; m++) out(" %s |", meth_label[m]);
+  out(" best Embree / ADAPTIVE | best Embree / best arpr | agreement tri (1/16/stream) | agreement occl |\n|---|--:|");
+  for (m = 0; m < NMETH + 4; m++) out("--:|");
+  out("\n");
+  for (w = 0; w < 9; w++) {
+    double be = INFINITY, ba = INFINITY;
+    out("| %s-%d | %.2fM |", wl_workload_name(wls[w].w), wls[w].bounces, 1e-6 * (double)nrays[w]);
+    for (m = 0; m < NMETH; m++) {
+      if (!T[w][m].n) { out(" n/a |"); continue; }
+      out(" %.3f ±%.0f%% |", med(&T[w][m]), spread(&T[w][m]));
+      if (m < 3 && med(&T[w][m]) < be) be = med(&T[w][m]);
+      if (m >= 3 && med(&T[w][m]) < ba) ba = med(&T[w][m]);
+    }
+    out(" %.2f | %.2f | %.2f%% / %.2f%% / %.2f%% | %.2f%% / %.2f%% / %.2f%% |\n", be / med(&T[w][6]), be / ba,
+        agree[w][0], agree[w][1], agree[w][2], agree_occ[w][0], agree_occ[w][1], agree_occ[w][2]);
+  }
+  out("\nRatios below 1: Embree is faster. Mrays/s per ray kind (compare DESIGN.md's bar):\n\n");
+  out("| rays |");
+  for (m = 0; m < NMETH; m++) out(" %s |", meth_label[m]);
+  out("\n|---|");
+  for (m = 0; m < NMETH; m++) out("--:|");
+  out("\n");
+  {
+    static const struct { const char *name; int w, k0, k1; } rows[] = {
+        {"primary (diffuse-2)", 8, WL_KIND_PRIMARY, WL_KIND_PRIMARY},
+        {"shadow (diffuse-2)", 8, WL_KIND_SHADOW, WL_KIND_SHADOW},
+        {"diffuse bounce 2", 8, WL_KIND_BOUNCE(2), WL_KIND_BOUNCE(2)},
+        {"specular chain of 10 (bounce rays)", 2, WL_KIND_BOUNCE(1), WL_KIND_BOUNCE(10)}};
+    int q, k2;
+    for (q = 0; q < 4; q++) {
+      uint64_t n = 0;
+      for (k2 = rows[q].k0; k2 <= rows[q].k1; k2++) n += kr[rows[q].w][k2];
+      out("| %s |", rows[q].name);
+      for (m = 0; m < NMETH; m++) {
+        meas tot;
+        tot.n = 0;
+        for (rep = 0; rep < K[rows[q].w][m][0].n; rep++) {
+          double t = 0.0;
+          for (k2 = rows[q].k0; k2 <= rows[q].k1; k2++) t += K[rows[q].w][m][k2].v[rep];
+          tot.v[tot.n++] = t;
+        }
+        if (!tot.n) out(" n/a |");
+        else out(" %.2f |", 1e-6 * (double)n / med(&tot));
+      }
+      out("\n");
+    }
+  }
+  rtcReleaseScene(sc);
+  wl_scene_free(&ws);
+}
+
+int main(int argc, char **argv) {
+  RTCDevice dev;
+  int i;
+  char list[256], *tok, *save = NULL;
+  time_t now = time(NULL);
+  char date[64];
+  O.dir = "../shared/scenes"; O.width = O.height = 512; O.repeats = 3;
+  snprintf(O.scenes, sizeof O.scenes, "conference");
+  for (i = 1; i < argc; i++) {
+    const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : "";
+    if (!strcmp(a, "--json")) { O.json = 1; continue; }
+    if (!strcmp(a, "--help")) {
+      printf("usage: bench_embree [--scenes-dir DIR] [--scenes a,b] [--res WxH] [--repeats N] [--out-md FILE] [--json]\n");
+      return 0;
+    }
+    i++;
+    if (!strcmp(a, "--scenes-dir")) O.dir = v;
+    else if (!strcmp(a, "--scenes")) snprintf(O.scenes, sizeof O.scenes, "%s", v);
+    else if (!strcmp(a, "--out-md")) O.out_md = v;
+    else if (!strcmp(a, "--res")) { if (sscanf(v, "%dx%d", &O.width, &O.height) != 2) return 2; }
+    else if (!strcmp(a, "--repeats")) { O.repeats = atoi(v); if (O.repeats < 1 || O.repeats > MAXREP) return 2; }
+    else { fprintf(stderr, "bench_embree: unknown option %s\n", a); return 2; }
+  }
+  dev = rtcNewDevice("threads=1");
+  if (!dev) { fprintf(stderr, "bench_embree: rtcNewDevice failed\n"); return 1; }
+#if RTC_VERSION_MAJOR < 4
+  rtcInitIntersectContext(&CTX);
+#endif
+  strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", gmtime(&now));
+  out("Written by `build/bench_embree` (bench/bench_embree.c, `make bench-embree`) on %s: Embree %d.%d.%d "
+      "(%s), arpr built with `%s`, %dx%d, one thread. The same captured rays (the bench's cameras) go "
+      "through Embree's per-ray (rtcIntersect1/rtcOccluded1), 16-wide packet (rtcIntersect16/rtcOccluded16) "
+      "and %s calls and through arpr's five modes, interleaved.\n",
+      date, RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH,
+      rtcGetDeviceProperty(dev, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) ? "native 16-wide rays" : "16-wide rays emulated",
+#ifdef BENCH_FLAGS
+      BENCH_FLAGS,
+#else
+      "?",
+#endif
+      O.width, O.height,
+      HAVE_STREAM ? "stream (rtcIntersect1M/rtcOccluded1M, COHERENT flag on primary packets, INCOHERENT on the rest)"
+                  : "no stream calls (Embree 4 removed rtcIntersect1M: column n/a)");
+  snprintf(list, sizeof list, "%s", O.scenes);
+  for (tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+    size_t j;
+    const scene_def *d = NULL;
+    for (j = 0; j < sizeof defs / sizeof defs[0]; j++) if (!strcmp(defs[j].name, tok)) d = &defs[j];
+    if (!d) { fprintf(stderr, "bench_embree: unknown scene %s\n", tok); return 2; }
+    run_scene(dev, d);
+  }
+  rtcReleaseDevice(dev);
+  if (O.out_md) {
+    FILE *f = fopen(O.out_md, "w");
+    if (!f || fwrite(md, 1, md_len, f) != md_len || fclose(f)) { fprintf(stderr, "bench_embree: cannot write %s\n", O.out_md); return 1; }
+    fprintf(stderr, "bench_embree: wrote %s\n", O.out_md);
+  }
+  free(md);
+  return 0;
+}
