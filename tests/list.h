@@ -19,4 +19,5 @@
   X(test_obj_valid) X(test_obj_errors) X(test_scene_cornell) X(test_scene_atrium) \
   X(test_extremes_scale_translate) X(test_extremes_ray_values)                 \
   X(test_extremes_degenerate_triangles) X(test_extremes_identical_one_empty)   \
-  X(test_extremes_packet_shapes)
+  X(test_extremes_packet_shapes)                                               \
+  X(test_accuracy_leaks) X(test_accuracy_self_intersection) X(test_accuracy_fuzz_regressions)

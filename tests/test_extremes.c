@@ -214,7 +214,7 @@ void test_extremes_ray_values(void) {
     CHECK(arpr_intersect_reference(s, first) == ARPR_OK);
     memset(bad, 0, sizeof bad);
     for (i = 0; i < n; i++) {
-      int kind = it == 0 ? i % 32 : rng_int(&r, 40);
+      int kind = it == 0 ? i % 34 : rng_int(&r, 44);
       float inf = rng_int(&r, 2) ? INFINITY : -INFINITY, nan = NAN, big = rng_int(&r, 2) ? 1e30f : -1e30f;
       float den = rng_int(&r, 2) ? 1e-40f : -1e-40f;
       int a = rng_int(&r, 3);
@@ -253,9 +253,11 @@ void test_extremes_ray_values(void) {
       case 29: p->dx[i] = inf; p->dy[i] = -inf; p->dz[i] = 0; bad[i] = 1; break;
       case 30: p->tmin[i] = -INFINITY; p->tmax[i] = -INFINITY; bad[i] = 1; break; /* tmin == tmax == -inf < 0 hits */
       case 31: p->tmin[i] = nan; p->tmax[i] = INFINITY; p->ox[i] = inf; bad[i] = 1; break;
+      case 32: /* [inf, inf] with a distance that overflows to inf */
+        p->tmin[i] = p->tmax[i] = INFINITY; p->dx[i] = 1e-40f; p->dy[i] = -2e-40f; p->dz[i] = 3e-40f; bad[i] = 1; break;
+      case 33: p->tmin[i] = p->tmax[i] = INFINITY; bad[i] = 1; break;
       default: break; /* an ordinary ray */
       }
-      if (kind == 30) bad[i] = 1;
     }
     check_with_bad(s, p, bad, "ray values");
     /* rays from inside the closed box whose distances are representable hit */
