@@ -100,6 +100,54 @@ bench-embree:
 	else echo "bench-embree: using $(EMBREE_FOUND)"; $(MAKE) --no-print-directory $(BUILD)/bench_embree && \
 	  $(BUILD)/bench_embree --scenes-dir $(SCENES_DIR) --res 512x512 --repeats 2 --out-md bench/EMBREE.md; fi
 
+# ---- accuracy ----------------------------------------------------------------
+# make bench-accuracy: speed against accuracy per knob (markdown on stdout,
+# bench/figures/accuracy.svg); bench-accuracy-quick: shipped scenes, small;
+# bench-big: the optional 10M-triangle build (time and memory), BIG_TRIS=N
+BIG_TRIS ?= 10000000
+$(BUILD)/bench_accuracy: bench/accuracy.c arpr.h $(EXAMPLE_HEADERS) | $(BUILD)
+	$(CC) $(ALL_CFLAGS) -O3 -o $@ bench/accuracy.c $(LDLIBS)
+
+bench-accuracy: $(BUILD)/bench_accuracy
+	mkdir -p bench/figures
+	$(BUILD)/bench_accuracy --scenes-dir $(SCENES_DIR) --reps 5 --svg bench/figures/accuracy.svg
+
+bench-accuracy-quick: $(BUILD)/bench_accuracy
+	$(BUILD)/bench_accuracy --quick --svg $(BUILD)/accuracy-quick.svg
+
+$(BUILD)/big_scene: bench/big_scene.c arpr.h | $(BUILD)
+	$(CC) $(ALL_CFLAGS) -O3 -o $@ bench/big_scene.c $(LDLIBS)
+
+bench-big: $(BUILD)/big_scene
+	$(BUILD)/big_scene $(BIG_TRIS)
+
+.PHONY: bench-accuracy bench-accuracy-quick bench-big
+
+# ---- fuzz --------------------------------------------------------------------
+# make fuzz: libFuzzer (clang) on the OBJ loader and on scene creation +
+# tracing, FUZZ_SECONDS each; corpora in build/fuzz/, crashes written there
+# (copy each to tests/fuzz/regressions/ as obj-NAME or scene-NAME: the test
+# test_accuracy_fuzz_regressions replays them). Known arpr.h bugs are
+# skipped by -DFZ_SKIP_KNOWN_BUGS (see tests/fuzz/fuzz_targets.h).
+FUZZ_SECONDS ?= 60
+FUZZ_CC ?= clang
+FUZZ_CFLAGS = -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+  -DFZ_SKIP_KNOWN_BUGS $(WARN) -I. -Iexamples
+FUZZ_RUN = -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix=$(BUILD)/fuzz/
+
+$(BUILD)/fuzz_obj: tests/fuzz/fuzz_obj.c tests/fuzz/fuzz_targets.h arpr.h examples/obj.h | $(BUILD)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -o $@ tests/fuzz/fuzz_obj.c $(LDLIBS)
+
+$(BUILD)/fuzz_scene: tests/fuzz/fuzz_scene.c tests/fuzz/fuzz_targets.h arpr.h examples/obj.h | $(BUILD)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -o $@ tests/fuzz/fuzz_scene.c $(LDLIBS)
+
+fuzz: $(BUILD)/fuzz_obj $(BUILD)/fuzz_scene
+	mkdir -p $(BUILD)/fuzz/obj $(BUILD)/fuzz/scene
+	$(BUILD)/fuzz_obj $(FUZZ_RUN) $(BUILD)/fuzz/obj tests/fuzz/corpus/obj
+	$(BUILD)/fuzz_scene $(FUZZ_RUN) $(BUILD)/fuzz/scene tests/fuzz/corpus/scene tests/fuzz/regressions
+
+.PHONY: fuzz
+
 clean:
 	rm -rf $(BUILD)
 
