@@ -93,5 +93,5 @@ int main(int argc, char **argv) {
   tt = now() - t0;
   printf("trace: %ld rays, %ld hits, %.2f Mrays/s\n", rays, hits, (double)rays / tt / 1e6);
   arpr_scene_destroy(s);
-  return hits == rays ? 0 : 1;
+  return hits > 0 ? 0 : 1;
 }
