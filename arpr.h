@@ -108,9 +108,16 @@
    -----------
       The default triangle test is watertight (Woop, Benthin, Wald 2013): a
       ray through a shared edge or vertex of a closed mesh hits it. The box
-      test is robust (far distance scaled by 1 + 2*gamma(3), Ize 2013). Both
-      can be traded for the faster Moller-Trumbore test and a plain box test
-      in arpr_scene_options. arpr_offset_origin() moves a hit point off its
+      test is robust: boxes are grown by 2^-18 of the coordinates' magnitude
+      and the exit distance by 1 + 2*gamma(3) (Ize 2013), and boxes are culled
+      against the best hit plus a slack that bounds the triangle test's
+      error, so no traversal order can lose a hit that another finds: every
+      mode equals the brute-force reference bit for bit. Both can be traded
+      in arpr_scene_options: Moller-Trumbore (faster, leaks through shared
+      edges; still identical in every mode), and the plain textbook box test
+      (not conservative: it can lose hits on box faces, edges and vertices,
+      and then modes may disagree; it exists to measure the price).
+      A hit needs a finite t: a distance that overflows float is no hit. arpr_offset_origin() moves a hit point off its
       surface by an integer number of ulps along the normal (Waechter and
       Binder 2019) so that secondary rays do not re-hit it at any scale.
 
@@ -334,12 +341,14 @@ typedef struct arpr_stats {
   uint64_t allmiss_tests, allmiss_success;
   uint64_t compactions;
   uint64_t depth_active_rays[ARPR_STATS_DEPTHS]; /* rays that hit, per depth */
-  uint64_t depth_lanes[ARPR_STATS_DEPTHS];  /* lanes of the SIMD groups used */
+  uint64_t depth_lanes[ARPR_STATS_DEPTHS];  /* lanes of 16-wide groups tested */
   uint64_t depth_ia_skipped[ARPR_STATS_DEPTHS]; /* ray tests saved by IA */
   uint64_t depth_scalar_tests[ARPR_STATS_DEPTHS]; /* rays that reached it */
-  /* box and leaf tests at simulated SIMD widths 4,8,16,32,64: each test of
-     a ray range counts the aligned groups of that width holding an active
-     ray; the scalar counts are the active rays. */
+  /* box and leaf tests at simulated SIMD widths 4,8,16,32,64 (PACKET,
+     ADAPTIVE, EXACT): each box test of a ray range counts the groups of that
+     width that hold a ray hitting the box, each leaf the groups holding a
+     ray tested against it, times its triangles; the scalar counts are those
+     rays. scalar / sim[w] is the SIMD speed-up over scalar at width w. */
   uint64_t sim_box_tests[ARPR_STATS_WIDTHS], sim_leaf_tests[ARPR_STATS_WIDTHS];
   uint64_t sim_box_scalar, sim_leaf_scalar;
 } arpr_stats;
@@ -500,7 +509,11 @@ ARPR_API uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample);
 #endif
 
 #ifdef ARPR_STATIC
+#if defined(__GNUC__) || defined(__clang__)
+#define ARPR__DEF static __attribute__((unused))
+#else
 #define ARPR__DEF static
+#endif
 #else
 #define ARPR__DEF
 #endif
@@ -593,9 +606,11 @@ ARPR__INLINE arpr__vf arpr__vmax(arpr__vf a, arpr__vf b) { return _mm_max_ps(a, 
 ARPR__INLINE arpr__vm arpr__vle(arpr__vf a, arpr__vf b) { return _mm_cmple_ps(a, b); }
 ARPR__INLINE arpr__vm arpr__vlt(arpr__vf a, arpr__vf b) { return _mm_cmplt_ps(a, b); }
 ARPR__INLINE arpr__vm arpr__veq(arpr__vf a, arpr__vf b) { return _mm_cmpeq_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__vunord(arpr__vf a, arpr__vf b) { return _mm_cmpunord_ps(a, b); }
 ARPR__INLINE arpr__vm arpr__vand(arpr__vm a, arpr__vm b) { return _mm_and_ps(a, b); }
 ARPR__INLINE arpr__vm arpr__vor(arpr__vm a, arpr__vm b) { return _mm_or_ps(a, b); }
 ARPR__INLINE int arpr__vbits(arpr__vm m) { return _mm_movemask_ps(m); }
+ARPR__INLINE arpr__vf arpr__vabs(arpr__vf a) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), a); }
 ARPR__INLINE arpr__vf arpr__vsel(arpr__vm m, arpr__vf a, arpr__vf b) {
   return _mm_or_ps(_mm_and_ps(m, a), _mm_andnot_ps(m, b));
 }
@@ -625,9 +640,11 @@ ARPR__INLINE arpr__vf arpr__vmax(arpr__vf a, arpr__vf b) { return arpr__maxf(a, 
 ARPR__INLINE arpr__vm arpr__vle(arpr__vf a, arpr__vf b) { return a <= b; }
 ARPR__INLINE arpr__vm arpr__vlt(arpr__vf a, arpr__vf b) { return a < b; }
 ARPR__INLINE arpr__vm arpr__veq(arpr__vf a, arpr__vf b) { return a == b; }
+ARPR__INLINE arpr__vm arpr__vunord(arpr__vf a, arpr__vf b) { return a != a || b != b; }
 ARPR__INLINE arpr__vm arpr__vand(arpr__vm a, arpr__vm b) { return a & b; }
 ARPR__INLINE arpr__vm arpr__vor(arpr__vm a, arpr__vm b) { return a | b; }
 ARPR__INLINE int arpr__vbits(arpr__vm m) { return m; }
+ARPR__INLINE arpr__vf arpr__vabs(arpr__vf a) { return arpr__absf(a); }
 ARPR__INLINE arpr__vf arpr__vsel(arpr__vm m, arpr__vf a, arpr__vf b) { return m ? a : b; }
 ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
   return (*p & mask) == want;
@@ -733,13 +750,15 @@ static void arpr__box_grow(arpr__box *b, const arpr__box *o) {
     b->hi[k] = arpr__maxf(b->hi[k], o->hi[k]);
   }
 }
-static float arpr__box_area(const arpr__box *b) {
-  float x = b->hi[0] - b->lo[0], y = b->hi[1] - b->lo[1], z = b->hi[2] - b->lo[2];
+/* Half the surface area, in double so that scenes at 1e-30 or 3e37 do not
+   underflow or overflow it. */
+static double arpr__box_area(const arpr__box *b) {
+  double x = (double)b->hi[0] - b->lo[0], y = (double)b->hi[1] - b->lo[1], z = (double)b->hi[2] - b->lo[2];
   if (x < 0 || y < 0 || z < 0) return 0;
   return x * y + y * z + z * x;
 }
 
-typedef struct arpr__split { int axis, bin; float cost; } arpr__split;
+typedef struct arpr__split { int axis, bin; double cost; } arpr__split;
 
 /* Bin of centroid coordinate c; clamped before the conversion to int, so a
    NaN or huge product (tiny extents) cannot overflow it. */
@@ -752,15 +771,15 @@ ARPR__INLINE int arpr__bin(float c, float cmin, float scale, int nb) {
 
 /* Best binned split of ids[begin,end) along one axis; updates *best. */
 static void arpr__split_axis(const arpr__builder *b, uint32_t begin, uint32_t end,
-                             int axis, float cmin, float cmax, float parent_area,
+                             int axis, float cmin, float cmax, double parent_area,
                              arpr__split *best) {
   enum { MAXB = 64 };
   arpr__box bb[MAXB], right;
   uint32_t cnt[MAXB];
-  float rarea[MAXB];
+  double rarea[MAXB];
   uint32_t rcnt[MAXB], i, nl = 0;
   int k, nb = b->bins;
-  float scale = (float)nb / (cmax - cmin);
+  float scale = (float)((double)nb / ((double)cmax - (double)cmin));
   arpr__box left;
   for (k = 0; k < nb; k++) { arpr__box_empty(&bb[k]); cnt[k] = 0; }
   for (i = begin; i < end; i++) {
@@ -779,11 +798,11 @@ static void arpr__split_axis(const arpr__builder *b, uint32_t begin, uint32_t en
   nl = 0;
   arpr__box_empty(&left);
   for (k = 0; k < nb - 1; k++) {
-    float cost;
+    double cost;
     arpr__box_grow(&left, &bb[k]);
     nl += cnt[k];
     if (nl == 0 || rcnt[k] == 0) continue;
-    cost = 1.0f + (arpr__box_area(&left) * (float)nl + rarea[k] * (float)rcnt[k]) / parent_area;
+    cost = 1.0 + (arpr__box_area(&left) * nl + rarea[k] * rcnt[k]) / parent_area;
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = k; }
   }
 }
@@ -791,7 +810,7 @@ static void arpr__split_axis(const arpr__builder *b, uint32_t begin, uint32_t en
 /* Partitions ids[begin,end) by the split; returns the first right index. */
 static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end,
                                 const arpr__split *s, float cmin, float cmax) {
-  float scale = (float)b->bins / (cmax - cmin);
+  float scale = (float)((double)b->bins / ((double)cmax - (double)cmin));
   uint32_t i = begin, j = end;
   while (i < j) {
     uint32_t t = b->ids[i];
@@ -834,14 +853,14 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin,
     arpr__make_leaf(b, n, begin, end, depth);
     return;
   }
-  best.axis = -1; best.bin = 0; best.cost = FLT_MAX;
+  best.axis = -1; best.bin = 0; best.cost = DBL_MAX;
   {
-    float area = arpr__box_area(&box);
+    double area = arpr__box_area(&box);
     if (!(area > 0)) area = 1;
     for (k = 0; k < 3; k++)
       if (cb.hi[k] > cb.lo[k]) arpr__split_axis(b, begin, end, k, cb.lo[k], cb.hi[k], area, &best);
   }
-  if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (float)count <= best.cost)) {
+  if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost)) {
     arpr__make_leaf(b, n, begin, end, depth);
     return;
   }
@@ -950,22 +969,23 @@ static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt
   return m;
 }
 
-static size_t arpr__round16(size_t x) { return (x + 15) & ~(size_t)15; }
+static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
 
-/* Copies the build into one block: scene, nodes, triangles, positions, indices. */
+/* Copies the build into one 64-byte aligned block: scene, nodes, triangles,
+   positions, indices. */
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
                               const arpr__temp *t, const float *pos, uint32_t nv,
                               const uint32_t *idx, uint32_t nt) {
-  size_t o_nodes = arpr__round16(sizeof(arpr_scene));
-  size_t o_tris = o_nodes + arpr__round16(sizeof(arpr__node) * b->node_count);
-  size_t o_pos = o_tris + arpr__round16(sizeof(arpr__tri) * (size_t)m);
-  size_t o_idx = o_pos + arpr__round16(sizeof(float) * 3 * (size_t)nv);
-  size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 16;
+  size_t o_nodes = arpr__round64(sizeof(arpr_scene));
+  size_t o_tris = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
+  size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
+  size_t o_idx = o_pos + arpr__round64(sizeof(float) * 3 * (size_t)nv);
+  size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
   char *raw = (char *)arpr__alloc(al, total), *base;
   arpr_scene *s;
   uint32_t i;
   if (!raw) return NULL;
-  base = raw + ((16 - ((size_t)raw & 15)) & 15);
+  base = raw + ((64 - ((size_t)raw & 63)) & 63); /* child pairs share a cache line */
   s = (arpr_scene *)(void *)base;
   memset(s, 0, sizeof(*s));
   s->alloc = *al;
@@ -999,7 +1019,7 @@ static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt,
   int k;
   in->triangle_count = nt;
   in->degenerate_count = nt - s->tri_count;
-  in->node_count = b->node_count;
+  in->node_count = b->node_count - 1; /* without the empty slot 1 */
   in->leaf_count = b->leaf_count;
   in->max_depth = b->max_depth;
   in->max_leaf_size = b->max_leaf;
@@ -1051,9 +1071,10 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   b.tb = t.tb; b.cen = t.cen; b.ids = t.ids; b.nodes = t.nodes;
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
-  b.node_count = 1;
+  b.node_count = 2; /* slot 1 stays empty: child pairs start at even slots */
   if (m) arpr__build_node(&b, 0, 0, m, 0);
   else memset(t.nodes, 0, sizeof(arpr__node));
+  memset(&t.nodes[1], 0, sizeof(arpr__node));
   *out = arpr__pack(&al, &b, m, &t, pos, nv, idx, nt);
   arpr__temp_free(&al, &t);
   if (!*out) return ARPR_ERR_OUT_OF_MEMORY;
@@ -1111,7 +1132,7 @@ static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth,
   int k;
   if (depth >= ARPR_STACK_MAX) return 0;
   if (c == 0) {
-    if (n->first + 1 >= s->info.node_count) return 0;
+    if (n->first < 2 || n->first + 1 > s->info.node_count) return 0;
     for (i = 0; i < 2; i++) {
       const arpr__node *ch = &s->nodes[n->first + i];
       for (k = 0; k < 3; k++)
@@ -1165,9 +1186,11 @@ typedef struct arpr__rays {
   float rx[ARPR__N], ry[ARPR__N], rz[ARPR__N];
   float sx[ARPR__N], sy[ARPR__N], sz[ARPR__N];
   float tmin[ARPR__N], tlo[ARPR__N], t[ARPR__N], tcull[ARPR__N], slack[ARPR__N];
+  float pad[ARPR__N];   /* spatial slack of the box test (robust only) */
   int32_t k[ARPR__N];   /* kx | ky << 2 | kz << 4 (watertight axes) */
   int32_t idx[ARPR__N]; /* slot in the caller's packet */
   int n, live, occlusion, moller, robust;
+  int careful; /* some ray has an infinite reciprocal (zero or denormal d) */
   arpr_packet *out;
   const arpr_scene *scene;
   arpr_stats *stats;
@@ -1182,10 +1205,15 @@ static void arpr__ray_swap(arpr__rays *r, int i, int j) {
   ARPR__SWAPF(r->rx, i, j); ARPR__SWAPF(r->ry, i, j); ARPR__SWAPF(r->rz, i, j);
   ARPR__SWAPF(r->sx, i, j); ARPR__SWAPF(r->sy, i, j); ARPR__SWAPF(r->sz, i, j);
   ARPR__SWAPF(r->tmin, i, j); ARPR__SWAPF(r->tlo, i, j); ARPR__SWAPF(r->t, i, j);
-  ARPR__SWAPF(r->tcull, i, j); ARPR__SWAPF(r->slack, i, j);
+  ARPR__SWAPF(r->tcull, i, j); ARPR__SWAPF(r->slack, i, j); ARPR__SWAPF(r->pad, i, j);
   ARPR__SWAPI(r->k, i, j); ARPR__SWAPI(r->idx, i, j);
 }
 
+/* Spatial slack of the robust box test: 2^-18 of the magnitude of the
+   coordinates. A triangle test that reports a hit has the exact ray pass
+   within a few ulps of that magnitude of the triangle; boxes grown by the
+   pad therefore never cull a hit that some traversal order would find. */
+#define ARPR__PAD_REL 3.814697265625e-06f
 /* Relative part of the culling slack: 2^-16 of the distance. */
 #define ARPR__SLACK_REL 1.52587890625e-05f
 ARPR__INLINE float arpr__cull(float t, float slack) {
@@ -1221,7 +1249,7 @@ static void arpr__ray_inert(arpr__rays *r, int j) {
   r->ox[j] = r->oy[j] = r->oz[j] = 0; r->dx[j] = r->dy[j] = 0; r->dz[j] = 1;
   r->rx[j] = r->ry[j] = r->rz[j] = 1; r->sx[j] = r->sy[j] = 0; r->sz[j] = 1;
   r->tmin[j] = r->tlo[j] = FLT_MAX; r->t[j] = r->tcull[j] = -FLT_MAX;
-  r->slack[j] = 0; r->k[j] = 0 | 1 << 2 | 2 << 4; r->idx[j] = 0;
+  r->slack[j] = r->pad[j] = 0; r->k[j] = 0 | 1 << 2 | 2 << 4; r->idx[j] = 0;
 }
 
 static void arpr__ray_add(arpr__rays *r, int i, const float o[3], const float d[3],
@@ -1234,7 +1262,8 @@ static void arpr__ray_add(arpr__rays *r, int i, const float o[3], const float d[
   r->rx[j] = 1.0f / d[0]; r->ry[j] = 1.0f / d[1]; r->rz[j] = 1.0f / d[2];
   arpr__ray_shear(r, j, d);
   /* slack: 2^-16 of the scene's magnitude in units of this ray's t */
-  r->slack[j] = m * ARPR__SLACK_REL * arpr__absf(r->sz[j]);
+  r->slack[j] = arpr__minf(m * ARPR__SLACK_REL * arpr__absf(r->sz[j]), FLT_MAX); /* finite */
+  r->pad[j] = r->robust ? m * ARPR__PAD_REL : 0.0f;
   r->tmin[j] = tmin;
   r->tlo[j] = tmin - r->slack[j];
   r->t[j] = tmax;
@@ -1265,6 +1294,9 @@ static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, 
   }
   for (i = r->n; i < r->n + ARPR__W; i++) arpr__ray_inert(r, i);
   r->live = r->n;
+  r->careful = 0;
+  for (i = 0; i < r->n; i++)
+    r->careful |= !arpr__finitef(r->rx[i]) || !arpr__finitef(r->ry[i]) || !arpr__finitef(r->rz[i]);
   ARPR__STAT(st, rays, r->n);
 }
 
@@ -1340,7 +1372,7 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__rays *r, int i, float *
 static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, float v) {
   arpr_packet *p = r->out;
   int slot = r->idx[i];
-  if (!(t >= r->tmin[i] && t <= r->t[i])) return 0;
+  if (!(t >= r->tmin[i] && t <= r->t[i] && t < INFINITY)) return 0; /* overflowed t: no hit */
   if (t == r->t[i] && id >= p->tri[slot]) return 0;
   if (r->occlusion) {
     p->occluded[slot] = 1;
@@ -1506,39 +1538,77 @@ ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) 
 
 /* >>box: slab test of one ray and of W rays --------------------------------- */
 /* Entry = max of the near slab distances and tlo; exit = min of the far ones
-   (moved outward by a factor 1+2*gamma(3) when robust) and tcull. A slab distance 0*inf is
-   NaN and is dropped by the min/max rule (NaN operand first). */
+   (moved outward by a factor 1+2*gamma(3) when robust) and tcull. A ray
+   parallel to a slab (zero or denormal direction: infinite reciprocal) that
+   starts exactly on one of its planes gets 0*inf = NaN: that axis then
+   constrains nothing, as the ray stays on the (closed) slab. The check only
+   runs when the packet holds such a ray ("careful"). */
+ARPR__INLINE void arpr__slab1(float t0, float t1, float *tn, float *tf) {
+  if (t0 != t0 || t1 != t1) return;
+  *tn = arpr__maxf(arpr__minf(t0, t1), *tn);
+  *tf = arpr__minf(arpr__maxf(t0, t1), *tf);
+}
+
+ARPR__INLINE float arpr__robust_exit(float tf) {
+  return arpr__maxf(tf * ARPR__ROBUST_SCALE, tf * (1.0f / ARPR__ROBUST_SCALE));
+}
+
 ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__rays *r, int i, float *tnear) {
-  float t0x = (n->lo[0] - r->ox[i]) * r->rx[i], t1x = (n->hi[0] - r->ox[i]) * r->rx[i];
-  float t0y = (n->lo[1] - r->oy[i]) * r->ry[i], t1y = (n->hi[1] - r->oy[i]) * r->ry[i];
-  float t0z = (n->lo[2] - r->oz[i]) * r->rz[i], t1z = (n->hi[2] - r->oz[i]) * r->rz[i];
-  float tn = arpr__maxf(arpr__minf(t0x, t1x), arpr__maxf(arpr__minf(t0y, t1y),
-                        arpr__maxf(arpr__minf(t0z, t1z), r->tlo[i])));
-  float tf = arpr__minf(arpr__maxf(t0x, t1x), arpr__minf(arpr__maxf(t0y, t1y),
-                        arpr__minf(arpr__maxf(t0z, t1z), INFINITY)));
-  /* outward: up for a positive exit, and for a negative one too */
-  if (r->robust) tf = arpr__maxf(tf * ARPR__ROBUST_SCALE, tf * (1.0f / ARPR__ROBUST_SCALE));
+  float tn = r->tlo[i], tf = INFINITY;
+  float pad = r->pad[i];
+  arpr__slab1((n->lo[0] - (r->ox[i] + pad)) * r->rx[i], (n->hi[0] - (r->ox[i] - pad)) * r->rx[i], &tn, &tf);
+  arpr__slab1((n->lo[1] - (r->oy[i] + pad)) * r->ry[i], (n->hi[1] - (r->oy[i] - pad)) * r->ry[i], &tn, &tf);
+  arpr__slab1((n->lo[2] - (r->oz[i] + pad)) * r->rz[i], (n->hi[2] - (r->oz[i] - pad)) * r->rz[i], &tn, &tf);
+  if (r->robust) tf = arpr__robust_exit(tf);
   *tnear = tn;
   return tn <= arpr__minf(tf, r->tcull[i]);
 }
 
-ARPR__INLINE arpr__vm arpr__boxv(const arpr__node *n, const arpr__rays *r, int p, arpr__vf *tnear) {
-  arpr__vf ox = arpr__vld(r->ox + p), oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
-  arpr__vf rx = arpr__vld(r->rx + p), ry = arpr__vld(r->ry + p), rz = arpr__vld(r->rz + p);
-  arpr__vf t0x = arpr__vmul(arpr__vsub(arpr__v1(n->lo[0]), ox), rx);
-  arpr__vf t1x = arpr__vmul(arpr__vsub(arpr__v1(n->hi[0]), ox), rx);
-  arpr__vf t0y = arpr__vmul(arpr__vsub(arpr__v1(n->lo[1]), oy), ry);
-  arpr__vf t1y = arpr__vmul(arpr__vsub(arpr__v1(n->hi[1]), oy), ry);
-  arpr__vf t0z = arpr__vmul(arpr__vsub(arpr__v1(n->lo[2]), oz), rz);
-  arpr__vf t1z = arpr__vmul(arpr__vsub(arpr__v1(n->hi[2]), oz), rz);
-  arpr__vf tn = arpr__vmax(arpr__vmin(t0x, t1x), arpr__vmax(arpr__vmin(t0y, t1y),
-                           arpr__vmax(arpr__vmin(t0z, t1z), arpr__vld(r->tlo + p))));
-  arpr__vf tf = arpr__vmin(arpr__vmax(t0x, t1x), arpr__vmin(arpr__vmax(t0y, t1y),
-                           arpr__vmin(arpr__vmax(t0z, t1z), arpr__v1(INFINITY))));
-  if (r->robust)
+/* The W rays at p as vectors, loaded once per SIMD traversal; flags:
+   1 robust exit, 2 careful (see above). */
+/* The near planes use origin + pad, the far planes origin - pad: the box
+   grown by pad, whichever the direction's sign. */
+typedef struct arpr__vray { arpr__vf ax, ay, az, bx, by, bz, rx, ry, rz, tlo; int flags; } arpr__vray;
+
+ARPR__INLINE void arpr__vray_load(arpr__vray *v, const arpr__rays *r, int p) {
+  arpr__vf pad = arpr__vld(r->pad + p), ox = arpr__vld(r->ox + p), oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
+  v->ax = arpr__vadd(ox, pad); v->ay = arpr__vadd(oy, pad); v->az = arpr__vadd(oz, pad);
+  v->bx = arpr__vsub(ox, pad); v->by = arpr__vsub(oy, pad); v->bz = arpr__vsub(oz, pad);
+  v->rx = arpr__vld(r->rx + p); v->ry = arpr__vld(r->ry + p); v->rz = arpr__vld(r->rz + p);
+  v->tlo = arpr__vld(r->tlo + p);
+  v->flags = r->robust | r->careful << 1;
+}
+
+ARPR__INLINE void arpr__slabv(arpr__vf lo, arpr__vf hi, arpr__vf oa, arpr__vf ob, arpr__vf rcp,
+                              int careful, arpr__vf *tn, arpr__vf *tf) {
+  arpr__vf t0 = arpr__vmul(arpr__vsub(lo, oa), rcp), t1 = arpr__vmul(arpr__vsub(hi, ob), rcp);
+  arpr__vf near = arpr__vmin(t0, t1), far = arpr__vmax(t0, t1);
+  if (careful) {
+    arpr__vm nan = arpr__vunord(t0, t1);
+    near = arpr__vsel(nan, arpr__v1(-INFINITY), near);
+    far = arpr__vsel(nan, arpr__v1(INFINITY), far);
+  }
+  *tn = arpr__vmax(near, *tn);
+  *tf = arpr__vmin(far, *tf);
+}
+
+ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr__vf tcull,
+                                  arpr__vf *tnear) {
+  arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
+  int careful = v->flags & 2;
+  arpr__slabv(arpr__v1(n->lo[0]), arpr__v1(n->hi[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(n->lo[1]), arpr__v1(n->hi[1]), v->ay, v->by, v->ry, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(n->lo[2]), arpr__v1(n->hi[2]), v->az, v->bz, v->rz, careful, &tn, &tf);
+  if (v->flags & 1)
     tf = arpr__vmax(arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE)), arpr__vmul(tf, arpr__v1(1.0f / ARPR__ROBUST_SCALE)));
   *tnear = tn;
-  return arpr__vle(tn, arpr__vmin(tf, arpr__vld(r->tcull + p)));
+  return arpr__vle(tn, arpr__vmin(tf, tcull));
+}
+
+ARPR__INLINE arpr__vm arpr__boxv(const arpr__node *n, const arpr__rays *r, int p, arpr__vf *tnear) {
+  arpr__vray v;
+  arpr__vray_load(&v, r, p);
+  return arpr__boxvr(n, &v, arpr__vld(r->tcull + p), tnear);
 }
 
 ARPR__INLINE float arpr__dir(const arpr__rays *r, int axis, int i) {
@@ -1547,81 +1617,119 @@ ARPR__INLINE float arpr__dir(const arpr__rays *r, int axis, int i) {
 ARPR__INLINE int arpr__tail(int n) { return n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1; }
 ARPR__INLINE int arpr__depth_bucket(int d) { return d < ARPR_STATS_DEPTHS ? d : ARPR_STATS_DEPTHS - 1; }
 
-/* >>trav_single: one ray at a time, scalar (the reference order) --------- */
+/* >>trav_single: one ray at a time, scalar ------------------------------- */
+/* Both children are tested at their parent; the nearer is visited first and
+   the farther pushed with its entry distance, so that a popped node that now
+   lies beyond the (shortened) ray is dropped without a test. */
+typedef struct arpr__sentry { uint32_t node; float tnear; int depth; } arpr__sentry;
+
+static void arpr__single_leaf(arpr__rays *r, const arpr__node *n, int i) {
+  uint32_t c = arpr__node_count(n), k;
+  ARPR__STAT(r->stats, primitive_visits, 1);
+  ARPR__STAT(r->stats, triangle_tests, c);
+  for (k = 0; k < c; k++)
+    if (arpr__tri1(r, &r->scene->tris[n->first + k], i) && r->occlusion) return;
+}
+
 static void arpr__trace_single(arpr__rays *r, int i) {
-  const arpr__node *nodes = r->scene->nodes;
-  uint32_t stack[ARPR_STACK_MAX + 1], ni = 0;
-  uint8_t dstack[ARPR_STACK_MAX + 1];
+  const arpr__node *nodes = r->scene->nodes, *n = nodes;
+  arpr__sentry stack[ARPR_STACK_MAX + 1];
   int sp = 0, depth = 0;
-  arpr_stats *st = r->stats;
-  (void)st; (void)dstack;
+  float tn, t0, t1;
+  ARPR__STAT(r->stats, box_tests, 1);
+  if (!arpr__box1(n, r, i, &tn)) return;
   for (;;) {
-    const arpr__node *n = &nodes[ni];
-    float tn;
-    ARPR__STAT(st, traversal_steps, 1);
-    ARPR__STAT(st, box_tests, 1);
-    if (arpr__box1(n, r, i, &tn)) {
-      uint32_t c = arpr__node_count(n), k;
-      ARPR__STAT(st, depth_active_rays[arpr__depth_bucket(depth)], 1);
-      if (!c) {
-        int neg = arpr__dir(r, arpr__node_axis(n), i) < 0;
-        dstack[sp] = (uint8_t)(depth + 1);
-        stack[sp++] = n->first + (uint32_t)!neg;
-        ni = n->first + (uint32_t)neg;
-        depth++;
+    ARPR__STAT(r->stats, traversal_steps, 1);
+    ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], 1);
+    if (arpr__node_count(n)) {
+      arpr__single_leaf(r, n, i);
+      if (r->occlusion && r->out->occluded[r->idx[i]]) return;
+    } else {
+      const arpr__node *c0 = &nodes[n->first], *c1 = c0 + 1;
+      int h0 = arpr__box1(c0, r, i, &t0), h1 = arpr__box1(c1, r, i, &t1);
+      ARPR__STAT(r->stats, box_tests, 2);
+      depth++;
+      if (h0 && h1) {
+        int swap = t1 < t0;
+        stack[sp].node = n->first + (uint32_t)!swap;
+        stack[sp].tnear = swap ? t0 : t1;
+        stack[sp++].depth = depth;
+        n = swap ? c1 : c0;
         continue;
       }
-      ARPR__STAT(st, primitive_visits, 1);
-      ARPR__STAT(st, triangle_tests, c);
-      for (k = 0; k < c; k++)
-        if (arpr__tri1(r, &r->scene->tris[n->first + k], i) && r->occlusion) return;
+      if (h0 || h1) { n = h0 ? c0 : c1; continue; }
     }
-    if (!sp) return;
-    ni = stack[--sp];
-    depth = dstack[sp];
+    do {
+      if (!sp) return;
+      sp--;
+    } while (stack[sp].tnear > r->tcull[i]);
+    n = &nodes[stack[sp].node];
+    depth = stack[sp].depth;
   }
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
+/* Child pairs as above, with the lanes that hit each child and their entry
+   distances on the stack; the nearer child is the one most lanes enter
+   first. */
+typedef struct arpr__ventry { arpr__vf tnear; uint32_t node; int mask, depth; } arpr__ventry;
+
+static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
+  uint32_t c = arpr__node_count(n), k;
+  int done = 0;
+  ARPR__STAT(r->stats, primitive_visits, 1);
+  ARPR__STAT(r->stats, triangle_tests, c);
+  for (k = 0; k < c && m; k++) {
+    int got = arpr__triv(r, &r->scene->tris[n->first + k], p, m);
+    if (r->occlusion) { done |= got; m &= ~got; }
+  }
+  return done;
+}
+
 static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, int depth) {
-  const arpr__node *nodes = r->scene->nodes;
-  uint32_t stack[ARPR_STACK_MAX + 1], ni = start;
-  uint8_t dstack[ARPR_STACK_MAX + 1];
-  int sp = 0;
-  arpr_stats *st = r->stats;
-  (void)st; (void)dstack;
+  const arpr__node *nodes = r->scene->nodes, *n = &nodes[start];
+  arpr__ventry stack[ARPR_STACK_MAX + 1];
+  int sp = 0, m;
+  arpr__vf tn, t0, t1, tc = arpr__vld(r->tcull + p);
+  arpr__vray v;
+  arpr__vray_load(&v, r, p);
+  ARPR__STAT(r->stats, box_tests, 1);
+  m = arpr__vbits(arpr__boxvr(n, &v, tc, &tn)) & lanes;
+  if (!m) return;
   for (;;) {
-    const arpr__node *n = &nodes[ni];
-    arpr__vf tn;
-    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & lanes;
-    ARPR__STAT(st, traversal_steps, 1);
-    ARPR__STAT(st, box_tests, 1);
-    if (m) {
-      uint32_t c = arpr__node_count(n), k;
-      ARPR__STAT(st, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
-      if (!c) {
-        int neg = arpr__dir(r, arpr__node_axis(n), p + arpr__ctz((unsigned)m)) < 0;
-        dstack[sp] = (uint8_t)(depth + 1);
-        stack[sp++] = n->first + (uint32_t)!neg;
-        ni = n->first + (uint32_t)neg;
-        depth++;
+    ARPR__STAT(r->stats, traversal_steps, 1);
+    ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
+    if (arpr__node_count(n)) {
+      lanes &= ~arpr__simd_leaf(r, n, p, m);
+      if (!lanes) return;
+      tc = arpr__vld(r->tcull + p);
+    } else {
+      const arpr__node *c0 = &nodes[n->first], *c1 = c0 + 1;
+      int m0 = arpr__vbits(arpr__boxvr(c0, &v, tc, &t0)) & lanes;
+      int m1 = arpr__vbits(arpr__boxvr(c1, &v, tc, &t1)) & lanes;
+      ARPR__STAT(r->stats, box_tests, 2);
+      depth++;
+      if (m0 && m1) {
+        int both = m0 & m1, first1 = arpr__vbits(arpr__vlt(t1, t0)) & both;
+        int swap = 2 * arpr__popcount((unsigned)first1) > arpr__popcount((unsigned)both);
+        stack[sp].node = n->first + (uint32_t)!swap;
+        stack[sp].tnear = swap ? t0 : t1;
+        stack[sp].mask = swap ? m0 : m1;
+        stack[sp++].depth = depth;
+        n = swap ? c1 : c0;
+        m = swap ? m1 : m0;
         continue;
       }
-      ARPR__STAT(st, primitive_visits, 1);
-      ARPR__STAT(st, triangle_tests, c);
-      for (k = 0; k < c; k++) {
-        int got = arpr__triv(r, &r->scene->tris[n->first + k], p, m);
-        if (r->occlusion && got) {
-          lanes &= ~got;
-          m &= ~got;
-          if (!lanes) return;
-          if (!m) break;
-        }
-      }
+      if (m0 || m1) { n = m0 ? c0 : c1; m = m0 | m1; continue; }
     }
-    if (!sp) return;
-    ni = stack[--sp];
-    depth = dstack[sp];
+    do {
+      if (!sp) return;
+      sp--;
+      m = stack[sp].mask & lanes &
+          arpr__vbits(arpr__vle(stack[sp].tnear, tc));
+    } while (!m);
+    n = &nodes[stack[sp].node];
+    depth = stack[sp].depth;
   }
 }
 
@@ -1649,40 +1757,76 @@ static void arpr__ia_axis(arpr__ia *I, int a, float lo, float hi, float dlo, flo
   if (!arpr__finitef(I->rlo[a]) || !arpr__finitef(I->rhi[a])) I->sgn[a] = 0;
 }
 
-/* tn: entry distances into the current node, or NULL for loose bounds. */
+/* Lane-wise min/max into an accumulator, invalid lanes left out. */
+ARPR__INLINE arpr__vf arpr__vacc_min(arpr__vm valid, arpr__vf x, arpr__vf acc) {
+  return arpr__vmin(arpr__vsel(valid, x, arpr__v1(INFINITY)), acc);
+}
+ARPR__INLINE arpr__vf arpr__vacc_max(arpr__vm valid, arpr__vf x, arpr__vf acc) {
+  return arpr__vmax(arpr__vsel(valid, x, arpr__v1(-INFINITY)), acc);
+}
+static float arpr__hmin(arpr__vf v) {
+  float a[ARPR__W], m;
+  int l;
+  arpr__vst(a, v);
+  for (m = a[0], l = 1; l < ARPR__W; l++) m = arpr__minf(a[l], m);
+  return m;
+}
+static float arpr__hmax(arpr__vf v) {
+  float a[ARPR__W], m;
+  int l;
+  arpr__vst(a, v);
+  for (m = a[0], l = 1; l < ARPR__W; l++) m = arpr__maxf(a[l], m);
+  return m;
+}
+
+/* Shift of each ray's origin for tight bounds: a little before its entry
+   point (the computed entry may be late), never before tlo. */
+ARPR__INLINE arpr__vf arpr__ia_shift(const arpr__rays *r, const float *tn, int p) {
+  arpr__vf t = arpr__vld(tn + p), tlo = arpr__vld(r->tlo + p);
+  arpr__vf sh = arpr__vmax(arpr__vsub(t, arpr__vmul(arpr__vabs(t), arpr__v1(ARPR__WIDEN_REL * 4.0f))), tlo);
+  return arpr__vsel(arpr__veq(arpr__vsub(sh, sh), arpr__v1(0)), sh, arpr__v1(0));
+}
+
+/* tn: entry distances into the current node, or NULL for loose bounds. The
+   moved points and shifted segments are rounded, so each is padded by a
+   bound on its error relative to the magnitudes of its terms. */
 static void arpr__ia_compute(arpr__ia *I, const arpr__rays *r, const float *tn, int first,
                              int last) {
-  float lo[3] = { INFINITY, INFINITY, INFINITY }, hi[3] = { -INFINITY, -INFINITY, -INFINITY };
-  float dlo[3] = { INFINITY, INFINITY, INFINITY }, dhi[3] = { -INFINITY, -INFINITY, -INFINITY };
-  float s0lo = INFINITY, s0hi = -INFINITY, s1lo = INFINITY, s1hi = -INFINITY;
-  int i, a;
-  for (i = first; i < last; i++) {
-    float d[3], o[3], sh = 0, s0, s1;
-    d[0] = r->dx[i]; d[1] = r->dy[i]; d[2] = r->dz[i];
-    if (tn) {
-      /* a little before the entry point: the computed entry may be late */
-      sh = arpr__maxf(tn[i] - arpr__absf(tn[i]) * ARPR__WIDEN_REL * 4.0f, r->tlo[i]);
-      if (!arpr__finitef(sh)) sh = 0;
-    }
-    o[0] = r->ox[i]; o[1] = r->oy[i]; o[2] = r->oz[i];
-    /* the moved point and the shifted segment are rounded: pad each by a
-       bound on its error, relative to the terms' magnitudes */
-    s0 = (r->tlo[i] - sh) - (arpr__absf(r->tlo[i]) + arpr__absf(sh)) * ARPR__WIDEN_REL;
-    s1 = (r->tcull[i] - sh) + (arpr__absf(r->tcull[i]) + arpr__absf(sh)) * ARPR__WIDEN_REL;
-    /* hits before the node's entry are outside it and all its children */
-    if (tn) s0 = arpr__maxf(s0, 0.0f);
-    for (a = 0; a < 3; a++) {
-      float m = o[a] + sh * d[a];
-      float pad = (arpr__absf(o[a]) + arpr__absf(sh * d[a])) * ARPR__WIDEN_REL;
-      lo[a] = arpr__minf(lo[a], m - pad); hi[a] = arpr__maxf(hi[a], m + pad);
-      dlo[a] = arpr__minf(dlo[a], d[a]); dhi[a] = arpr__maxf(dhi[a], d[a]);
-    }
-    s0lo = arpr__minf(s0lo, s0); s0hi = arpr__maxf(s0hi, s0);
-    s1lo = arpr__minf(s1lo, s1); s1hi = arpr__maxf(s1hi, s1);
+  const float *oa[3], *da[3];
+  arpr__vf lo[3], hi[3], dlo[3], dhi[3], rel = arpr__v1(ARPR__WIDEN_REL);
+  arpr__vf s0lo = arpr__v1(INFINITY), s0hi = arpr__v1(-INFINITY);
+  arpr__vf s1lo = arpr__v1(INFINITY), s1hi = arpr__v1(-INFINITY);
+  int p, a;
+  oa[0] = r->ox; oa[1] = r->oy; oa[2] = r->oz;
+  da[0] = r->dx; da[1] = r->dy; da[2] = r->dz;
+  for (a = 0; a < 3; a++) {
+    lo[a] = dlo[a] = arpr__v1(INFINITY);
+    hi[a] = dhi[a] = arpr__v1(-INFINITY);
   }
-  for (a = 0; a < 3; a++) arpr__ia_axis(I, a, lo[a], hi[a], dlo[a], dhi[a]);
-  I->s0lo = arpr__down(s0lo); I->s1hi = arpr__up(s1hi);
-  I->s0hi = s0hi; I->s1lo = s1lo;
+  for (p = first; p < last; p += ARPR__W) {
+    arpr__vm valid = arpr__vlanes(arpr__tail(last - p));
+    arpr__vf tlo = arpr__vld(r->tlo + p), tc = arpr__vld(r->tcull + p);
+    arpr__vf sh = tn ? arpr__ia_shift(r, tn, p) : arpr__v1(0), ash = arpr__vabs(sh);
+    arpr__vf s0 = arpr__vsub(arpr__vsub(tlo, sh), arpr__vmul(arpr__vadd(arpr__vabs(tlo), ash), rel));
+    arpr__vf s1 = arpr__vadd(arpr__vsub(tc, sh), arpr__vmul(arpr__vadd(arpr__vabs(tc), ash), rel));
+    /* hits before the node's entry are outside it and all its children */
+    if (tn) s0 = arpr__vmax(s0, arpr__v1(0));
+    s0lo = arpr__vacc_min(valid, s0, s0lo); s0hi = arpr__vacc_max(valid, s0, s0hi);
+    s1lo = arpr__vacc_min(valid, s1, s1lo); s1hi = arpr__vacc_max(valid, s1, s1hi);
+    for (a = 0; a < 3; a++) {
+      arpr__vf o = arpr__vld(oa[a] + p), d = arpr__vld(da[a] + p), sd = arpr__vmul(sh, d);
+      arpr__vf m = arpr__vadd(o, sd);
+      arpr__vf pad = arpr__vadd(arpr__vmul(arpr__vadd(arpr__vabs(o), arpr__vabs(sd)), rel), arpr__vld(r->pad + p));
+      lo[a] = arpr__vacc_min(valid, arpr__vsub(m, pad), lo[a]);
+      hi[a] = arpr__vacc_max(valid, arpr__vadd(m, pad), hi[a]);
+      dlo[a] = arpr__vacc_min(valid, d, dlo[a]);
+      dhi[a] = arpr__vacc_max(valid, d, dhi[a]);
+    }
+  }
+  for (a = 0; a < 3; a++)
+    arpr__ia_axis(I, a, arpr__hmin(lo[a]), arpr__hmax(hi[a]), arpr__hmin(dlo[a]), arpr__hmax(dhi[a]));
+  I->s0lo = arpr__down(arpr__hmin(s0lo)); I->s1hi = arpr__up(arpr__hmax(s1hi));
+  I->s0hi = arpr__hmax(s0hi); I->s1lo = arpr__hmin(s1lo);
 }
 
 ARPR__INLINE float arpr__min4(float a, float b, float c, float d) {
@@ -1746,16 +1890,31 @@ ARPR__INLINE uint64_t arpr__groups(int first, int last, int w, int aligned) {
   if (!aligned) return (uint64_t)((last - first + w - 1) / w);
   return (uint64_t)((last - 1) / w - first / w + 1);
 }
-/* one box test of a range with `active` rays that reached it */
-static void arpr__sim_box(arpr_stats *st, int first, int last, int aligned, int active, int depth,
-                          int hits) {
-  int w, d = arpr__depth_bucket(depth);
+/* width-w groups (aligned to 0, or starting at first) holding a flagged ray */
+static uint64_t arpr__sim_groups(const uint8_t *act, int first, int last, int width, int aligned) {
+  int g0 = aligned ? first - first % width : first, g, i;
+  uint64_t groups = 0;
+  for (g = g0; g < last; g += width)
+    for (i = g < first ? first : g; i < g + width && i < last; i++)
+      if (act[i]) { groups++; break; }
+  return groups;
+}
+/* One box test of the range [first, last), `active` rays of which reached
+   the node and those flagged in act[] hit it: the simulated widths count
+   the groups that hold a hit (the tests a machine of that width needs to
+   produce them), the scalar count the hits; per depth, the rays that
+   reached the node, the hits, and the lanes of the 16-wide groups tested. */
+static void arpr__sim_box(arpr_stats *st, const uint8_t *act, int first, int last, int aligned,
+                          int active, int depth) {
+  int w, i, d = arpr__depth_bucket(depth);
+  uint64_t hits = 0;
   if (!st) return;
+  for (i = first; i < last; i++) hits += act[i];
   for (w = 0; w < ARPR_STATS_WIDTHS; w++)
-    st->sim_box_tests[w] += arpr__groups(first, last, arpr__sim_width[w], aligned);
-  st->sim_box_scalar += (uint64_t)active;
+    st->sim_box_tests[w] += arpr__sim_groups(act, first, last, arpr__sim_width[w], aligned);
+  st->sim_box_scalar += hits;
   st->depth_scalar_tests[d] += (uint64_t)active;
-  st->depth_active_rays[d] += (uint64_t)hits;
+  st->depth_active_rays[d] += hits;
   st->depth_lanes[d] += 16 * arpr__groups(first, last, 16, aligned);
 }
 /* one leaf of `tris` triangles tested on the rays flagged in act[first..last) */
@@ -1763,21 +1922,14 @@ static void arpr__sim_leaf(arpr_stats *st, const uint8_t *act, int first, int la
                            uint32_t tris) {
   int w, i;
   if (!st) return;
-  for (w = 0; w < ARPR_STATS_WIDTHS; w++) {
-    int width = arpr__sim_width[w], g0 = aligned ? first - first % width : first, g;
-    uint64_t groups = 0;
-    for (g = g0; g < last; g += width) {
-      for (i = g < first ? first : g; i < g + width && i < last; i++)
-        if (act[i]) { groups++; break; }
-    }
-    st->sim_leaf_tests[w] += groups * tris;
-  }
+  for (w = 0; w < ARPR_STATS_WIDTHS; w++)
+    st->sim_leaf_tests[w] += arpr__sim_groups(act, first, last, arpr__sim_width[w], aligned) * tris;
   for (i = first; i < last; i++) st->sim_leaf_scalar += act[i] ? tris : 0;
 }
-#define ARPR__SIM_BOX(st, f, l, al, act, d, h) arpr__sim_box(st, f, l, al, act, d, h)
+#define ARPR__SIM_BOX(st, a, f, l, al, act, d) arpr__sim_box(st, a, f, l, al, act, d)
 #define ARPR__SIM_LEAF(st, a, f, l, al, n) arpr__sim_leaf(st, a, f, l, al, n)
 #else
-#define ARPR__SIM_BOX(st, f, l, al, act, d, h) ((void)0)
+#define ARPR__SIM_BOX(st, a, f, l, al, act, d) ((void)0)
 #define ARPR__SIM_LEAF(st, a, f, l, al, n) ((void)0)
 #endif
 
@@ -1803,19 +1955,28 @@ static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int
   return -1;
 }
 
+/* A leaf: the box test of every ray from `first` on, then the triangles
+   against the groups with hits (the 2007 traversal drags inactive rays to
+   the leaves; this keeps them out of the triangle tests). */
 static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uint8_t *act) {
+  int gm[ARPR__N / ARPR__W + 2], g, ng, p, p0 = first - first % ARPR__W;
   uint32_t c = arpr__node_count(n), k;
-  int p, i;
   ARPR__STAT(r->stats, primitive_visits, 1);
-  for (i = first; i < r->n; i++) act[i] = r->tlo[i] <= r->tcull[i];
+  for (ng = 0, p = p0; p < r->n; p += ARPR__W, ng++) {
+    arpr__vf tn;
+    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & arpr__tail(r->n - p), l;
+    if (p < first) m &= ~((1 << (first - p)) - 1);
+    ARPR__STAT(r->stats, box_tests, 1);
+    gm[ng] = m;
+    for (l = 0; l < ARPR__W && p + l < r->n; l++) act[p + l] = (uint8_t)((m >> l) & 1);
+  }
   ARPR__SIM_LEAF(r->stats, act, first, r->n, 1, c);
   for (k = 0; k < c; k++) {
     const arpr__tri *T = &r->scene->tris[n->first + k];
-    for (p = first - first % ARPR__W; p < r->n; p += ARPR__W) {
-      int m = arpr__tail(r->n - p);
-      if (p < first) m &= ~((1 << (first - p)) - 1);
+    for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
+      if (!gm[g]) continue;
       ARPR__STAT(r->stats, triangle_tests, 1);
-      arpr__triv(r, T, p, m);
+      gm[g] &= ~arpr__triv(r, T, p, gm[g]) | (r->occlusion ? 0 : ~0);
     }
   }
 }
@@ -1833,7 +1994,14 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
     const arpr__node *n = &r->scene->nodes[e.node];
     int first;
     ARPR__STAT(st, traversal_steps, 1);
-    ARPR__SIM_BOX(st, e.first, r->n, 1, r->n - e.first, e.depth, 0);
+#ifdef ARPR_STATS
+    if (st) {
+      int i;
+      float tn;
+      for (i = e.first; i < r->n; i++) act[i] = (uint8_t)(r->tlo[i] <= r->tcull[i] && arpr__box1(n, r, i, &tn));
+      arpr__sim_box(st, act, e.first, r->n, 1, r->n - e.first, e.depth);
+    }
+#endif
     /* speculative: the group of the first active ray */
     first = arpr__packet_sweep(r, n, e.first, e.first - e.first % ARPR__W + 1, act);
     if (first < 0) {
@@ -1879,42 +2047,50 @@ typedef struct arpr__aentry {
 typedef struct arpr__awork {
   arpr__aentry stack[ARPR_STACK_MAX + 2];
   arpr__ia pool[ARPR_STACK_MAX + 3];
-  float tnear[ARPR__N + ARPR__W];
+  float tnear[ARPR__N + ARPR__W];      /* entry distances of the last sweep */
+  int gm[ARPR__N / ARPR__W + 2];       /* hit masks of its groups ... */
+  int base;                            /* ... which start at this ray */
+#ifdef ARPR_STATS
   uint8_t act[ARPR__N + ARPR__W];
+#endif
   float threshold;
   int useful, to_simd, recompute, all_hit, all_miss;
 } arpr__awork;
+
+ARPR__INLINE int arpr__hit_bit(const arpr__awork *w, int i) {
+  int o = i - w->base;
+  return (w->gm[o / ARPR__W] >> (o % ARPR__W)) & 1;
+}
 
 /* Moves the active rays of [first, last) to its front; returns rays moved. */
 static int arpr__compact(arpr__rays *r, arpr__awork *w, int first, int last) {
   int i = first, j = last - 1, moves = 0;
   for (;;) {
     float t;
-    while (i < j && w->act[i]) i++;
-    while (i < j && !w->act[j]) j--;
+    while (i < j && arpr__hit_bit(w, i)) i++;
+    while (i < j && !arpr__hit_bit(w, j)) j--;
     if (i >= j) break;
     arpr__ray_swap(r, i, j);
     t = w->tnear[i]; w->tnear[i] = w->tnear[j]; w->tnear[j] = t;
-    w->act[i] = 1; w->act[j] = 0;
     moves += 2;
     i++; j--;
   }
   return moves;
 }
 
-/* SIMD test of the whole range; sets act[] and tnear[]; returns the hits
+/* SIMD test of the whole range; sets gm[] and tnear[]; returns the hits
    and the first and last active ray. */
 static int arpr__sweep(arpr__rays *r, arpr__awork *w, const arpr__node *n, const arpr__aentry *e,
                        int *fa, int *la) {
-  int p, l, count = 0;
+  int p, g, l, count = 0;
   *fa = -1; *la = -1;
-  for (p = e->first; p < e->last; p += ARPR__W) {
+  w->base = e->first;
+  for (g = 0, p = e->first; p < e->last; p += ARPR__W, g++) {
     arpr__vf tn;
     int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & arpr__tail(e->last - p);
-    int lanes = e->last - p < ARPR__W ? e->last - p : ARPR__W;
     ARPR__STAT(r->stats, box_tests, 1);
     arpr__vst(w->tnear + p, tn);
-    for (l = 0; l < lanes; l++) w->act[p + l] = (uint8_t)((m >> l) & 1);
+    w->gm[g] = m;
     if (!m) continue;
     if (*fa < 0) *fa = p + arpr__ctz((unsigned)m);
     for (l = ARPR__W - 1; !((m >> l) & 1); l--) {}
@@ -1961,26 +2137,37 @@ static int arpr__ia_tests(arpr__rays *r, arpr__awork *w, const arpr__node *n, co
       return -1;
     }
   }
+  (void)size;
   return 0;
 }
 
-/* Steps (3)-(5): the range that goes on, in *out; 0 when no ray hit. */
+/* Steps (3)-(5): the range that goes on, in *out; 0 when no ray hit.
+   out->exact says the range's rays all hit (their masks are full). */
 static int arpr__node_rays(arpr__rays *r, arpr__awork *w, const arpr__node *n, const arpr__aentry *e,
-                           arpr__aentry *out) {
+                           arpr__aentry *out, int *full) {
   int fa, la, count = arpr__sweep(r, w, n, e, &fa, &la), lanes;
-  ARPR__SIM_BOX(r->stats, e->first, e->last, 0, e->active, e->depth, count);
+#ifdef ARPR_STATS
+  if (r->stats) {
+    int i;
+    for (i = e->first; i < e->last; i++) w->act[i] = (uint8_t)arpr__hit_bit(w, i);
+    arpr__sim_box(r->stats, w->act, e->first, e->last, 0, e->active, e->depth);
+  }
+#endif
   if (!count) return 0;
   *out = *e;
   out->first = fa;
   out->last = la + 1;
   out->active = count;
+  *full = count == la + 1 - fa;
   out->exact = count == e->last - e->first ? e->exact : 0;
   lanes = (out->last - out->first + ARPR__W - 1) / ARPR__W * ARPR__W;
   if ((float)count < w->threshold * (float)lanes) {
-    int moves = arpr__compact(r, w, out->first, out->last);
+    int moves = *full ? 0 : arpr__compact(r, w, out->first, out->last);
     ARPR__STAT(r->stats, reorder_moves, moves);
     ARPR__STAT(r->stats, compactions, 1);
+    (void)moves;
     out->last = out->first + count;
+    *full = 1;
     if (count >= w->useful && w->recompute != ARPR_RECOMPUTE_NONE) {
       out->slot = e->slot + 1;
       arpr__ia_compute(&w->pool[out->slot], r,
@@ -1991,20 +2178,34 @@ static int arpr__node_rays(arpr__rays *r, arpr__awork *w, const arpr__node *n, c
   return 1;
 }
 
+#ifdef ARPR_STATS
+static void arpr__leaf_stats(arpr__rays *r, arpr__awork *w, int first, int last, int full, uint32_t c) {
+  int i;
+  if (!r->stats) return;
+  for (i = first; i < last; i++) w->act[i] = (uint8_t)(full ? r->tlo[i] <= r->tcull[i] : arpr__hit_bit(w, i));
+  arpr__sim_leaf(r->stats, w->act, first, last, 0, c);
+}
+#endif
+
+/* The leaf's triangles against the active rays of [first, last): all of
+   them when `full`, else those flagged by the sweep (groups from base). */
 static void arpr__adaptive_leaf(arpr__rays *r, arpr__awork *w, const arpr__node *n, int first,
-                                int last) {
-  int gm[ARPR__N / ARPR__W + 2], g, p, l;
+                                int last, int full) {
+  int gm[ARPR__N / ARPR__W + 2], g, p, p0, ng;
   uint32_t c = arpr__node_count(n), k;
   ARPR__STAT(r->stats, primitive_visits, 1);
-  ARPR__SIM_LEAF(r->stats, w->act, first, last, 0, c);
-  for (g = 0, p = first; p < last; p += ARPR__W, g++) {
-    int lanes = last - p < ARPR__W ? last - p : ARPR__W;
-    gm[g] = 0;
-    for (l = 0; l < lanes; l++) gm[g] |= w->act[p + l] << l;
+#ifdef ARPR_STATS
+  arpr__leaf_stats(r, w, first, last, full, c);
+#endif
+  p0 = full ? first : w->base + (first - w->base) / ARPR__W * ARPR__W;
+  for (ng = 0, p = p0; p < last; p += ARPR__W, ng++) {
+    int m = arpr__tail(last - p);
+    if (p < first) m &= ~((1 << (first - p)) - 1);
+    gm[ng] = full ? m : w->gm[(p - w->base) / ARPR__W] & m;
   }
   for (k = 0; k < c; k++) {
     const arpr__tri *T = &r->scene->tris[n->first + k];
-    for (g = 0, p = first; p < last; p += ARPR__W, g++) {
+    for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
       int got;
       if (!gm[g]) continue;
       ARPR__STAT(r->stats, triangle_tests, 1);
@@ -2027,7 +2228,7 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
 static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
   arpr__awork w;
   arpr__aentry *stack = w.stack;
-  int sp = 0, i;
+  int sp = 0;
   arpr__awork_init(&w, o, exact);
   arpr__ia_compute(&w.pool[0], r, NULL, 0, r->n);
   stack[0].node = 0; stack[0].first = 0; stack[0].last = r->n; stack[0].active = r->n;
@@ -2036,7 +2237,7 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
   while (sp && r->live) {
     arpr__aentry e = stack[--sp], next;
     const arpr__node *n = &r->scene->nodes[e.node];
-    int ia;
+    int ia, full = 1;
     if (w.to_simd && e.last - e.first <= ARPR__W) {
       arpr__trace_simd(r, e.first, arpr__tail(e.last - e.first), e.node, e.depth);
       continue;
@@ -2044,14 +2245,10 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
     ARPR__STAT(r->stats, traversal_steps, 1);
     ia = arpr__ia_tests(r, &w, n, &e);
     if (ia < 0) continue;
-    if (ia > 0) {
-      next = e;
-      for (i = e.first; i < e.last; i++) w.act[i] = r->tlo[i] <= r->tcull[i];
-    } else if (!arpr__node_rays(r, &w, n, &e, &next)) {
-      continue;
-    }
+    if (ia > 0) next = e;
+    else if (!arpr__node_rays(r, &w, n, &e, &next, &full)) continue;
     if (arpr__node_count(n)) {
-      arpr__adaptive_leaf(r, &w, n, next.first, next.last);
+      arpr__adaptive_leaf(r, &w, n, next.first, next.last, full);
       continue;
     }
     {

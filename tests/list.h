@@ -7,7 +7,7 @@
   X(test_api_stats_counters)                                                   \
   X(test_modes_soup) X(test_modes_mixed_scene) X(test_modes_closed_meshes)     \
   X(test_modes_grid_ties) X(test_modes_duplicates) X(test_modes_packet_sizes)  \
-  X(test_modes_trace_options) X(test_modes_moller_plain) X(test_modes_axis_planes) \
+  X(test_modes_trace_options) X(test_modes_moller_plain) X(test_modes_plain_box) X(test_modes_axis_planes) \
   X(test_double_soup) X(test_double_closed) X(test_double_far)                 \
   X(test_build_options) X(test_build_one_triangle) X(test_build_equal_centroids) \
   X(test_build_identical_triangles) X(test_build_degenerate)                   \

@@ -297,22 +297,63 @@ void test_modes_trace_options(void) {
 }
 
 /* Moller-Trumbore and the plain box test: still every mode == reference */
+/* Moller-Trumbore with the robust box test keeps the promise: every mode
+   equals the reference bit for bit. */
 void test_modes_moller_plain(void) {
   rng r = { 808 };
   int v;
-  static const char *names[4] = { "watertight+robust", "moller+plain", "watertight+plain", "moller+robust" };
-  for (v = 0; v < 4; v++) {
+  static const char *names[2] = { "watertight+robust", "moller+robust" };
+  for (v = 0; v < 2; v++) {
     tmesh m = { 0 };
     arpr_scene_options o;
     memset(&o, 0, sizeof o);
-    o.triangle_test = v & 1 ? ARPR_TRIANGLE_MOLLER : ARPR_TRIANGLE_WATERTIGHT;
-    o.box_test = v == 1 || v == 2 ? ARPR_BOX_PLAIN : ARPR_BOX_ROBUST;
+    o.triangle_test = v ? ARPR_TRIANGLE_MOLLER : ARPR_TRIANGLE_WATERTIGHT;
+    o.box_test = ARPR_BOX_ROBUST;
     gen_soup(&m, &r, 800, -5, 5, 0.7f);
     gen_grid(&m, 6, 6, 0.25f, &r);
     gen_dups(&m, &r, 10, 4);
     CHECKF(sweep(&m, &o, &r, scaled(28, 14), names[v]) == 0, "%s", names[v]);
     tm_free(&m);
   }
+}
+
+/* The plain box test is documented as not conservative: it may lose hits on
+   box faces, edges and vertices, so modes may differ from the reference.
+   What it must do: never crash, and lose only a small share of hits. */
+void test_modes_plain_box(void) {
+  rng r = { 809 };
+  int v, i, m_, k;
+  long rays = 0, lost = 0;
+  for (v = 0; v < 2; v++) {
+    tmesh m = { 0 };
+    arpr_scene_options o;
+    arpr_scene *s;
+    arpr_packet *p = pk_new(), *ref = pk_new(), *q = pk_new();
+    memset(&o, 0, sizeof o);
+    o.triangle_test = v ? ARPR_TRIANGLE_MOLLER : ARPR_TRIANGLE_WATERTIGHT;
+    o.box_test = ARPR_BOX_PLAIN;
+    gen_soup(&m, &r, 800, -5, 5, 0.7f);
+    gen_grid(&m, 6, 6, 0.25f, &r);
+    s = tm_scene(&m, &o);
+    if (!s) { free(p); free(ref); free(q); tm_free(&m); return; }
+    for (i = 0; i < scaled(24, 8); i++) {
+      pk_fill(p, &r, ARPR_PACKET_MAX, i % RK_COUNT, &m, 0);
+      *ref = *p;
+      CHECK(arpr_intersect_reference(s, ref) == ARPR_OK);
+      for (m_ = 0; m_ < ARPR_MODE_COUNT; m_++) {
+        *q = *p;
+        CHECK(arpr_intersect(s, q, (arpr_mode)m_, NULL) == ARPR_OK);
+        for (k = 0; k < q->count; k++) {
+          rays++;
+          lost += q->tri[k] != ref->tri[k];
+        }
+      }
+    }
+    arpr_scene_destroy(s);
+    free(p); free(ref); free(q);
+    tm_free(&m);
+  }
+  CHECKF(rays > 0 && (double)lost / (double)rays < 1e-3, "plain box test: %ld of %ld rays differ", lost, rays);
 }
 
 /* rays lying in the planes of axis-aligned faces and BVH bounds, with
