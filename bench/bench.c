@@ -459,7 +459,8 @@ static void run_scene(scene_res *s) {
 /* ---- report ---- */
 static void cell_time(const meas *m, const meas *single) {
   double t = med(m), s0 = med(single);
-  out(" %.3f (%.2fx) ±%.0f%% |", t, s0 / t, spread(m));
+  if (m->n < 2) out(" %.3f (%.2fx) n=1 |", t, s0 / t);
+  else out(" %.3f (%.2fx) ±%.0f%% |", t, s0 / t, spread(m));
 }
 
 static void perf_tables(const char *what, int render) {
