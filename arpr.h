@@ -487,15 +487,31 @@ ARPR_API uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample);
 #define ARPR__THREADS 0
 #endif
 
-#if !defined(ARPR_NO_SIMD) &&                                                  \
-    (defined(__SSE2__) || defined(_M_X64) ||                                   \
-     (defined(_M_IX86_FP) && _M_IX86_FP >= 2))
-#define ARPR__SSE 1
-#include <emmintrin.h>
-#define ARPR__W 4
+/* Back end: the widest the compiler targets (AVX-512F: 16 lanes, AVX2: 8,
+   SSE2: 4), unless ARPR_SIMD_WIDTH (16, 8, 4 or 1) or ARPR_NO_SIMD says
+   otherwise. Answers are the same bits on every back end. */
+#if defined(ARPR_NO_SIMD)
+#define ARPR__WANT 1
+#elif defined(ARPR_SIMD_WIDTH)
+#define ARPR__WANT ARPR_SIMD_WIDTH
 #else
-#define ARPR__SSE 0
-#define ARPR__W 1
+#define ARPR__WANT 16
+#endif
+#if ARPR__WANT >= 16 && defined(__AVX512F__)
+#define ARPR__BACKEND 16
+#elif ARPR__WANT >= 8 && defined(__AVX2__)
+#define ARPR__BACKEND 8
+#elif ARPR__WANT >= 4 && (defined(__SSE2__) || defined(_M_X64) || (defined(_M_IX86_FP) && _M_IX86_FP >= 2))
+#define ARPR__BACKEND 4
+#else
+#define ARPR__BACKEND 1
+#endif
+#define ARPR__W ARPR__BACKEND
+#define ARPR__SSE (ARPR__BACKEND == 4)
+#if ARPR__BACKEND == 4
+#include <emmintrin.h>
+#elif ARPR__BACKEND > 4
+#include <immintrin.h>
 #endif
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -537,13 +553,16 @@ typedef char arpr__check_float[(sizeof(float) == 4) ? 1 : -1];
 #pragma STDC FP_CONTRACT OFF
 #endif
 #if (defined(__GNUC__) || defined(__clang__)) &&                               \
-    (defined(__FMA__) || defined(__FMA4__)) &&                                 \
+    (defined(__FMA__) || defined(__FMA4__) || defined(__AVX512F__)) &&         \
     (defined(__x86_64__) || defined(__i386__))
 #define ARPR__NOFUSE(x) __asm__("" : "+x"(x))
+#define ARPR__NOFUSE_V(x) __asm__("" : "+v"(x))
 #elif (defined(__GNUC__) || defined(__clang__)) && defined(__aarch64__)
 #define ARPR__NOFUSE(x) __asm__("" : "+w"(x))
+#define ARPR__NOFUSE_V(x) __asm__("" : "+w"(x))
 #else
 #define ARPR__NOFUSE(x) ((void)0)
+#define ARPR__NOFUSE_V(x) ((void)0)
 #endif
 
 #ifdef ARPR_STATS
@@ -586,7 +605,74 @@ ARPR__INLINE float arpr__up(float x) {
 #define ARPR__ROBUST_SCALE 1.0000003576278687f
 
 /* >>simd: lane wrappers; kernels are written once against these --------- */
-#if ARPR__SSE
+#if ARPR__BACKEND == 16
+typedef __m512 arpr__vf;
+typedef __mmask16 arpr__vm;
+ARPR__INLINE arpr__vf arpr__v1(float x) { return _mm512_set1_ps(x); }
+ARPR__INLINE arpr__vf arpr__vld(const float *p) { return _mm512_loadu_ps(p); }
+ARPR__INLINE void arpr__vst(float *p, arpr__vf v) { _mm512_storeu_ps(p, v); }
+ARPR__INLINE arpr__vf arpr__vadd(arpr__vf a, arpr__vf b) { return _mm512_add_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vsub(arpr__vf a, arpr__vf b) { return _mm512_sub_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmul(arpr__vf a, arpr__vf b) { return _mm512_mul_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmulx(arpr__vf a, arpr__vf b) {
+  arpr__vf r = _mm512_mul_ps(a, b);
+  ARPR__NOFUSE_V(r);
+  return r;
+}
+ARPR__INLINE arpr__vf arpr__vdiv(arpr__vf a, arpr__vf b) { return _mm512_div_ps(a, b); }
+/* maskz forms: gcc 12 warns that the plain ones read an undefined value */
+ARPR__INLINE arpr__vf arpr__vmin(arpr__vf a, arpr__vf b) { return _mm512_maskz_min_ps((__mmask16)0xFFFF, a, b); }
+ARPR__INLINE arpr__vf arpr__vmax(arpr__vf a, arpr__vf b) { return _mm512_maskz_max_ps((__mmask16)0xFFFF, a, b); }
+ARPR__INLINE arpr__vm arpr__vle(arpr__vf a, arpr__vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_LE_OQ); }
+ARPR__INLINE arpr__vm arpr__vlt(arpr__vf a, arpr__vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_LT_OQ); }
+ARPR__INLINE arpr__vm arpr__veq(arpr__vf a, arpr__vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_EQ_OQ); }
+ARPR__INLINE arpr__vm arpr__vunord(arpr__vf a, arpr__vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_UNORD_Q); }
+ARPR__INLINE arpr__vm arpr__vand(arpr__vm a, arpr__vm b) { return (arpr__vm)(a & b); }
+ARPR__INLINE arpr__vm arpr__vor(arpr__vm a, arpr__vm b) { return (arpr__vm)(a | b); }
+ARPR__INLINE int arpr__vbits(arpr__vm m) { return (int)m; }
+ARPR__INLINE arpr__vf arpr__vabs(arpr__vf a) { return _mm512_abs_ps(a); }
+ARPR__INLINE arpr__vf arpr__vsel(arpr__vm m, arpr__vf a, arpr__vf b) { return _mm512_mask_blend_ps(m, b, a); }
+ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
+  __m512i v = _mm512_and_si512(_mm512_loadu_si512((const void *)p), _mm512_set1_epi32(mask));
+  return _mm512_cmpeq_epi32_mask(v, _mm512_set1_epi32(want));
+}
+ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return (arpr__vm)bits; }
+#elif ARPR__BACKEND == 8
+typedef __m256 arpr__vf;
+typedef __m256 arpr__vm;
+ARPR__INLINE arpr__vf arpr__v1(float x) { return _mm256_set1_ps(x); }
+ARPR__INLINE arpr__vf arpr__vld(const float *p) { return _mm256_loadu_ps(p); }
+ARPR__INLINE void arpr__vst(float *p, arpr__vf v) { _mm256_storeu_ps(p, v); }
+ARPR__INLINE arpr__vf arpr__vadd(arpr__vf a, arpr__vf b) { return _mm256_add_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vsub(arpr__vf a, arpr__vf b) { return _mm256_sub_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmul(arpr__vf a, arpr__vf b) { return _mm256_mul_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmulx(arpr__vf a, arpr__vf b) {
+  arpr__vf r = _mm256_mul_ps(a, b);
+  ARPR__NOFUSE_V(r);
+  return r;
+}
+ARPR__INLINE arpr__vf arpr__vdiv(arpr__vf a, arpr__vf b) { return _mm256_div_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmin(arpr__vf a, arpr__vf b) { return _mm256_min_ps(a, b); }
+ARPR__INLINE arpr__vf arpr__vmax(arpr__vf a, arpr__vf b) { return _mm256_max_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__vle(arpr__vf a, arpr__vf b) { return _mm256_cmp_ps(a, b, _CMP_LE_OQ); }
+ARPR__INLINE arpr__vm arpr__vlt(arpr__vf a, arpr__vf b) { return _mm256_cmp_ps(a, b, _CMP_LT_OQ); }
+ARPR__INLINE arpr__vm arpr__veq(arpr__vf a, arpr__vf b) { return _mm256_cmp_ps(a, b, _CMP_EQ_OQ); }
+ARPR__INLINE arpr__vm arpr__vunord(arpr__vf a, arpr__vf b) { return _mm256_cmp_ps(a, b, _CMP_UNORD_Q); }
+ARPR__INLINE arpr__vm arpr__vand(arpr__vm a, arpr__vm b) { return _mm256_and_ps(a, b); }
+ARPR__INLINE arpr__vm arpr__vor(arpr__vm a, arpr__vm b) { return _mm256_or_ps(a, b); }
+ARPR__INLINE int arpr__vbits(arpr__vm m) { return _mm256_movemask_ps(m); }
+ARPR__INLINE arpr__vf arpr__vabs(arpr__vf a) { return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), a); }
+ARPR__INLINE arpr__vf arpr__vsel(arpr__vm m, arpr__vf a, arpr__vf b) { return _mm256_blendv_ps(b, a, m); }
+ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
+  __m256i v = _mm256_and_si256(_mm256_loadu_si256((const __m256i *)(const void *)p), _mm256_set1_epi32(mask));
+  return _mm256_castsi256_ps(_mm256_cmpeq_epi32(v, _mm256_set1_epi32(want)));
+}
+ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
+  __m256i l = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  __m256i b = _mm256_and_si256(_mm256_set1_epi32(bits), l);
+  return _mm256_castsi256_ps(_mm256_cmpeq_epi32(b, l));
+}
+#elif ARPR__SSE
 typedef __m128 arpr__vf;
 typedef __m128 arpr__vm;
 ARPR__INLINE arpr__vf arpr__v1(float x) { return _mm_set1_ps(x); }
@@ -597,7 +683,7 @@ ARPR__INLINE arpr__vf arpr__vsub(arpr__vf a, arpr__vf b) { return _mm_sub_ps(a, 
 ARPR__INLINE arpr__vf arpr__vmul(arpr__vf a, arpr__vf b) { return _mm_mul_ps(a, b); }
 ARPR__INLINE arpr__vf arpr__vmulx(arpr__vf a, arpr__vf b) {
   arpr__vf r = _mm_mul_ps(a, b);
-  ARPR__NOFUSE(r);
+  ARPR__NOFUSE_V(r);
   return r;
 }
 ARPR__INLINE arpr__vf arpr__vdiv(arpr__vf a, arpr__vf b) { return _mm_div_ps(a, b); }
@@ -1191,6 +1277,7 @@ typedef struct arpr__rays {
   int32_t idx[ARPR__N]; /* slot in the caller's packet */
   int n, live, occlusion, moller, robust;
   int careful; /* some ray has an infinite reciprocal (zero or denormal d) */
+  float pad_max; /* the largest pad */
   arpr_packet *out;
   const arpr_scene *scene;
   arpr_stats *stats;
@@ -1295,8 +1382,11 @@ static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, 
   for (i = r->n; i < r->n + ARPR__W; i++) arpr__ray_inert(r, i);
   r->live = r->n;
   r->careful = 0;
-  for (i = 0; i < r->n; i++)
+  r->pad_max = 0;
+  for (i = 0; i < r->n; i++) {
     r->careful |= !arpr__finitef(r->rx[i]) || !arpr__finitef(r->ry[i]) || !arpr__finitef(r->rz[i]);
+    r->pad_max = arpr__maxf(r->pad_max, r->pad[i]);
+  }
   ARPR__STAT(st, rays, r->n);
 }
 
@@ -1605,10 +1695,31 @@ ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr
   return arpr__vle(tn, arpr__vmin(tf, tcull));
 }
 
-ARPR__INLINE arpr__vm arpr__boxv(const arpr__node *n, const arpr__rays *r, int p, arpr__vf *tnear) {
-  arpr__vray v;
-  arpr__vray_load(&v, r, p);
-  return arpr__boxvr(n, &v, arpr__vld(r->tcull + p), tnear);
+/* A node's box for the packet sweeps: broadcast once per node and grown by
+   the largest pad of the packet (more than each ray's own: conservative),
+   so each group of rays is tested with its plain origins. */
+typedef struct arpr__vbox { arpr__vf lo[3], hi[3]; int flags; } arpr__vbox;
+
+ARPR__INLINE void arpr__vbox_load(arpr__vbox *b, const arpr__node *n, const arpr__rays *r) {
+  int k;
+  for (k = 0; k < 3; k++) {
+    b->lo[k] = arpr__v1(n->lo[k] - r->pad_max);
+    b->hi[k] = arpr__v1(n->hi[k] + r->pad_max);
+  }
+  b->flags = r->robust | r->careful << 1;
+}
+
+ARPR__INLINE arpr__vm arpr__boxg(const arpr__vbox *b, const arpr__rays *r, int p, arpr__vf *tnear) {
+  arpr__vf tn = arpr__vld(r->tlo + p), tf = arpr__v1(INFINITY), ox = arpr__vld(r->ox + p);
+  arpr__vf oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
+  int careful = b->flags & 2;
+  arpr__slabv(b->lo[0], b->hi[0], ox, ox, arpr__vld(r->rx + p), careful, &tn, &tf);
+  arpr__slabv(b->lo[1], b->hi[1], oy, oy, arpr__vld(r->ry + p), careful, &tn, &tf);
+  arpr__slabv(b->lo[2], b->hi[2], oz, oz, arpr__vld(r->rz + p), careful, &tn, &tf);
+  if (b->flags & 1)
+    tf = arpr__vmax(arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE)), arpr__vmul(tf, arpr__v1(1.0f / ARPR__ROBUST_SCALE)));
+  *tnear = tn;
+  return arpr__vle(tn, arpr__vmin(tf, arpr__vld(r->tcull + p)));
 }
 
 ARPR__INLINE float arpr__dir(const arpr__rays *r, int axis, int i) {
@@ -1943,10 +2054,12 @@ typedef struct arpr__pentry { uint32_t node; int first, depth; } arpr__pentry;
 /* First ray at or after `first` that hits n, or -1; counts the groups tested. */
 static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int group_end,
                               uint8_t *act) {
+  arpr__vbox vb;
   int p;
+  arpr__vbox_load(&vb, n, r);
   for (p = first - first % ARPR__W; p < group_end; p += ARPR__W) {
     arpr__vf tn;
-    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & arpr__tail(r->n - p);
+    int m = arpr__vbits(arpr__boxg(&vb, r, p, &tn)) & arpr__tail(r->n - p);
     if (p < first) m &= ~((1 << (first - p)) - 1);
     ARPR__STAT(r->stats, box_tests, 1);
     if (m) return p + arpr__ctz((unsigned)m);
@@ -1961,10 +2074,12 @@ static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int
 static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uint8_t *act) {
   int gm[ARPR__N / ARPR__W + 2], g, ng, p, p0 = first - first % ARPR__W;
   uint32_t c = arpr__node_count(n), k;
+  arpr__vbox vb;
+  arpr__vbox_load(&vb, n, r);
   ARPR__STAT(r->stats, primitive_visits, 1);
   for (ng = 0, p = p0; p < r->n; p += ARPR__W, ng++) {
     arpr__vf tn;
-    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & arpr__tail(r->n - p), l;
+    int m = arpr__vbits(arpr__boxg(&vb, r, p, &tn)) & arpr__tail(r->n - p), l;
     if (p < first) m &= ~((1 << (first - p)) - 1);
     ARPR__STAT(r->stats, box_tests, 1);
     gm[ng] = m;
@@ -2083,11 +2198,13 @@ static int arpr__compact(arpr__rays *r, arpr__awork *w, int first, int last) {
 static int arpr__sweep(arpr__rays *r, arpr__awork *w, const arpr__node *n, const arpr__aentry *e,
                        int *fa, int *la) {
   int p, g, l, count = 0;
+  arpr__vbox vb;
+  arpr__vbox_load(&vb, n, r);
   *fa = -1; *la = -1;
   w->base = e->first;
   for (g = 0, p = e->first; p < e->last; p += ARPR__W, g++) {
     arpr__vf tn;
-    int m = arpr__vbits(arpr__boxv(n, r, p, &tn)) & arpr__tail(e->last - p);
+    int m = arpr__vbits(arpr__boxg(&vb, r, p, &tn)) & arpr__tail(e->last - p);
     ARPR__STAT(r->stats, box_tests, 1);
     arpr__vst(w->tnear + p, tn);
     w->gm[g] = m;

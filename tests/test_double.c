@@ -27,6 +27,30 @@ static dhit mt_double(const tmesh *m, uint32_t t, const double o[3], const doubl
   return h;
 }
 
+/* Barycentric width of float rounding on triangle t: a few ulps of the
+   coordinates' magnitude over the triangle's smallest height. A ray aimed at
+   a vertex of a sliver thinner than that is a hit or a miss by rounding. */
+static double float_bary_tol(const tmesh *m, uint32_t t, const double o[3]) {
+  const float *v[3];
+  double mag = fabs(o[0]) + fabs(o[1]) + fabs(o[2]), e1[3], e2[3], c[3], area2, lmax = 0;
+  int k, j;
+  for (j = 0; j < 3; j++) v[j] = m->p + 3 * m->ix[3 * t + j];
+  for (j = 0; j < 3; j++) {
+    double l = 0;
+    for (k = 0; k < 3; k++) {
+      double e = (double)v[(j + 1) % 3][k] - v[j][k];
+      l += e * e;
+      if (fabs(v[j][k]) > mag) mag = fabs(v[j][k]);
+    }
+    if (sqrt(l) > lmax) lmax = sqrt(l);
+  }
+  for (k = 0; k < 3; k++) { e1[k] = (double)v[1][k] - v[0][k]; e2[k] = (double)v[2][k] - v[0][k]; }
+  c[0] = e1[1] * e2[2] - e1[2] * e2[1]; c[1] = e1[2] * e2[0] - e1[0] * e2[2]; c[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  area2 = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+  if (!(area2 > 0)) return 1;
+  return 16 * 1.1920929e-07 * mag / (area2 / lmax);
+}
+
 static void check_against_double(const tmesh *m, rng *r, int packets, const char *what) {
   arpr_scene *s = tm_scene(m, NULL);
   arpr_packet *p = pk_new(), *g = pk_new();
@@ -58,7 +82,7 @@ static void check_against_double(const tmesh *m, rng *r, int packets, const char
           int lib_ok = 1, dbl_ok = 1;
           double tl = g->tmax[i];
           if (g->tri[i] != ARPR_NO_HIT) {
-            dhit h = mt_double(m, g->tri[i], o, d, 1e-4);
+            dhit h = mt_double(m, g->tri[i], o, d, 1e-4 + float_bary_tol(m, g->tri[i], o));
             lib_ok = h.ok && fabs(h.t - tl) <= 1e-4 * (fabs(tl) + 1e-30);
           }
           if (bt != ARPR_NO_HIT && (g->tri[i] == ARPR_NO_HIT || best < tl - tol)) {
