@@ -740,9 +740,13 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return bits & 1; }
 #define ARPR__WMASK ((1 << ARPR__W) - 1)
 
 ARPR__INLINE int arpr__popcount(unsigned x) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_popcount(x);
+#else
   int n = 0;
   while (x) { x &= x - 1; n++; }
   return n;
+#endif
 }
 ARPR__INLINE int arpr__ctz(unsigned x) {
 #if defined(__GNUC__) || defined(__clang__)
@@ -813,29 +817,34 @@ static double arpr__now(void) {
    does not pay, or at depth ARPR_STACK_MAX - 1. When the centroids cannot
    be binned apart (all equal, or one bin takes all) the node is split at its
    middle index, so the build terminates on every input. */
-typedef struct arpr__box { float lo[3], hi[3]; } arpr__box;
+typedef struct arpr__box { float lo[4], hi[4]; } arpr__box; /* [3] unused (0) */
 
 typedef struct arpr__builder {
   const arpr__box *tb;   /* bounds per triangle */
-  const float *cen;      /* centroid per triangle (3 floats) */
+  const float *cen;      /* centroid per triangle (4 floats, [3] = 0) */
   uint32_t *ids;         /* triangle permutation, partitioned in place */
   arpr__node *nodes;
   uint32_t node_count;
   int bins, leaf_max;
+  int in_float;          /* extents allow float areas (1e-15..1e15) */
   uint32_t max_depth, leaf_count, max_leaf;
 } arpr__builder;
 
 static void arpr__box_empty(arpr__box *b) {
   int k;
-  for (k = 0; k < 3; k++) { b->lo[k] = FLT_MAX; b->hi[k] = -FLT_MAX; }
+  for (k = 0; k < 4; k++) { b->lo[k] = FLT_MAX; b->hi[k] = -FLT_MAX; }
 }
-static void arpr__box_grow(arpr__box *b, const arpr__box *o) {
+/* b grows to hold the box (lo, hi) */
+ARPR__INLINE void arpr__box_grow4(arpr__box *b, const float *lo, const float *hi) {
+#if ARPR__BACKEND >= 4
+  _mm_storeu_ps(b->lo, _mm_min_ps(_mm_loadu_ps(b->lo), _mm_loadu_ps(lo)));
+  _mm_storeu_ps(b->hi, _mm_max_ps(_mm_loadu_ps(b->hi), _mm_loadu_ps(hi)));
+#else
   int k;
-  for (k = 0; k < 3; k++) {
-    b->lo[k] = arpr__minf(b->lo[k], o->lo[k]);
-    b->hi[k] = arpr__maxf(b->hi[k], o->hi[k]);
-  }
+  for (k = 0; k < 4; k++) { b->lo[k] = arpr__minf(b->lo[k], lo[k]); b->hi[k] = arpr__maxf(b->hi[k], hi[k]); }
+#endif
 }
+ARPR__INLINE void arpr__box_grow(arpr__box *b, const arpr__box *o) { arpr__box_grow4(b, o->lo, o->hi); }
 /* Half the surface area, in double so that scenes at 1e-30 or 3e37 do not
    underflow or overflow it. */
 static double arpr__box_area(const arpr__box *b) {
@@ -855,52 +864,77 @@ ARPR__INLINE int arpr__bin(float c, float cmin, float scale, int nb) {
   return (int)f;
 }
 
-/* Best binned split of ids[begin,end) along one axis; updates *best. */
-static void arpr__split_axis(const arpr__builder *b, uint32_t begin, uint32_t end,
-                             int axis, float cmin, float cmax, double parent_area,
-                             arpr__split *best) {
-  enum { MAXB = 64 };
-  arpr__box bb[MAXB], right;
-  uint32_t cnt[MAXB];
-  double rarea[MAXB];
-  uint32_t rcnt[MAXB], i, nl = 0;
-  int k, nb = b->bins;
-  float scale = (float)((double)nb / ((double)cmax - (double)cmin));
-  arpr__box left;
-  for (k = 0; k < nb; k++) { arpr__box_empty(&bb[k]); cnt[k] = 0; }
+/* The bins of all three axes, filled in one pass over the triangles. */
+typedef struct arpr__bins {
+  arpr__box box[3][64];
+  uint32_t cnt[3][64];
+  float scale[3];
+} arpr__bins;
+
+static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
+                          const arpr__box *cb, int nb, arpr__bins *bs) {
+  uint32_t i;
+  int a, k;
+  for (a = 0; a < 3; a++) {
+    double ext = (double)cb->hi[a] - (double)cb->lo[a];
+    bs->scale[a] = ext > 0 ? (float)((double)nb / ext) : 0.0f;
+    for (k = 0; k < nb; k++) { arpr__box_empty(&bs->box[a][k]); bs->cnt[a][k] = 0; }
+  }
   for (i = begin; i < end; i++) {
     uint32_t t = b->ids[i];
-    int bin = arpr__bin(b->cen[3 * t + axis], cmin, scale, nb);
-    cnt[bin]++;
-    arpr__box_grow(&bb[bin], &b->tb[t]);
+    const float *c = b->cen + 4 * (size_t)t;
+    for (a = 0; a < 3; a++) {
+      int bin = arpr__bin(c[a], cb->lo[a], bs->scale[a], nb);
+      bs->cnt[a][bin]++;
+      arpr__box_grow(&bs->box[a][bin], &b->tb[t]);
+    }
   }
+}
+
+/* Half the surface area in float, for scenes whose extents cannot
+   overflow or underflow it (the builder checks; else arpr__box_area). */
+ARPR__INLINE float arpr__box_areaf(const arpr__box *b) {
+  float x = b->hi[0] - b->lo[0], y = b->hi[1] - b->lo[1], z = b->hi[2] - b->lo[2];
+  if (x < 0 || y < 0 || z < 0) return 0;
+  return x * y + y * z + z * x;
+}
+ARPR__INLINE double arpr__area(const arpr__box *b, int in_float) {
+  return in_float ? (double)arpr__box_areaf(b) : arpr__box_area(b);
+}
+
+/* Best split of one axis's bins (C_trav = C_tri = 1); updates *best. */
+static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, double parent_area, int in_float,
+                             arpr__split *best) {
+  arpr__box right, left;
+  double rarea[64];
+  uint32_t rcnt[64], nl = 0;
+  int k;
   arpr__box_empty(&right);
   for (k = nb - 1; k > 0; k--) {
-    arpr__box_grow(&right, &bb[k]);
-    nl += cnt[k];
+    arpr__box_grow(&right, &bs->box[axis][k]);
+    nl += bs->cnt[axis][k];
     rcnt[k - 1] = nl; /* triangles in bins k..nb-1 */
-    rarea[k - 1] = arpr__box_area(&right);
+    rarea[k - 1] = arpr__area(&right, in_float);
   }
   nl = 0;
   arpr__box_empty(&left);
   for (k = 0; k < nb - 1; k++) {
     double cost;
-    arpr__box_grow(&left, &bb[k]);
-    nl += cnt[k];
+    arpr__box_grow(&left, &bs->box[axis][k]);
+    nl += bs->cnt[axis][k];
     if (nl == 0 || rcnt[k] == 0) continue;
-    cost = 1.0 + (arpr__box_area(&left) * nl + rarea[k] * rcnt[k]) / parent_area;
+    cost = 1.0 + (arpr__area(&left, in_float) * nl + rarea[k] * rcnt[k]) / parent_area;
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = k; }
   }
 }
 
 /* Partitions ids[begin,end) by the split; returns the first right index. */
 static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end,
-                                const arpr__split *s, float cmin, float cmax) {
-  float scale = (float)((double)b->bins / ((double)cmax - (double)cmin));
+                                const arpr__split *s, float cmin, float scale, int nb) {
   uint32_t i = begin, j = end;
   while (i < j) {
     uint32_t t = b->ids[i];
-    int bin = arpr__bin(b->cen[3 * t + s->axis], cmin, scale, b->bins);
+    int bin = arpr__bin(b->cen[4 * (size_t)t + s->axis], cmin, scale, nb);
     if (bin <= s->bin) { i++; continue; }
     b->ids[i] = b->ids[--j];
     b->ids[j] = t;
@@ -917,23 +951,28 @@ static void arpr__make_leaf(arpr__builder *b, arpr__node *n, uint32_t begin,
   if (depth > b->max_depth) b->max_depth = depth;
 }
 
+/* Bounds of the triangles of ids[begin,end) and of their centroids. */
+static void arpr__range_bounds(const arpr__builder *b, uint32_t begin, uint32_t end, arpr__box *box,
+                               arpr__box *cb) {
+  uint32_t i;
+  arpr__box_empty(box);
+  arpr__box_empty(cb);
+  for (i = begin; i < end; i++) {
+    uint32_t t = b->ids[i];
+    const float *c = b->cen + 4 * (size_t)t;
+    arpr__box_grow(box, &b->tb[t]);
+    arpr__box_grow4(cb, c, c);
+  }
+}
+
 static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin,
                              uint32_t end, uint32_t depth) {
   arpr__node *n = &b->nodes[ni];
   arpr__box box, cb;
   arpr__split best;
-  uint32_t i, mid, count = end - begin, child;
+  uint32_t mid, count = end - begin, child;
   int k;
-  arpr__box_empty(&box);
-  arpr__box_empty(&cb);
-  for (i = begin; i < end; i++) {
-    uint32_t t = b->ids[i];
-    arpr__box_grow(&box, &b->tb[t]);
-    for (k = 0; k < 3; k++) {
-      cb.lo[k] = arpr__minf(cb.lo[k], b->cen[3 * t + k]);
-      cb.hi[k] = arpr__maxf(cb.hi[k], b->cen[3 * t + k]);
-    }
-  }
+  arpr__range_bounds(b, begin, end, &box, &cb);
   for (k = 0; k < 3; k++) { n->lo[k] = box.lo[k]; n->hi[k] = box.hi[k]; }
   if (count <= 1 || depth + 1 >= ARPR_STACK_MAX) {
     arpr__make_leaf(b, n, begin, end, depth);
@@ -941,19 +980,24 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin,
   }
   best.axis = -1; best.bin = 0; best.cost = DBL_MAX;
   {
-    double area = arpr__box_area(&box);
+    /* a small node gets fewer bins: at most twice its triangles */
+    int nb = count * 2 < (uint32_t)b->bins ? (int)count * 2 : b->bins;
+    arpr__bins bs;
+    double area = arpr__area(&box, b->in_float);
+    if (nb < 4) nb = 4;
     if (!(area > 0)) area = 1;
+    arpr__bin_all(b, begin, end, &cb, nb, &bs);
     for (k = 0; k < 3; k++)
-      if (cb.hi[k] > cb.lo[k]) arpr__split_axis(b, begin, end, k, cb.lo[k], cb.hi[k], area, &best);
-  }
-  if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost)) {
-    arpr__make_leaf(b, n, begin, end, depth);
-    return;
-  }
-  mid = begin + count / 2;
-  if (best.axis >= 0) {
-    uint32_t m = arpr__partition(b, begin, end, &best, cb.lo[best.axis], cb.hi[best.axis]);
-    if (m > begin && m < end) mid = m;
+      if (bs.scale[k] > 0) arpr__split_axis(&bs, k, nb, area, b->in_float, &best);
+    if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost)) {
+      arpr__make_leaf(b, n, begin, end, depth);
+      return;
+    }
+    mid = begin + count / 2;
+    if (best.axis >= 0) {
+      uint32_t m = arpr__partition(b, begin, end, &best, cb.lo[best.axis], bs.scale[best.axis], nb);
+      if (m > begin && m < end) mid = m;
+    }
   }
   child = b->node_count;
   b->node_count += 2;
@@ -1046,13 +1090,29 @@ static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt
     for (k = 0; k < 3; k++) {
       t->tb[m].lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
       t->tb[m].hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
-      t->cen[3 * m + k] = (t->tb[m].lo[k] + t->tb[m].hi[k]) * 0.5f;
+      t->cen[4 * (size_t)m + k] = (t->tb[m].lo[k] + t->tb[m].hi[k]) * 0.5f;
     }
+    t->tb[m].lo[3] = t->tb[m].hi[3] = t->cen[4 * (size_t)m + 3] = 0;
     t->ids[m] = m;
     t->live[m] = i;
     m++;
   }
   return m;
+}
+
+/* 1 when every extent and coordinate lies within 1e-15..1e15 in magnitude
+   (or is 0), so that float areas neither overflow nor lose all precision. */
+static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
+  float lo = FLT_MAX, hi = 0;
+  uint32_t i;
+  int k;
+  for (i = 0; i < m; i++)
+    for (k = 0; k < 3; k++) {
+      float a = arpr__maxf(arpr__absf(tb[i].lo[k]), arpr__absf(tb[i].hi[k])), e = tb[i].hi[k] - tb[i].lo[k];
+      hi = arpr__maxf(hi, a);
+      if (e > 0) lo = arpr__minf(lo, e);
+    }
+  return hi < 1e15f && lo > 1e-15f;
 }
 
 static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
@@ -1144,7 +1204,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   if (o) al = o->allocator;
   memset(&t, 0, sizeof(t));
   t.tb = (arpr__box *)arpr__alloc(&al, sizeof(arpr__box) * (size_t)nt);
-  t.cen = (float *)arpr__alloc(&al, sizeof(float) * 3 * (size_t)nt);
+  t.cen = (float *)arpr__alloc(&al, sizeof(float) * 4 * (size_t)nt);
   t.ids = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
   t.live = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
   t.nodes = (arpr__node *)arpr__alloc(&al, sizeof(arpr__node) * 2 * (size_t)nt);
@@ -1157,6 +1217,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   b.tb = t.tb; b.cen = t.cen; b.ids = t.ids; b.nodes = t.nodes;
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
+  b.in_float = arpr__float_areas(t.tb, m);
   b.node_count = 2; /* slot 1 stays empty: child pairs start at even slots */
   if (m) arpr__build_node(&b, 0, 0, m, 0);
   else memset(t.nodes, 0, sizeof(arpr__node));
@@ -2173,7 +2234,7 @@ typedef struct arpr__awork {
 } arpr__awork;
 
 ARPR__INLINE int arpr__hit_bit(const arpr__awork *w, int i) {
-  int o = i - w->base;
+  unsigned o = (unsigned)(i - w->base);
   return (w->gm[o / ARPR__W] >> (o % ARPR__W)) & 1;
 }
 

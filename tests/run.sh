@@ -7,6 +7,8 @@
 #   c  gcc -O1 -g ASan+UBSan, -fno-sanitize-recover=all (smaller random sizes)
 #   d  clang -O3 -mavx2 -mfma -ffp-contract=fast (when clang exists)
 #   e  gcc -O2 -DARPR_STATS (counters compiled in)
+#   f  gcc -O2 -mavx512f -mfma (AVX-512 back end, 16 lanes; skipped without it)
+#   (d selects the AVX2 back end, 8 lanes)
 # plus compile checks of arpr.h (C99 with gcc and clang, C++11 with g++ and
 # clang++, all -Wall -Wextra -Wpedantic -Werror; two ARPR_STATIC TUs linked
 # together; arpr.h included twice; ARPR_MALLOC/ARPR_FREE), a cross-config
@@ -25,7 +27,7 @@ T=build/test.$$
 R=$T/results
 rm -rf "$T"
 mkdir -p "$T" "$R"
-CONFIGS=${TEST_CONFIGS:-"a b c d e"}
+CONFIGS=${TEST_CONFIGS:-"a b c d e f"}
 WARN="-Wall -Wextra -Wpedantic -Werror"
 LIBS="-lm -lpthread"
 have() { command -v "$1" >/dev/null 2>&1; }
@@ -103,6 +105,7 @@ cfg_flags() {
   c) echo "-std=c99 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" ;;
   d) echo "-std=c99 -O3 -mavx2 -mfma -ffp-contract=fast" ;;
   e) echo "-std=c99 -O2 -g -DARPR_STATS" ;;
+  f) echo "-std=c99 -O2 -g -mavx512f -mfma" ;;
   esac
 }
 cfg_args() {
@@ -124,6 +127,10 @@ run_config() {
   fi
   if [ "$c" = d ] && ! grep -q avx2 /proc/cpuinfo 2>/dev/null; then
     echo "runner: 0 passed, 1 failed, 0 skipped (no AVX2 on this CPU)" > "$log"
+    return
+  fi
+  if [ "$c" = f ] && ! grep -q avx512f /proc/cpuinfo 2>/dev/null; then
+    echo "runner: 0 passed, 0 failed, 1 skipped (no AVX-512 on this CPU)" > "$log"
     return
   fi
   # shellcheck disable=SC2046
@@ -214,7 +221,7 @@ echo "== compile checks, runner builds and runs (2 jobs)"
 ) &
 PID1=$!
 (
-  for c in a b d e; do case " $CONFIGS " in *" $c "*) run_config "$c" ;; esac; done
+  for c in a b d e f; do case " $CONFIGS " in *" $c "*) run_config "$c" ;; esac; done
   make -s build/pathtrace > "$T/pathtrace_build.log" 2>&1
 ) &
 PID2=$!
