@@ -20,4 +20,5 @@
   X(test_extremes_scale_translate) X(test_extremes_ray_values)                 \
   X(test_extremes_degenerate_triangles) X(test_extremes_identical_one_empty)   \
   X(test_extremes_packet_shapes)                                               \
-  X(test_accuracy_leaks) X(test_accuracy_self_intersection) X(test_accuracy_fuzz_regressions)
+  X(test_accuracy_leaks) X(test_accuracy_self_intersection) X(test_accuracy_fuzz_regressions) \
+  X(test_interval_conservative) X(test_interval_mechanisms)
