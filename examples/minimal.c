@@ -8,8 +8,9 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
-int main(void) {
+int main(int argc, char **argv) {
   /* a floor quad (two triangles) at y = 0 and a wall triangle at z = 2 */
   static const float pos[] = {-1, 0, -1,  1, 0, -1,  1, 0, 1,  -1, 0, 1,
                               -1, 0, 2,   1, 0, 2,   0, 2, 2};
@@ -19,6 +20,10 @@ int main(void) {
   arpr_status st;
   int i;
 
+  if (argc > 1) { /* --help or anything else: say what this is */
+    printf("usage: %s\n  traces 8 rays against 3 triangles and prints the hits\n", argv[0]);
+    return strcmp(argv[1], "--help") == 0 ? 0 : 2;
+  }
   st = arpr_scene_create(&scene, pos, 7, idx, 3, NULL);
   if (st != ARPR_OK) {
     fprintf(stderr, "minimal: arpr_scene_create: %s\n", arpr_status_string(st));

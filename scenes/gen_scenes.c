@@ -284,7 +284,10 @@ static int write_scene(const char *dir, const char *name, void (*obj)(gen *), vo
 
 int main(int argc, char **argv) {
   const char *dir = argc > 1 ? argv[1] : "scenes";
-  if (argc > 2) { fprintf(stderr, "usage: gen_scenes [DIR]\n"); return 2; }
+  if (argc > 2 || (argc == 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0))) {
+    fprintf(argc > 2 ? stderr : stdout, "usage: gen_scenes [DIR]\n  writes cornell.obj/.mtl and atrium.obj/.mtl into DIR (default scenes)\n");
+    return argc > 2 ? 2 : 0;
+  }
   if (write_scene(dir, "cornell", cornell, cornell_mtl)) return 1;
   if (write_scene(dir, "atrium", atrium, atrium_mtl)) return 1;
   return 0;
