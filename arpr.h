@@ -50,17 +50,23 @@
       ARPR_BVH_BINS        default SAH bins (16; 4..64 at run time)
       ARPR_LEAF_MAX        default maximum triangles per leaf (4; 1..64)
 
-      The SSE back end (4 lanes) is chosen when the compiler targets SSE2
-      (every x86-64 compiler does); elsewhere the scalar back end is used.
-      Results do not depend on the back end or on -ffp-contract/-mfma: the
-      implementation turns floating-point contraction off for itself.
+      ARPR_SIMD_WIDTH      cap the back end: 16, 8, 4 or 1 lanes
+
+      The back end is the widest the compiler targets: AVX-512F (16 lanes,
+      e.g. -march=native on this project's machines), AVX2 (8, -mavx2), SSE2
+      (4, every x86-64 compiler), else the portable scalar one (1 lane).
+      SIMD mode traces one register of rays; the packet modes sweep their
+      rays that many at a time. Results do not depend on the back end or on
+      -ffp-contract/-mfma: the triangle test's products go through a
+      barrier that keeps the compiler from fusing them.
 
    3. MEMORY
    ---------
       A scene owns one block for nodes and triangles, allocated through the
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
       Traversal allocates nothing: its working set lives on the caller's
-      stack (about 130 bytes per ray of ARPR_PACKET_MAX plus the stack).
+      stack (about 80 bytes per ray of ARPR_PACKET_MAX plus 10 KB: some
+      31 KB at 256).
       The rendering driver allocates one tile buffer per thread.
       There is no global mutable state.
 
@@ -86,7 +92,7 @@
       Every mode returns bit-identical results for every ray; a hit at equal t
       goes to the lower triangle index. The mode changes speed, never answers:
         ARPR_MODE_SINGLE    one ray at a time, scalar code
-        ARPR_MODE_SIMD      4 rays at a time (one SSE register of rays)
+        ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE)
         ARPR_MODE_PACKET    Wald/Boulos/Shirley 2007 large packets: speculative
                             first-ray test, interval all-miss, first-hit sweep
         ARPR_MODE_ADAPTIVE  Boulos/Wald/Benthin 2008: interval all-hit and
@@ -2441,9 +2447,23 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
 }
 
 /* >>api_trace: public entry points of traversal ------------------------------ */
+/* The defaults, each with the measurement behind it (bench/RESULTS.md,
+   conference and sponza, 2-bounce diffuse and specular workloads, SSE):
+   - threshold 0.5: the paper's value; the threshold study found 0.5-0.8
+     fastest and 0 (never reorder) slowest on every scene.
+   - k = 2 (interval work from 8 active rays on SSE): k = 2, 4, 8 and 16 gave
+     the same speed within the machine's noise (+-5%); k = 1 was 10-20%
+     slower (interval tests on small ranges rarely succeed).
+   - all-hit and all-miss on: on conference primary packets 37% of all-hit
+     and 38% of all-miss tests succeed (each skips a sweep of the range);
+     on bounce rays 13% and 2%, and k keeps them off small ranges.
+   - tight recomputation: the paper's; it skips slightly more rays than
+     loose (bench figure ia_skipped.svg).
+   - switch to SIMD on: a range of one register is traced fastest by the
+     child-pair SIMD traversal. */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   arpr_trace_options o;
-  o.reorder_threshold = 0.5f; /* the paper's value */
+  o.reorder_threshold = 0.5f;
   o.usefulness_k = 2.0f;
   o.all_hit = 1;
   o.all_miss = 1;
