@@ -82,6 +82,15 @@ bench: $(BUILD)/bench
 	else echo "bench: Embree not installed: skipping bench-embree"; \
 	  $(BUILD)/bench $(BENCH_RUN) --out-md bench/RESULTS.md --svg-dir bench/figures; fi
 
+# the same bench with the widest back end of this machine (-march=native:
+# AVX-512 here), built in build-native/: bench/RESULTS-avx512.md (+ EMBREE-avx512.md)
+bench-wide:
+	$(MAKE) --no-print-directory BUILD=build-native SIMD=-march=native build-native/bench
+	@if [ -n "$(EMBREE_FOUND)" ]; then $(MAKE) --no-print-directory BUILD=build-native SIMD=-march=native build-native/bench_embree && \
+	  build-native/bench_embree --scenes-dir $(SCENES_DIR) --res 512x512 --repeats 2 --out-md bench/EMBREE-avx512.md && \
+	  build-native/bench $(BENCH_RUN) --out-md bench/RESULTS-avx512.md --svg-dir build-native/figures --embree-md bench/EMBREE-avx512.md; \
+	else build-native/bench $(BENCH_RUN) --out-md bench/RESULTS-avx512.md --svg-dir build-native/figures; fi
+
 # the shipped atrium at low resolution (under 2 minutes); output in build/
 bench-quick: $(BUILD)/bench
 	$(BUILD)/bench --quick --out-md $(BUILD)/RESULTS-quick.md --svg-dir $(BUILD)/figures-quick

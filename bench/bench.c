@@ -496,7 +496,7 @@ static void table4(void) {
   int i, k, m;
   out("\n## Table 4: architecture-independent counters, 2-bounce diffuse\n\n");
   out("Per ray (counter / rays traced) over the whole render's captured rays, counting build "
-      "(`-DARPR_STATS`, never timed). A SIMD box or triangle test of up to 4 rays counts 1; a node "
+      "(`-DARPR_STATS`, never timed). A SIMD box or triangle test of up to one register of rays (the back end's lanes) counts 1; a node "
       "visited by a packet is one traversal step; a leaf visited by a packet one primitive visit.\n");
   for (i = 0; i < nsr; i++) {
     scene_res *s = &SR[i];
@@ -832,7 +832,7 @@ static void header(time_t start) {
   out("- compiler: %s\n- flags: `%s`\n", __VERSION__, BENCH_FLAGS);
   out("- arpr.h %d.%d.%d (git %s), SIMD back end: %s\n", ARPR_VERSION_MAJOR, ARPR_VERSION_MINOR, ARPR_VERSION_PATCH, BENCH_GIT,
 #if defined(ARPR__SSE)
-      ARPR__SSE ? "SSE (4 lanes)" : "scalar (1 lane)"
+      ARPR__W == 16 ? "AVX-512 (16 lanes)" : ARPR__W == 8 ? "AVX2 (8 lanes)" : ARPR__W == 4 ? "SSE (4 lanes)" : "scalar (1 lane)"
 #else
       "see the flags"
 #endif
