@@ -160,4 +160,4 @@ fuzz: $(BUILD)/fuzz_obj $(BUILD)/fuzz_scene
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: all run test bench bench-quick bench-embree clean scenes
+.PHONY: all run test bench bench-wide bench-quick bench-embree clean scenes
