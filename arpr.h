@@ -1488,7 +1488,7 @@ static int arpr__tri_wt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   }
   if ((U < 0 || V < 0 || W < 0) && (U > 0 || V > 0 || W > 0)) return 0;
   det = (U + V) + W;
-  if (det == 0) return 0;
+  if (det == 0 || !arpr__finitef(det)) return 0; /* an overflowed det: no hit */
   T_ = (arpr__mulx(U, arpr__mulx(r->sz[i], Akz)) + arpr__mulx(V, arpr__mulx(r->sz[i], Bkz))) +
        arpr__mulx(W, arpr__mulx(r->sz[i], Ckz));
   rcp = 1.0f / det;
@@ -1508,7 +1508,7 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   float pz = arpr__mulx(dx, e2y) - arpr__mulx(dy, e2x);
   float det = (arpr__mulx(e1x, px) + arpr__mulx(e1y, py)) + arpr__mulx(e1z, pz);
   float inv, tx, ty, tz, qx, qy, qz, uu, vv;
-  if (det == 0) return 0;
+  if (det == 0 || !arpr__finitef(det)) return 0; /* an overflowed det: no hit */
   inv = 1.0f / det;
   tx = r->ox[i] - T->v0[0]; ty = r->oy[i] - T->v0[1]; tz = r->oz[i] - T->v0[2];
   uu = arpr__mulx((arpr__mulx(tx, px) + arpr__mulx(ty, py)) + arpr__mulx(tz, pz), inv);
@@ -1650,7 +1650,7 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
       arpr__vor(arpr__vor(arpr__vlt(U, zero), arpr__vlt(V, zero)), arpr__vlt(W, zero)),
       arpr__vor(arpr__vor(arpr__vlt(zero, U), arpr__vlt(zero, V)), arpr__vlt(zero, W))));
   det = arpr__vadd(arpr__vadd(U, V), W);
-  ok = mask & ~ok & ~arpr__vbits(arpr__veq(det, zero));
+  ok = mask & ~ok & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
   if (!ok) return 0;
   T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, arpr__vmulx(sz, w.akz)), arpr__vmulx(V, arpr__vmulx(sz, w.bkz))),
                   arpr__vmulx(W, arpr__vmulx(sz, w.ckz)));
@@ -1671,7 +1671,7 @@ static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   arpr__vf py = arpr__vsub(arpr__vmulx(dz, e2x), arpr__vmulx(dx, e2z));
   arpr__vf pz = arpr__vsub(arpr__vmulx(dx, e2y), arpr__vmulx(dy, e2x));
   arpr__vf det = arpr__vdot(e1x, e1y, e1z, px, py, pz), inv, tx, ty, tz, qx, qy, qz, u, v, zero = arpr__v1(0), one = arpr__v1(1);
-  int ok = mask & ~arpr__vbits(arpr__veq(det, zero));
+  int ok = mask & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
   if (!ok) return 0;
   inv = arpr__vdiv(one, det);
   tx = arpr__vsub(arpr__vld(r->ox + p), arpr__v1(T->v0[0]));

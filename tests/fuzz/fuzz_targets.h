@@ -86,38 +86,20 @@ FZ__FN int fz_valid_ray(const arpr_packet *p, int i) {
 
 FZ__FN int fz_same(float a, float b) { return memcmp(&a, &b, sizeof a) == 0; }
 
-/* Known arpr.h bug (reported): a ray with a zero direction component whose
-   origin lies exactly on a box's lower face plane on that axis misses the
-   box; and (2) a ray with a denormal direction component (1/d overflows
-   to inf) misses a box whose face plane on that axis it reaches only
-   through a tiny offset; (3) ARPR_BOX_PLAIN is not conservative (a
-   Moller-Trumbore hit exactly at a box corner is culled), so modes differ
-   from the reference; (4) a direction whose components differ by more
-   than ~1e30 in magnitude (huge x, tiny y) misses a box the reference's
-   hit lies in. With FZ_SKIP_KNOWN_BUGS (what `make fuzz` builds) such rays are not
-   compared, so that the fuzzers look for new bugs; the regression replay
-   compares everything. */
+/* Rays to leave out of the comparison for a known, unfixed arpr.h bug (none
+   now: the four found by fuzzing, a zero or denormal direction component
+   with the origin on a box plane, a direction whose components differ by
+   over 1e30 in magnitude, a denormal origin on a triangle, and the plain
+   box test, are fixed or documented; their inputs are in regressions/).
+   Kept so that a new bug can be skipped while the fuzzers look for others. */
 static const float *fz_known_pos;
 static uint32_t fz_known_nv;
 FZ__FN int fz_known_bug(const arpr_packet *p, int i) {
-#ifdef FZ_SKIP_KNOWN_BUGS
-  const float o[3] = { p->ox[i], p->oy[i], p->oz[i] }, d[3] = { p->dx[i], p->dy[i], p->dz[i] };
-  uint32_t v;
-  int k;
-  float dm = fmaxf(fabsf(d[0]), fmaxf(fabsf(d[1]), fabsf(d[2])));
-  for (k = 0; k < 3; k++)
-    if (d[k] != 0 && (fabsf(d[k]) < 1.1754944e-38f || fabsf(d[k]) < 1e-30f * dm)) return 1;
-  for (k = 0; k < 3; k++)
-    if (d[k] == 0)
-      for (v = 0; v < fz_known_nv; v++)
-        if (fz_known_pos[3 * v + k] == o[k]) return 1;
-#else
-  (void)p; (void)i;
-#endif
+  (void)p; (void)i; (void)fz_known_pos; (void)fz_known_nv;
   return 0;
 }
 
-static int fz_plain;
+static int fz_plain; /* the scene uses ARPR_BOX_PLAIN: run, not compared */
 
 /* every mode, intersect and occluded, == the reference; bad rays not hit */
 FZ__FN int fz_check_modes(const arpr_scene *s, const arpr_packet *in, char *msg, size_t msz) {
