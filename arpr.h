@@ -108,7 +108,8 @@
       (interval tests and interval recomputation only run for packets of at
       least k*lanes active rays), all-hit and all-miss on/off, interval
       recomputation (tight, loose, none), and the switch to SIMD traversal
-      when a packet is down to one SIMD group.
+      when a packet is down to a few SIMD groups (32 rays; 1 = the paper's
+      one group).
 
    7. ACCURACY
    -----------
@@ -330,7 +331,9 @@ typedef struct arpr_trace_options {
   int all_hit;             /* interval all-hit test on/off (ADAPTIVE) */
   int all_miss;            /* interval all-miss test on/off */
   arpr_recompute recompute;
-  int switch_to_simd; /* one SIMD group left: continue as SIMD */
+  int switch_to_simd; /* 0: never; n: a range of at most max(n, lanes) rays
+                          continues as SIMD traversal of each of its groups
+                          (1: the paper's "one SIMD group"; default 32) */
 } arpr_trace_options;
 
 ARPR_API arpr_trace_options arpr_trace_options_default(void);
@@ -1864,7 +1867,27 @@ static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
   return done;
 }
 
-static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, int depth) {
+#ifdef ARPR_STATS
+/* A packet mode continuing as SIMD traversal, in the simulated-width counters:
+   its groups stay W wide, so each test is one test at every width; a box
+   counts when a lane hits it, a leaf for its tested lanes. */
+static void arpr__sim_group(arpr_stats *st, int hits, uint32_t tris) {
+  int w;
+  if (!st || !hits) return;
+  for (w = 0; w < ARPR_STATS_WIDTHS; w++) {
+    if (tris) st->sim_leaf_tests[w] += tris;
+    else st->sim_box_tests[w] += 1;
+  }
+  if (tris) st->sim_leaf_scalar += (uint64_t)hits * tris;
+  else st->sim_box_scalar += (uint64_t)hits;
+}
+#define ARPR__SIM_GROUP(on, st, hits, tris) do { if (on) arpr__sim_group(st, hits, tris); } while (0)
+#else
+#define ARPR__SIM_GROUP(on, st, hits, tris) ((void)(on))
+#endif
+
+/* sim: count in the simulated-width counters (a packet mode's continuation) */
+static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, int depth, int sim) {
   const arpr__node *nodes = r->scene->nodes, *n = &nodes[start];
   arpr__ventry stack[ARPR_STACK_MAX + 1];
   int sp = 0, m;
@@ -1878,6 +1901,7 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
     ARPR__STAT(r->stats, traversal_steps, 1);
     ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
     if (arpr__node_count(n)) {
+      ARPR__SIM_GROUP(sim, r->stats, arpr__popcount((unsigned)m), arpr__node_count(n));
       lanes &= ~arpr__simd_leaf(r, n, p, m);
       if (!lanes) return;
       tc = arpr__vld(r->tcull + p);
@@ -1886,6 +1910,8 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
       int m0 = arpr__vbits(arpr__boxvr(c0, &v, tc, &t0)) & lanes;
       int m1 = arpr__vbits(arpr__boxvr(c1, &v, tc, &t1)) & lanes;
       ARPR__STAT(r->stats, box_tests, 2);
+      ARPR__SIM_GROUP(sim, r->stats, arpr__popcount((unsigned)m0), 0);
+      ARPR__SIM_GROUP(sim, r->stats, arpr__popcount((unsigned)m1), 0);
       depth++;
       if (m0 && m1) {
         int both = m0 & m1, first1 = arpr__vbits(arpr__vlt(t1, t0)) & both;
@@ -2219,8 +2245,9 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
    useful (at least k*W active rays); (2) the all-miss test when useful;
    (3) otherwise a SIMD test of the range; (4) trim to the first and last
    active ray; (5) compact when SIMD utilisation is under the threshold,
-   then recompute the intervals when still useful. A range of one SIMD group
-   continues as SIMD traversal. EXACT compacts after every box test. */
+   then recompute the intervals when still useful. A range of at most
+   switch_to_simd rays (32; the paper: one SIMD group) continues as SIMD
+   traversal, group by group. EXACT compacts after every box test. */
 typedef struct arpr__aentry {
   uint32_t node;
   int first, last, active, exact, depth, slot;
@@ -2403,7 +2430,8 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
   w->threshold = exact ? 1.0f : o->reorder_threshold;
   w->useful = (int)ceil((double)o->usefulness_k * ARPR__W);
   if (w->useful < 1) w->useful = 1;
-  w->to_simd = exact ? 0 : o->switch_to_simd;
+  /* ranges of at most this many rays continue as SIMD traversal */
+  w->to_simd = exact || o->switch_to_simd <= 0 ? 0 : (o->switch_to_simd > ARPR__W ? o->switch_to_simd : ARPR__W);
   w->recompute = (int)o->recompute;
   w->all_hit = o->all_hit;
   w->all_miss = o->all_miss;
@@ -2422,8 +2450,10 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
     arpr__aentry e = stack[--sp], next;
     const arpr__node *n = &r->scene->nodes[e.node];
     int ia, full = 1;
-    if (w.to_simd && e.last - e.first <= ARPR__W) {
-      arpr__trace_simd(r, e.first, arpr__tail(e.last - e.first), e.node, e.depth);
+    if (e.last - e.first <= w.to_simd) {
+      int p;
+      for (p = e.first; p < e.last; p += ARPR__W)
+        arpr__trace_simd(r, p, arpr__tail(e.last - p), e.node, e.depth, 1);
       continue;
     }
     ARPR__STAT(r->stats, traversal_steps, 1);
@@ -2459,8 +2489,11 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
      on bounce rays 13% and 2%, and k keeps them off small ranges.
    - tight recomputation: the paper's; it skips slightly more rays than
      loose (bench figure ia_skipped.svg).
-   - switch to SIMD on: a range of one register is traced fastest by the
-     child-pair SIMD traversal. */
+   - switch to SIMD at 32 rays (not the paper's one group): ranges that
+     small are traced faster group by group by the child-pair SIMD
+     traversal; on conference 2-bounce diffuse rays, against one group,
+     +7-9% on SSE (j = 2..16 groups measured, 8 best) and +15-18% on AVX-512
+     (2 groups best). */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   arpr_trace_options o;
   o.reorder_threshold = 0.5f;
@@ -2468,7 +2501,7 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   o.all_hit = 1;
   o.all_miss = 1;
   o.recompute = ARPR_RECOMPUTE_TIGHT;
-  o.switch_to_simd = 1;
+  o.switch_to_simd = 32;
   return o;
 }
 
@@ -2481,6 +2514,7 @@ static arpr_status arpr__check_trace(const arpr_scene *s, const arpr_packet *p, 
     if (!(o->reorder_threshold >= 0 && o->reorder_threshold <= 1)) return ARPR_ERR_BAD_OPTION;
     if (!(o->usefulness_k >= 0 && o->usefulness_k <= 1e6f)) return ARPR_ERR_BAD_OPTION;
     if ((int)o->recompute < 0 || (int)o->recompute > 2) return ARPR_ERR_BAD_OPTION;
+    if (o->switch_to_simd < 0 || o->switch_to_simd > ARPR_PACKET_MAX) return ARPR_ERR_BAD_OPTION;
   }
   return ARPR_OK;
 }
@@ -2506,7 +2540,7 @@ static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mo
       for (i = 0; i < r.n; i++) arpr__trace_single(&r, i);
       break;
     case ARPR_MODE_SIMD:
-      for (i = 0; i < r.n; i += ARPR__W) arpr__trace_simd(&r, i, arpr__tail(r.n - i), 0, 0);
+      for (i = 0; i < r.n; i += ARPR__W) arpr__trace_simd(&r, i, arpr__tail(r.n - i), 0, 0, 0);
       break;
     case ARPR_MODE_PACKET: arpr__trace_packet(&r, o); break;
     case ARPR_MODE_EXACT: arpr__trace_adaptive(&r, o, 1); break;

@@ -1,7 +1,7 @@
 /* tests/list.h - the test registry: every test function, in run order */
 #define TESTS(X)                                                                \
   X(test_api_status_and_mode_names) X(test_api_bad_scene_input)                \
-  X(test_api_bad_options) X(test_api_bad_trace_input) X(test_api_packet_set_ray) \
+  X(test_api_bad_options) X(test_api_bad_trace_input) X(test_api_bad_trace_options) X(test_api_packet_set_ray) \
   X(test_api_invalid_rays) X(test_api_counting_allocator)                      \
   X(test_api_failing_allocator) X(test_api_stats_basics)                       \
   X(test_api_stats_counters)                                                   \

@@ -483,3 +483,47 @@ done:
   free(p); free(g); free(h);
   tm_free(&m);
 }
+
+/* trace options out of their ranges: ARPR_ERR_BAD_OPTION, packet untouched
+   (tri stays as the caller left it); the edges of the ranges are accepted */
+void test_api_bad_trace_options(void) {
+  arpr_scene *s = NULL;
+  arpr_packet *p = pk_new();
+  float o3[3] = { 0.2f, 0.2f, -1 }, d[3] = { 0, 0, 1 };
+  int v;
+  CHECK(arpr_scene_create(&s, pos4, 4, idx1, 1, NULL) == ARPR_OK);
+  if (!s) { free(p); return; }
+  p->count = 1;
+  pk_ray(p, 0, o3, d, 0, INFINITY);
+  for (v = 0; v < 16; v++) {
+    arpr_trace_options o = arpr_trace_options_default();
+    int bad = v < 9;
+    arpr_status st;
+    switch (v) {
+    case 0: o.reorder_threshold = NAN; break;
+    case 1: o.reorder_threshold = -0.01f; break;
+    case 2: o.reorder_threshold = 1.01f; break;
+    case 3: o.usefulness_k = -1; break;
+    case 4: o.usefulness_k = NAN; break;
+    case 5: o.recompute = (arpr_recompute)3; break;
+    case 6: o.recompute = (arpr_recompute)-1; break;
+    case 7: o.switch_to_simd = -1; break;
+    case 8: o.switch_to_simd = ARPR_PACKET_MAX + 1; break;
+    case 9: o.reorder_threshold = 0; break;
+    case 10: o.reorder_threshold = 1; break;
+    case 11: o.usefulness_k = 0; break;
+    case 12: o.switch_to_simd = 0; break;
+    case 13: o.switch_to_simd = ARPR_PACKET_MAX; break;
+    case 14: o.recompute = ARPR_RECOMPUTE_NONE; break;
+    default: break;
+    }
+    p->tri[0] = 12345;
+    st = arpr_intersect_ex(s, p, ARPR_MODE_ADAPTIVE, &o, NULL);
+    CHECKF(bad ? st == ARPR_ERR_BAD_OPTION : st == ARPR_OK, "variant %d: %s", v, arpr_status_string(st));
+    if (bad) CHECKF(p->tri[0] == 12345, "variant %d: a refused call wrote the packet", v);
+    else CHECKF(p->tri[0] == 0, "variant %d: tri %u", v, p->tri[0]);
+    CHECK((arpr_occluded_ex(s, p, ARPR_MODE_PACKET, &o, NULL) == ARPR_ERR_BAD_OPTION) == bad);
+  }
+  arpr_scene_destroy(s);
+  free(p);
+}

@@ -268,7 +268,7 @@ void test_modes_trace_options(void) {
   gen_sphere(&m, 0, 0, 0, 4, 30, 15);
   s = tm_scene(&m, NULL);
   if (!s) { free(p); tm_free(&m); return; }
-  for (v = 0; v < 14; v++) {
+  for (v = 0; v < 16; v++) {
     arpr_trace_options o = arpr_trace_options_default();
     switch (v) {
     case 1: o.reorder_threshold = 0; break;
@@ -284,6 +284,8 @@ void test_modes_trace_options(void) {
     case 11: o.switch_to_simd = 0; break;
     case 12: o.switch_to_simd = 0; o.reorder_threshold = 1; o.usefulness_k = 0; break;
     case 13: o.reorder_threshold = 0.9f; o.recompute = ARPR_RECOMPUTE_NONE; o.usefulness_k = 0.5f; break;
+    case 14: o.switch_to_simd = 1; break; /* the paper's one SIMD group */
+    case 15: o.switch_to_simd = ARPR_PACKET_MAX; break; /* SIMD from the root */
     }
     for (it = 0; it < scaled(10, 5); it++) {
       pk_fill(p, &r, it % 3 ? ARPR_PACKET_MAX : 1 + rng_int(&r, 256), it % 2 ? RK_PINHOLE : RK_MIXED, &m, it % 4);
