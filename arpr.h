@@ -120,8 +120,10 @@
       against the best hit plus a slack that bounds the triangle test's
       error, so no traversal order can lose a hit that another finds: every
       mode equals the brute-force reference bit for bit. Both can be traded
-      in arpr_scene_options: Moller-Trumbore (faster, leaks through shared
-      edges; still identical in every mode), and the plain textbook box test
+      in arpr_scene_options: Moller-Trumbore (leaks through shared edges, and
+      for a ray grazing a triangle - nearly in its plane - its error is
+      unbounded, so there modes may disagree; elsewhere identical), and the
+      plain textbook box test
       (not conservative: it can lose hits on box faces, edges and vertices,
       and then modes may disagree; it exists to measure the price).
       A hit needs a finite t: a distance that overflows float is no hit. arpr_offset_origin() moves a hit point off its

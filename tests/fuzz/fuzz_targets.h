@@ -99,7 +99,7 @@ FZ__FN int fz_known_bug(const arpr_packet *p, int i) {
   return 0;
 }
 
-static int fz_plain; /* the scene uses ARPR_BOX_PLAIN: run, not compared */
+static int fz_plain; /* plain box test or Moller-Trumbore: run, not compared */
 
 /* every mode, intersect and occluded, == the reference; bad rays not hit */
 FZ__FN int fz_check_modes(const arpr_scene *s, const arpr_packet *in, char *msg, size_t msz) {
@@ -187,8 +187,11 @@ FZ__FN int fz_scene_bytes(const uint8_t *data, size_t size, char *msg, size_t ms
   o.triangle_test = (flags & 1) ? ARPR_TRIANGLE_MOLLER : ARPR_TRIANGLE_WATERTIGHT;
   o.box_test = (flags & 2) ? ARPR_BOX_PLAIN : ARPR_BOX_ROBUST;
   /* the plain box test is documented as not conservative (it can lose hits
-     on box faces, edges and vertices): its modes are run, not compared */
-  fz_plain = o.box_test == ARPR_BOX_PLAIN;
+     on box faces, edges and vertices), and Moller-Trumbore as exact only
+     away from grazing rays (its determinant vanishes for a ray in a
+     triangle's plane, and then so does its accuracy): their modes are run
+     (for crashes and sanitizers), not compared */
+  fz_plain = o.box_test == ARPR_BOX_PLAIN || o.triangle_test == ARPR_TRIANGLE_MOLLER;
   raw = (flags & 4) != 0;
   b = fz_u8(&r); o.bins = b < 128 ? 0 : 4 + b % 61;
   b = fz_u8(&r); o.leaf_max = b < 128 ? 0 : 1 + b % 64;
