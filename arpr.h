@@ -2484,8 +2484,9 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
    - threshold 0.5: the paper's value; the threshold study found 0.5-0.8
      fastest and 0 (never reorder) slowest on every scene.
    - k = 2 (interval work from 8 active rays on SSE): k = 2, 4, 8 and 16 gave
-     the same speed within the machine's noise (+-5%); k = 1 was 10-20%
-     slower (interval tests on small ranges rarely succeed).
+     the same speed within the machine's noise (+-5%, repeated runs); k = 1
+     was slower in the one run we made (interval tests on small ranges
+     rarely succeed).
    - all-hit and all-miss on: on conference primary packets 37% of all-hit
      and 38% of all-miss tests succeed (each skips a sweep of the range);
      on bounce rays 13% and 2%, and k keeps them off small ranges.
