@@ -527,11 +527,9 @@ ARPR_API uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample);
 
 #if defined(__GNUC__) || defined(__clang__)
 #define ARPR__INLINE static __inline__ __attribute__((always_inline))
-#define ARPR__LIKELY(x) __builtin_expect(!!(x), 1)
 #define ARPR__UNLIKELY(x) __builtin_expect(!!(x), 0)
 #else
 #define ARPR__INLINE static inline
-#define ARPR__LIKELY(x) (x)
 #define ARPR__UNLIKELY(x) (x)
 #endif
 
@@ -1754,6 +1752,16 @@ ARPR__INLINE void arpr__slabv(arpr__vf lo, arpr__vf hi, arpr__vf oa, arpr__vf ob
   *tf = arpr__vmin(far, *tf);
 }
 
+/* The end of every vector box test: the exit moved outward when robust,
+   then entry <= min(exit, tcull). */
+ARPR__INLINE arpr__vm arpr__vbox_hit(arpr__vf tn, arpr__vf tf, arpr__vf tcull, int robust,
+                                     arpr__vf *tnear) {
+  if (robust)
+    tf = arpr__vmax(arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE)), arpr__vmul(tf, arpr__v1(1.0f / ARPR__ROBUST_SCALE)));
+  *tnear = tn;
+  return arpr__vle(tn, arpr__vmin(tf, tcull));
+}
+
 ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr__vf tcull,
                                   arpr__vf *tnear) {
   arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
@@ -1761,10 +1769,7 @@ ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr
   arpr__slabv(arpr__v1(n->lo[0]), arpr__v1(n->hi[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
   arpr__slabv(arpr__v1(n->lo[1]), arpr__v1(n->hi[1]), v->ay, v->by, v->ry, careful, &tn, &tf);
   arpr__slabv(arpr__v1(n->lo[2]), arpr__v1(n->hi[2]), v->az, v->bz, v->rz, careful, &tn, &tf);
-  if (v->flags & 1)
-    tf = arpr__vmax(arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE)), arpr__vmul(tf, arpr__v1(1.0f / ARPR__ROBUST_SCALE)));
-  *tnear = tn;
-  return arpr__vle(tn, arpr__vmin(tf, tcull));
+  return arpr__vbox_hit(tn, tf, tcull, v->flags & 1, tnear);
 }
 
 /* A node's box for the packet sweeps: broadcast once per node and grown by
@@ -1788,10 +1793,7 @@ ARPR__INLINE arpr__vm arpr__boxg(const arpr__vbox *b, const arpr__rays *r, int p
   arpr__slabv(b->lo[0], b->hi[0], ox, ox, arpr__vld(r->rx + p), careful, &tn, &tf);
   arpr__slabv(b->lo[1], b->hi[1], oy, oy, arpr__vld(r->ry + p), careful, &tn, &tf);
   arpr__slabv(b->lo[2], b->hi[2], oz, oz, arpr__vld(r->rz + p), careful, &tn, &tf);
-  if (b->flags & 1)
-    tf = arpr__vmax(arpr__vmul(tf, arpr__v1(ARPR__ROBUST_SCALE)), arpr__vmul(tf, arpr__v1(1.0f / ARPR__ROBUST_SCALE)));
-  *tnear = tn;
-  return arpr__vle(tn, arpr__vmin(tf, arpr__vld(r->tcull + p)));
+  return arpr__vbox_hit(tn, tf, arpr__vld(r->tcull + p), b->flags & 1, tnear);
 }
 
 ARPR__INLINE float arpr__dir(const arpr__rays *r, int axis, int i) {
@@ -2147,8 +2149,7 @@ static void arpr__sim_leaf(arpr_stats *st, const uint8_t *act, int first, int la
 typedef struct arpr__pentry { uint32_t node; int first, depth; } arpr__pentry;
 
 /* First ray at or after `first` that hits n, or -1; counts the groups tested. */
-static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int group_end,
-                              uint8_t *act) {
+static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int group_end) {
   arpr__vbox vb;
   int p;
   arpr__vbox_load(&vb, n, r);
@@ -2159,36 +2160,50 @@ static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int
     ARPR__STAT(r->stats, box_tests, 1);
     if (m) return p + arpr__ctz((unsigned)m);
   }
-  (void)act;
   return -1;
+}
+
+/* The triangles of leaf n against the groups of rays from p0 whose masks
+   are gm[0..ng) (shared by the packet modes' leaves). */
+static void arpr__leaf_groups(arpr__rays *r, const arpr__node *n, int p0, int *gm, int ng) {
+  uint32_t c = arpr__node_count(n), k;
+  int g, p;
+  for (k = 0; k < c; k++) {
+    const arpr__tri *T = &r->scene->tris[n->first + k];
+    for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
+      int got;
+      if (!gm[g]) continue;
+      ARPR__STAT(r->stats, triangle_tests, 1);
+      got = arpr__triv(r, T, p, gm[g]);
+      if (r->occlusion) gm[g] &= ~got;
+    }
+  }
 }
 
 /* A leaf: the box test of every ray from `first` on, then the triangles
    against the groups with hits (the 2007 traversal drags inactive rays to
    the leaves; this keeps them out of the triangle tests). */
 static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uint8_t *act) {
-  int gm[ARPR__N / ARPR__W + 2], g, ng, p, p0 = first - first % ARPR__W;
-  uint32_t c = arpr__node_count(n), k;
+  int gm[ARPR__N / ARPR__W + 2], ng, p, p0 = first - first % ARPR__W;
   arpr__vbox vb;
   arpr__vbox_load(&vb, n, r);
   ARPR__STAT(r->stats, primitive_visits, 1);
   for (ng = 0, p = p0; p < r->n; p += ARPR__W, ng++) {
     arpr__vf tn;
-    int m = arpr__vbits(arpr__boxg(&vb, r, p, &tn)) & arpr__tail(r->n - p), l;
+    int m = arpr__vbits(arpr__boxg(&vb, r, p, &tn)) & arpr__tail(r->n - p);
     if (p < first) m &= ~((1 << (first - p)) - 1);
     ARPR__STAT(r->stats, box_tests, 1);
     gm[ng] = m;
-    for (l = 0; l < ARPR__W && p + l < r->n; l++) act[p + l] = (uint8_t)((m >> l) & 1);
-  }
-  ARPR__SIM_LEAF(r->stats, act, first, r->n, 1, c);
-  for (k = 0; k < c; k++) {
-    const arpr__tri *T = &r->scene->tris[n->first + k];
-    for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
-      if (!gm[g]) continue;
-      ARPR__STAT(r->stats, triangle_tests, 1);
-      gm[g] &= ~arpr__triv(r, T, p, gm[g]) | (r->occlusion ? 0 : ~0);
+#ifdef ARPR_STATS
+    {
+      int l;
+      for (l = 0; l < ARPR__W && p + l < r->n; l++) act[p + l] = (uint8_t)((m >> l) & 1);
     }
+#endif
   }
+  ARPR__SIM_LEAF(r->stats, act, first, r->n, 1, arpr__node_count(n));
+  (void)act;
+  arpr__leaf_groups(r, n, p0, gm, ng);
 }
 
 static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
@@ -2213,7 +2228,7 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
     }
 #endif
     /* speculative: the group of the first active ray */
-    first = arpr__packet_sweep(r, n, e.first, e.first - e.first % ARPR__W + 1, act);
+    first = arpr__packet_sweep(r, n, e.first, e.first - e.first % ARPR__W + 1);
     if (first < 0) {
       if (opt->all_miss && r->n - e.first >= useful_n) {
         ARPR__STAT(st, interval_tests, 1);
@@ -2224,7 +2239,7 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
           continue;
         }
       }
-      first = arpr__packet_sweep(r, n, e.first - e.first % ARPR__W + ARPR__W, r->n, act);
+      first = arpr__packet_sweep(r, n, e.first - e.first % ARPR__W + ARPR__W, r->n);
       if (first < 0) continue;
     }
     if (arpr__node_count(n)) {
@@ -2404,11 +2419,10 @@ static void arpr__leaf_stats(arpr__rays *r, arpr__awork *w, int first, int last,
    them when `full`, else those flagged by the sweep (groups from base). */
 static void arpr__adaptive_leaf(arpr__rays *r, arpr__awork *w, const arpr__node *n, int first,
                                 int last, int full) {
-  int gm[ARPR__N / ARPR__W + 2], g, p, p0, ng;
-  uint32_t c = arpr__node_count(n), k;
+  int gm[ARPR__N / ARPR__W + 2], p, p0, ng;
   ARPR__STAT(r->stats, primitive_visits, 1);
 #ifdef ARPR_STATS
-  arpr__leaf_stats(r, w, first, last, full, c);
+  arpr__leaf_stats(r, w, first, last, full, arpr__node_count(n));
 #endif
   p0 = full ? first : w->base + (first - w->base) / ARPR__W * ARPR__W;
   for (ng = 0, p = p0; p < last; p += ARPR__W, ng++) {
@@ -2416,16 +2430,7 @@ static void arpr__adaptive_leaf(arpr__rays *r, arpr__awork *w, const arpr__node 
     if (p < first) m &= ~((1 << (first - p)) - 1);
     gm[ng] = full ? m : w->gm[(p - w->base) / ARPR__W] & m;
   }
-  for (k = 0; k < c; k++) {
-    const arpr__tri *T = &r->scene->tris[n->first + k];
-    for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
-      int got;
-      if (!gm[g]) continue;
-      ARPR__STAT(r->stats, triangle_tests, 1);
-      got = arpr__triv(r, T, p, gm[g]);
-      if (r->occlusion) gm[g] &= ~got;
-    }
-  }
+  arpr__leaf_groups(r, n, p0, gm, ng);
 }
 
 static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int exact) {
