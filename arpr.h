@@ -210,13 +210,14 @@ extern "C" {
   X(ARPR_ERR_BAD_MODE, -8, "unknown traversal mode")                           \
   X(ARPR_ERR_PACKET_SIZE, -9, "packet count is not in 1..ARPR_PACKET_MAX")     \
   X(ARPR_ERR_THREAD, -10, "a thread could not be started")                    \
-  X(ARPR_ERR_CORRUPT, -11, "the BVH breaks an invariant")
+  X(ARPR_ERR_CORRUPT, -11, "the BVH breaks an invariant")                    \
+  X(ARPR_ERR_RANGE, -12, "coordinates outside the supported range (section 10)")
 
 typedef enum arpr_status {
 #define ARPR__STATUS_ENUM(name, value, text) name = value,
   ARPR__STATUS_LIST(ARPR__STATUS_ENUM)
 #undef ARPR__STATUS_ENUM
-  ARPR__STATUS_END = -12
+  ARPR__STATUS_END = -13
 } arpr_status;
 
 /* Name of a status, for messages; never NULL. */
@@ -316,10 +317,12 @@ typedef struct arpr_packet {
   uint8_t occluded[ARPR_PACKET_MAX];            /* out of arpr_occluded */
 } arpr_packet;
 
-/* Sets ray i of a packet (no checks beyond the index). */
-ARPR_API void arpr_packet_set_ray(arpr_packet *packet, int i,
-                                  const float origin[3], const float dir[3],
-                                  float tmin, float tmax);
+/* Sets ray i of a packet. ARPR_ERR_NULL for a NULL pointer,
+   ARPR_ERR_PACKET_SIZE when i is not in 0..ARPR_PACKET_MAX-1 (nothing is
+   written then); the ray's values are checked when it is traced. */
+ARPR_API arpr_status arpr_packet_set_ray(arpr_packet *packet, int i,
+                                         const float origin[3], const float dir[3],
+                                         float tmin, float tmax);
 
 typedef enum arpr_recompute {
   ARPR_RECOMPUTE_TIGHT = 0, /* origins moved to their node entry points */
@@ -369,6 +372,8 @@ ARPR_API void arpr_stats_reset(arpr_stats *stats);
 ARPR_API void arpr_stats_add(arpr_stats *total, const arpr_stats *part);
 /* 1 when the library was compiled with ARPR_STATS, else 0 */
 ARPR_API int arpr_stats_enabled(void);
+/* Lanes of the SIMD back end it was compiled for: 16, 8, 4 or 1 */
+ARPR_API int arpr_simd_width(void);
 
 /* Closest hit for every ray of the packet (see section 5). */
 ARPR_API arpr_status arpr_intersect(const arpr_scene *scene,
@@ -399,10 +404,27 @@ ARPR_API arpr_status arpr_occluded_reference(const arpr_scene *scene,
 ARPR_API arpr_status arpr_scene_get_normal(const arpr_scene *scene,
                                            uint32_t id, float n[3]);
 
+/* Origin for a ray that leaves triangle `tri` at its hit (u, v) in
+   direction dir: the hit point computed from the triangle's vertices, moved
+   off the triangle's plane to the side dir points to by a bound on the
+   point's rounding error. Such a ray never hits that triangle again (nor a
+   coplanar neighbour), at any scale and distance from the origin, because
+   the triangle test rejects hits within its own error bound of the origin.
+   The best origin for secondary rays. Returns ARPR_OK, ARPR_ERR_NULL,
+   ARPR_ERR_INDEX_RANGE or ARPR_ERR_NONFINITE (out untouched then). */
+ARPR_API arpr_status arpr_hit_origin(const arpr_scene *scene, uint32_t tri,
+                                     float u, float v, const float dir[3],
+                                     float out[3]);
+
 /* Moves point p off a surface with normal n (need not be unit, pointing to
-   the side the new ray leaves from) by an integer number of ulps, so that a
-   ray starting at out[] does not hit the surface again (Waechter, Binder
-   2019). Works at any scale; out may alias p. */
+   the side the new ray leaves from) by 256 ulps of p's largest coordinate
+   (Waechter, Binder 2019, with a step relative to the point instead of
+   their fixed one near the origin, so pictures do not depend on units).
+   Enough when p's own error is a few ulps of its coordinates: a point
+   computed from the barycentrics of a triangle that is small compared with
+   its distance from the origin, or of an axis-aligned one. For a hit on a
+   large tilted triangle near the origin use arpr_hit_origin. out may alias
+   p. */
 ARPR_API void arpr_offset_origin(const float p[3], const float n[3],
                                  float out[3]);
 
@@ -444,7 +466,9 @@ typedef struct arpr_render_desc {
   arpr_shade_fn shade;
   void *user;            /* passed to camera and shade */
   float *image;          /* out: width*height*3 floats, row-major RGB */
-  arpr_stats *stats;     /* out (may be NULL): sum over all threads */
+  arpr_stats *stats;     /* may be NULL: the render's counters, summed over
+                            all threads, are added to it (as every trace
+                            call adds; arpr_stats_reset it first) */
   void (*progress)(void *user, int tiles_done, int tiles_total); /* or NULL */
 } arpr_render_desc;
 
@@ -525,8 +549,14 @@ ARPR_API uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample);
 #include <immintrin.h>
 #endif
 
-#if defined(__GNUC__) || defined(__clang__)
+/* Forced inlining only when optimising: at -O0 every forced copy of a
+   vector helper keeps its own temporaries, and the traversal's frames grew
+   past 100 KB (section 3 has the measured stack figures). */
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__OPTIMIZE__)
 #define ARPR__INLINE static __inline__ __attribute__((always_inline))
+#define ARPR__UNLIKELY(x) __builtin_expect(!!(x), 0)
+#elif defined(__GNUC__) || defined(__clang__)
+#define ARPR__INLINE static __inline__ __attribute__((unused))
 #define ARPR__UNLIKELY(x) __builtin_expect(!!(x), 0)
 #else
 #define ARPR__INLINE static inline
@@ -609,6 +639,12 @@ ARPR__INLINE float arpr__down(float x) {
 ARPR__INLINE float arpr__up(float x) {
   return x + arpr__absf(x) * ARPR__WIDEN_REL + FLT_MIN;
 }
+
+/* The supported range (section 10): |coordinate| <= 2^40 and a scene at
+   least 2^-40 across, so that the triangle test's products of three
+   coordinates neither overflow nor underflow. */
+#define ARPR__COORD_MAX 1099511627776.0f   /* 2^40 */
+#define ARPR__EXTENT_MIN 9.094947017729282e-13f /* 2^-40 */
 
 /* 1 + 2*gamma(3), gamma(n) = n*eps/(1-n*eps), eps = 2^-24 (Ize 2013) */
 #define ARPR__ROBUST_SCALE 1.0000003576278687f
@@ -1054,10 +1090,23 @@ static arpr_status arpr__check_input(const float *pos, uint32_t nv, const uint32
   if ((double)nt * 128.0 > (double)(size_t)-1) return ARPR_ERR_TOO_LARGE;
   for (i = 0; i < n; i++)
     if (!arpr__finitef(pos[i])) return ARPR_ERR_NONFINITE;
+  for (i = 0; i < n; i++)
+    if (arpr__absf(pos[i]) > ARPR__COORD_MAX) return ARPR_ERR_RANGE;
   n = (size_t)nt * 3;
   for (i = 0; i < n; i++)
     if (idx[i] >= nv) return ARPR_ERR_INDEX_RANGE;
   return ARPR_OK;
+}
+
+/* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
+static int arpr__extent_ok(const arpr__box *tb, uint32_t m) {
+  float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+  uint32_t i;
+  int k;
+  if (m == 0) return 1;
+  for (i = 0; i < m; i++)
+    for (k = 0; k < 3; k++) { lo[k] = arpr__minf(lo[k], tb[i].lo[k]); hi[k] = arpr__maxf(hi[k], tb[i].hi[k]); }
+  return hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN || hi[2] - lo[2] >= ARPR__EXTENT_MIN;
 }
 
 /* Zero area in double precision: such a triangle is kept but never hit. */
@@ -1222,6 +1271,10 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
     return ARPR_ERR_OUT_OF_MEMORY;
   }
   m = arpr__prepare(pos, idx, nt, &t);
+  if (!arpr__extent_ok(t.tb, m)) {
+    arpr__temp_free(&al, &t);
+    return ARPR_ERR_RANGE;
+  }
   memset(&b, 0, sizeof(b));
   b.tb = t.tb; b.cen = t.cen; b.ids = t.ids; b.nodes = t.nodes;
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
@@ -1468,7 +1521,35 @@ static void arpr__rays_store(const arpr__rays *r) {
 
 /* >>triangle: watertight (Woop, Benthin, Wald 2013) and Moller-Trumbore ----- */
 /* Candidate hit of one ray; the caller applies [tmin, t] and the tie rule.
-   The vector kernels below perform exactly these operations, lane by lane. */
+   The vector kernels below perform exactly these operations, lane by lane.
+   A watertight hit also needs |t| > dt, a bound on the rounding error of
+   t (pbrt-v4's, section 6.8.7): a hit that close to the origin may lie on
+   either side of it, as the surface a secondary ray leaves does. */
+#define ARPR__GAMMA2 1.19209318e-07f /* gamma(n) = n*eps/(1-n*eps), rounded up */
+#define ARPR__GAMMA3 1.78813977e-07f
+#define ARPR__GAMMA5 2.98023338e-07f
+
+/* The error bound of t: mx, my, mz are the largest |x|, |y|, |z| of the
+   sheared vertices relative to the origin (z not scaled by 1/d[kz]: t is
+   computed as ((U*Az + V*Bz + W*Cz) / det) * sz, so that no product
+   depends on the direction's length), me the largest |U|, |V|, |W|,
+   inv = |1/det|, asz = |sz|. pbrt-v4's bound (6.8.7) in those units, its x
+   and y terms using the unscaled z (its scaled z is right only for unit
+   directions). Products are ordered to stay near the coordinates'
+   magnitude (no underflow in the range of section 10); arpr__wt_dtv
+   computes the same bits on W lanes. */
+ARPR__INLINE float arpr__wt_dt(float mx, float my, float mz, float me, float inv, float asz) {
+  float e = arpr__mulx(me, inv), dz = arpr__mulx(ARPR__GAMMA3, mz);
+  float dx = arpr__mulx(ARPR__GAMMA5, mx + mz), dy = arpr__mulx(ARPR__GAMMA5, my + mz);
+  float xi = arpr__mulx(mx, inv), yi = arpr__mulx(my, inv);
+  float dei = (arpr__mulx(arpr__mulx(ARPR__GAMMA2, xi), my) + arpr__mulx(dy, xi)) + arpr__mulx(dx, yi);
+  float du = arpr__mulx(3.0f, arpr__mulx(arpr__mulx(2.0f, dz), e) + arpr__mulx(arpr__mulx(2.0f, dei), mz));
+  return arpr__mulx(du, asz);
+}
+ARPR__INLINE float arpr__max3a(float a, float b, float c) {
+  return arpr__maxf(arpr__maxf(arpr__absf(a), arpr__absf(b)), arpr__absf(c));
+}
+
 static int arpr__tri_wt1(const arpr__tri *T, const arpr__rays *r, int i, float *t,
                          float *u, float *v) {
   const float o[3] = { r->ox[i], r->oy[i], r->oz[i] };
@@ -1483,7 +1564,7 @@ static int arpr__tri_wt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   float U = arpr__mulx(Cx, By) - arpr__mulx(Cy, Bx);
   float V = arpr__mulx(Ax, Cy) - arpr__mulx(Ay, Cx);
   float W = arpr__mulx(Bx, Ay) - arpr__mulx(By, Ax);
-  float det, T_, rcp;
+  float det, T_, rcp, dt;
   if (U == 0 || V == 0 || W == 0) {
     U = (float)((double)Cx * (double)By - (double)Cy * (double)Bx);
     V = (float)((double)Ax * (double)Cy - (double)Ay * (double)Cx);
@@ -1492,10 +1573,12 @@ static int arpr__tri_wt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   if ((U < 0 || V < 0 || W < 0) && (U > 0 || V > 0 || W > 0)) return 0;
   det = (U + V) + W;
   if (det == 0 || !arpr__finitef(det)) return 0; /* an overflowed det: no hit */
-  T_ = (arpr__mulx(U, arpr__mulx(r->sz[i], Akz)) + arpr__mulx(V, arpr__mulx(r->sz[i], Bkz))) +
-       arpr__mulx(W, arpr__mulx(r->sz[i], Ckz));
+  T_ = (arpr__mulx(U, Akz) + arpr__mulx(V, Bkz)) + arpr__mulx(W, Ckz);
   rcp = 1.0f / det;
-  *t = arpr__mulx(T_, rcp);
+  *t = arpr__mulx(arpr__mulx(T_, rcp), r->sz[i]);
+  dt = arpr__wt_dt(arpr__max3a(Ax, Bx, Cx), arpr__max3a(Ay, By, Cy), arpr__max3a(Akz, Bkz, Ckz),
+                   arpr__max3a(U, V, W), arpr__absf(rcp), arpr__absf(r->sz[i]));
+  if (!(arpr__absf(*t) > dt)) return 0;
   *u = arpr__mulx(V, rcp);
   *v = arpr__mulx(W, rcp);
   return 1;
@@ -1522,6 +1605,7 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   vv = arpr__mulx((arpr__mulx(dx, qx) + arpr__mulx(dy, qy)) + arpr__mulx(dz, qz), inv);
   if (!(vv >= 0 && uu + vv <= 1)) return 0;
   *t = arpr__mulx((arpr__mulx(e2x, qx) + arpr__mulx(e2y, qy)) + arpr__mulx(e2z, qz), inv);
+  if (*t == 0) return 0; /* +-0: on the origin, either side */
   *u = uu;
   *v = vv;
   return 1;
@@ -1635,10 +1719,27 @@ static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, 
   return got;
 }
 
+/* arpr__wt_dt on W lanes: the same operations in the same order. */
+ARPR__INLINE arpr__vf arpr__wt_dtv(arpr__vf mx, arpr__vf my, arpr__vf mz, arpr__vf me, arpr__vf inv,
+                                   arpr__vf asz) {
+  arpr__vf e = arpr__vmulx(me, inv), dz = arpr__vmulx(arpr__v1(ARPR__GAMMA3), mz);
+  arpr__vf dx = arpr__vmulx(arpr__v1(ARPR__GAMMA5), arpr__vadd(mx, mz));
+  arpr__vf dy = arpr__vmulx(arpr__v1(ARPR__GAMMA5), arpr__vadd(my, mz));
+  arpr__vf xi = arpr__vmulx(mx, inv), yi = arpr__vmulx(my, inv);
+  arpr__vf dei = arpr__vadd(arpr__vadd(arpr__vmulx(arpr__vmulx(arpr__v1(ARPR__GAMMA2), xi), my), arpr__vmulx(dy, xi)),
+                            arpr__vmulx(dx, yi));
+  arpr__vf du = arpr__vmulx(arpr__v1(3.0f), arpr__vadd(arpr__vmulx(arpr__vmulx(arpr__v1(2.0f), dz), e),
+                                                       arpr__vmulx(arpr__vmulx(arpr__v1(2.0f), dei), mz)));
+  return arpr__vmulx(du, asz);
+}
+ARPR__INLINE arpr__vf arpr__vmax3a(arpr__vf a, arpr__vf b, arpr__vf c) {
+  return arpr__vmax(arpr__vmax(arpr__vabs(a), arpr__vabs(b)), arpr__vabs(c));
+}
+
 static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   arpr__wt_in w;
   arpr__vf sx = arpr__vld(r->sx + p), sy = arpr__vld(r->sy + p), sz = arpr__vld(r->sz + p);
-  arpr__vf Ax, Ay, Bx, By, Cx, Cy, U, V, W, det, T_, rcp, zero = arpr__v1(0);
+  arpr__vf Ax, Ay, Bx, By, Cx, Cy, U, V, W, det, T_, rcp, t, dt, zero = arpr__v1(0);
   int ok;
   arpr__wt_gather(r, T, p, mask, &w);
   Ax = arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)); Ay = arpr__vsub(w.aky, arpr__vmulx(sy, w.akz));
@@ -1655,10 +1756,14 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   det = arpr__vadd(arpr__vadd(U, V), W);
   ok = mask & ~ok & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
   if (!ok) return 0;
-  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, arpr__vmulx(sz, w.akz)), arpr__vmulx(V, arpr__vmulx(sz, w.bkz))),
-                  arpr__vmulx(W, arpr__vmulx(sz, w.ckz)));
+  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, w.akz), arpr__vmulx(V, w.bkz)), arpr__vmulx(W, w.ckz));
   rcp = arpr__vdiv(arpr__v1(1.0f), det);
-  return arpr__accept_lanes(r, T, p, ok, arpr__vmulx(T_, rcp), arpr__vmulx(V, rcp), arpr__vmulx(W, rcp));
+  t = arpr__vmulx(arpr__vmulx(T_, rcp), sz);
+  dt = arpr__wt_dtv(arpr__vmax3a(Ax, Bx, Cx), arpr__vmax3a(Ay, By, Cy), arpr__vmax3a(w.akz, w.bkz, w.ckz),
+                    arpr__vmax3a(U, V, W), arpr__vabs(rcp), arpr__vabs(sz));
+  ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(t)));
+  if (!ok) return 0;
+  return arpr__accept_lanes(r, T, p, ok, t, arpr__vmulx(V, rcp), arpr__vmulx(W, rcp));
 }
 
 ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
@@ -1689,7 +1794,9 @@ static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   v = arpr__vmulx(arpr__vdot(dx, dy, dz, qx, qy, qz), inv);
   ok &= arpr__vbits(arpr__vand(arpr__vle(zero, v), arpr__vle(arpr__vadd(u, v), one)));
   if (!ok) return 0;
-  return arpr__accept_lanes(r, T, p, ok, arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv), u, v);
+  tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
+  ok &= ~arpr__vbits(arpr__veq(tx, zero));
+  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v) : 0;
 }
 
 ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
@@ -2513,18 +2620,22 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   return o;
 }
 
+static arpr_status arpr__check_trace_options(const arpr_trace_options *o) {
+  if (!o) return ARPR_OK;
+  if (!(o->reorder_threshold >= 0 && o->reorder_threshold <= 1)) return ARPR_ERR_BAD_OPTION;
+  if (!(o->usefulness_k >= 0 && o->usefulness_k <= 1e6f)) return ARPR_ERR_BAD_OPTION;
+  if ((int)o->recompute < 0 || (int)o->recompute > 2) return ARPR_ERR_BAD_OPTION;
+  if (o->switch_to_simd < 0 || o->switch_to_simd > ARPR_PACKET_MAX) return ARPR_ERR_BAD_OPTION;
+  if (o->all_hit < 0 || o->all_hit > 1 || o->all_miss < 0 || o->all_miss > 1) return ARPR_ERR_BAD_OPTION;
+  return ARPR_OK;
+}
+
 static arpr_status arpr__check_trace(const arpr_scene *s, const arpr_packet *p, arpr_mode mode,
                                      const arpr_trace_options *o) {
   if (!s || !p) return ARPR_ERR_NULL;
   if ((int)mode < 0 || (int)mode >= ARPR_MODE_COUNT) return ARPR_ERR_BAD_MODE;
   if (p->count < 1 || p->count > ARPR_PACKET_MAX) return ARPR_ERR_PACKET_SIZE;
-  if (o) {
-    if (!(o->reorder_threshold >= 0 && o->reorder_threshold <= 1)) return ARPR_ERR_BAD_OPTION;
-    if (!(o->usefulness_k >= 0 && o->usefulness_k <= 1e6f)) return ARPR_ERR_BAD_OPTION;
-    if ((int)o->recompute < 0 || (int)o->recompute > 2) return ARPR_ERR_BAD_OPTION;
-    if (o->switch_to_simd < 0 || o->switch_to_simd > ARPR_PACKET_MAX) return ARPR_ERR_BAD_OPTION;
-  }
-  return ARPR_OK;
+  return arpr__check_trace_options(o);
 }
 
 static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
@@ -2596,31 +2707,90 @@ ARPR__DEF arpr_status arpr_occluded_reference(const arpr_scene *s, arpr_packet *
   return arpr__reference(s, p, 1);
 }
 
-ARPR__DEF void arpr_packet_set_ray(arpr_packet *p, int i, const float o[3], const float d[3],
-                                   float tmin, float tmax) {
-  ARPR_ASSERT(p && i >= 0 && i < ARPR_PACKET_MAX);
+ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3], const float d[3],
+                                          float tmin, float tmax) {
+  if (!p || !o || !d) return ARPR_ERR_NULL;
+  if (i < 0 || i >= ARPR_PACKET_MAX) return ARPR_ERR_PACKET_SIZE;
   p->ox[i] = o[0]; p->oy[i] = o[1]; p->oz[i] = o[2];
   p->dx[i] = d[0]; p->dy[i] = d[1]; p->dz[i] = d[2];
   p->tmin[i] = tmin;
   p->tmax[i] = tmax;
+  return ARPR_OK;
 }
 
-/* >>offset: secondary-ray origins off a surface (Waechter, Binder 2019) --- */
-ARPR__DEF void arpr_offset_origin(const float p[3], const float n[3], float out[3]) {
-  const float origin = 1.0f / 32.0f, float_scale = 1.0f / 65536.0f, int_scale = 256.0f;
-  float len = (float)sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
-  float q[3];
+/* >>offset: secondary-ray origins off a surface ------------------------------ */
+/* arpr_offset_origin: Waechter and Binder's integer-ulp offset (Ray Tracing
+   Gems, 2019), with their fixed absolute step near the origin (1/65536 below
+   1/32, which made pictures depend on the scene's units) replaced by 256
+   ulps of the point's largest coordinate, so the step scales with the scene.
+   arpr_hit_origin: the hit point from the triangle's vertices, moved off the
+   exact plane by twice a bound on its rounding error (pbrt-v4's way); the
+   triangle test's |t| > dt rule then rejects the surface the ray leaves. */
+#define ARPR__OFFSET_ULPS 16.0f
+
+/* 2^(exponent of x - 23): one ulp of |x| (x finite, > 0) */
+static float arpr__ulp(float x) {
+  int e;
+  (void)frexpf(x, &e);
+  return ldexpf(1.0f, e - 24 < -149 ? -149 : e - 24);
+}
+
+/* out = p + step*n, each moved coordinate at least one ulp off p towards n */
+static void arpr__step_off(const float p[3], const double n[3], double step, float out[3]) {
   int k;
-  if (!(len > 0) || !arpr__finitef(len)) { out[0] = p[0]; out[1] = p[1]; out[2] = p[2]; return; }
   for (k = 0; k < 3; k++) {
-    float nk = n[k] / len, pi;
-    int32_t of = (int32_t)(int_scale * nk), bits;
-    memcpy(&bits, &p[k], 4);
-    bits += p[k] < 0 ? -of : of;
-    memcpy(&pi, &bits, 4);
-    q[k] = arpr__absf(p[k]) < origin ? p[k] + float_scale * nk : pi;
+    float q = (float)((double)p[k] + step * n[k]);
+    if (n[k] > 0 && !(q > p[k])) q = nextafterf(p[k], INFINITY);
+    if (n[k] < 0 && !(q < p[k])) q = nextafterf(p[k], -INFINITY);
+    out[k] = q;
   }
-  out[0] = q[0]; out[1] = q[1]; out[2] = q[2];
+}
+
+ARPR__DEF void arpr_offset_origin(const float p[3], const float n[3], float out[3]) {
+  double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]), nn[3];
+  float m = arpr__maxf(arpr__absf(p[0]), arpr__maxf(arpr__absf(p[1]), arpr__absf(p[2])));
+  int k;
+  if (!(len > 0) || !(len < INFINITY) || !arpr__finitef(m)) {
+    out[0] = p[0]; out[1] = p[1]; out[2] = p[2];
+    return;
+  }
+  for (k = 0; k < 3; k++) nn[k] = (double)n[k] / len;
+  arpr__step_off(p, nn, (double)ARPR__OFFSET_ULPS * (double)arpr__ulp(m > FLT_MIN ? m : FLT_MIN), out);
+}
+
+ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u, float v,
+                                      const float dir[3], float out[3]) {
+  float a[3], b[3], c[3], p[3];
+  double e1[3], e2[3], n[3], len, dn, err = 0, w = 1.0 - (double)u - (double)v;
+  arpr_status st;
+  int k;
+  if (!dir || !out) return ARPR_ERR_NULL;
+  if ((st = arpr_scene_get_triangle(s, tri, a, b, c)) != ARPR_OK) return st;
+  if (!arpr__finitef(u) || !arpr__finitef(v) || !arpr__finitef(dir[0]) || !arpr__finitef(dir[1]) ||
+      !arpr__finitef(dir[2]))
+    return ARPR_ERR_NONFINITE;
+  for (k = 0; k < 3; k++) {
+    p[k] = (float)(w * a[k] + (double)u * b[k] + (double)v * c[k]);
+    e1[k] = (double)b[k] - a[k];
+    e2[k] = (double)c[k] - a[k];
+    out[k] = p[k];
+  }
+  n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (!(len > 0) || !(len < INFINITY)) return ARPR_OK; /* degenerate: no plane to leave */
+  dn = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
+  for (k = 0; k < 3; k++) {
+    double terms = fabs(w * a[k]) + fabs((double)u * b[k]) + fabs((double)v * c[k]);
+    n[k] = (dn < 0 ? -n[k] : n[k]) / len;
+    /* one ulp of p (its rounding to float, twice over) plus the double
+       evaluation's error (a few 2^-53 of the terms; 2^-49 is generous) */
+    err += fabs(n[k]) * ((double)arpr__ulp(arpr__absf(p[k]) > FLT_MIN ? arpr__absf(p[k]) : FLT_MIN) +
+                         terms * 1.7763568394002505e-15);
+  }
+  arpr__step_off(p, n, 2.0 * err, out);
+  return ARPR_OK;
 }
 
 /* >>stats: counters ------------------------------------------------------------ */
@@ -2635,6 +2805,7 @@ ARPR__DEF void arpr_stats_add(arpr_stats *total, const arpr_stats *part) {
   for (i = 0; i < sizeof(arpr_stats) / sizeof(uint64_t); i++) t[i] += q[i];
 }
 ARPR__DEF int arpr_stats_enabled(void) { return ARPR__STATS_ON; }
+ARPR__DEF int arpr_simd_width(void) { return ARPR__W; }
 
 /* >>names: statuses and modes ---------------------------------------------------- */
 ARPR__DEF const char *arpr_status_string(arpr_status status) {
@@ -2675,7 +2846,7 @@ ARPR__DEF uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample) {
 
 typedef struct arpr__render {
   const arpr_render_desc *d;
-  int tile, tiles_x, tiles, next, done;
+  int tile, tile_w, tile_h, tiles_x, tiles, next, done; /* tile_w/h: buffer */
   arpr_status status;
 #if ARPR__THREADS
   pthread_mutex_t lock;
@@ -2707,11 +2878,13 @@ static void arpr__unlock(arpr__render *j) {
 #endif
 }
 
-/* One packet of primary rays (pixels first..first+count of the tile). */
-static void arpr__render_batch(arpr__worker *w, int x0, int y0, int tw, int first, int count,
+/* One packet of primary rays (pixels first..first+count of the tile);
+   shaded only when it was traced. */
+static arpr_status arpr__render_batch(arpr__worker *w, int x0, int y0, int tw, int first, int count,
                                int sample) {
   const arpr_render_desc *d = w->job->d;
   arpr_shade_batch b;
+  arpr_status st;
   int i;
   for (i = 0; i < count; i++) {
     float o[3], dir[3];
@@ -2722,14 +2895,16 @@ static void arpr__render_batch(arpr__worker *w, int x0, int y0, int tw, int firs
     arpr_packet_set_ray(&w->packet, i, o, dir, 0.0f, INFINITY);
   }
   w->packet.count = count;
-  arpr_intersect_ex(d->scene, &w->packet, d->mode, d->options, &w->stats);
+  st = arpr_intersect_ex(d->scene, &w->packet, d->mode, d->options, &w->stats);
+  if (st != ARPR_OK) return st;
   b.scene = d->scene; b.hits = &w->packet; b.count = count;
   b.x = w->x; b.y = w->y; b.sample = sample; b.seed = w->seed; b.rgb = w->rgb;
   b.mode = d->mode; b.options = d->options; b.stats = &w->stats; b.thread = w->thread;
   d->shade(d->user, &b);
+  return ARPR_OK;
 }
 
-static void arpr__render_tile(arpr__worker *w, int tile, float *acc) {
+static arpr_status arpr__render_tile(arpr__worker *w, int tile, float *acc) {
   const arpr_render_desc *d = w->job->d;
   int ts = w->job->tile, x0 = tile % w->job->tiles_x * ts, y0 = tile / w->job->tiles_x * ts;
   int tw = d->width - x0 < ts ? d->width - x0 : ts, th = d->height - y0 < ts ? d->height - y0 : ts;
@@ -2738,19 +2913,22 @@ static void arpr__render_tile(arpr__worker *w, int tile, float *acc) {
   for (s = 0; s < d->samples; s++)
     for (first = 0; first < n; first += ARPR_PACKET_MAX) {
       int count = n - first < ARPR_PACKET_MAX ? n - first : ARPR_PACKET_MAX;
-      arpr__render_batch(w, x0, y0, tw, first, count, s);
+      arpr_status st = arpr__render_batch(w, x0, y0, tw, first, count, s);
+      if (st != ARPR_OK) return st;
       for (i = 0; i < 3 * count; i++) acc[3 * first + i] += w->rgb[i];
     }
   for (i = 0; i < n; i++)
     for (c = 0; c < 3; c++)
       d->image[3 * ((size_t)(y0 + i / tw) * (size_t)d->width + (size_t)(x0 + i % tw)) + c] =
           acc[3 * i + c] / (float)d->samples;
+  return ARPR_OK;
 }
 
 static void *arpr__render_thread(void *arg) {
   arpr__worker *w = (arpr__worker *)arg;
   arpr__render *j = w->job;
-  float *acc = (float *)ARPR_MALLOC(sizeof(float) * 3 * (size_t)j->tile * (size_t)j->tile, NULL);
+  arpr_status st;
+  float *acc = (float *)arpr__alloc(&j->d->scene->alloc, sizeof(float) * 3 * (size_t)j->tile_w * (size_t)j->tile_h);
   if (!acc) {
     arpr__lock(j); j->status = ARPR_ERR_OUT_OF_MEMORY; arpr__unlock(j);
     return NULL;
@@ -2761,23 +2939,27 @@ static void *arpr__render_thread(void *arg) {
     tile = j->status == ARPR_OK && j->next < j->tiles ? j->next++ : -1;
     arpr__unlock(j);
     if (tile < 0) break;
-    arpr__render_tile(w, tile, acc);
+    st = arpr__render_tile(w, tile, acc);
     arpr__lock(j);
+    if (st != ARPR_OK && j->status == ARPR_OK) j->status = st;
     j->done++;
     if (j->d->progress) j->d->progress(j->d->user, j->done, j->tiles);
     arpr__unlock(j);
   }
-  ARPR_FREE(acc, NULL);
+  arpr__free(&j->d->scene->alloc, acc);
   return NULL;
 }
 
+/* Every field, before anything runs: a bad one is a status and nothing is
+   shaded. Images of more than 2^31-1 pixels are refused (ARPR_ERR_TOO_LARGE). */
 static arpr_status arpr__check_render(const arpr_render_desc *d) {
   if (!d || !d->scene || !d->camera || !d->shade || !d->image) return ARPR_ERR_NULL;
   if (d->width < 1 || d->height < 1 || d->samples < 1 || d->threads < 0 || d->threads > 1024 ||
       d->tile_size < 0 || d->tile_size > 4096)
     return ARPR_ERR_BAD_OPTION;
+  if ((double)d->width * (double)d->height > 2147483647.0) return ARPR_ERR_TOO_LARGE;
   if ((int)d->mode < 0 || (int)d->mode >= ARPR_MODE_COUNT) return ARPR_ERR_BAD_MODE;
-  return ARPR_OK;
+  return arpr__check_trace_options(d->options);
 }
 
 /* Runs workers on threads-1 new threads and the calling thread. */
@@ -2809,13 +2991,15 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
   memset(&job, 0, sizeof(job));
   job.d = d;
   job.tile = d->tile_size ? d->tile_size : ARPR_TILE_SIZE;
-  job.tiles_x = (d->width + job.tile - 1) / job.tile;
-  job.tiles = job.tiles_x * ((d->height + job.tile - 1) / job.tile);
+  job.tile_w = job.tile < d->width ? job.tile : d->width;
+  job.tile_h = job.tile < d->height ? job.tile : d->height;
+  job.tiles_x = (int)(((int64_t)d->width + job.tile - 1) / job.tile);
+  job.tiles = (int)((int64_t)job.tiles_x * (((int64_t)d->height + job.tile - 1) / job.tile));
   job.status = ARPR_OK;
-  w = (arpr__worker *)ARPR_MALLOC(sizeof(arpr__worker) * (size_t)threads, NULL);
+  w = (arpr__worker *)arpr__alloc(&d->scene->alloc, sizeof(arpr__worker) * (size_t)threads);
   if (!w) return ARPR_ERR_OUT_OF_MEMORY;
 #if ARPR__THREADS
-  if (pthread_mutex_init(&job.lock, NULL) != 0) { ARPR_FREE(w, NULL); return ARPR_ERR_THREAD; }
+  if (pthread_mutex_init(&job.lock, NULL) != 0) { arpr__free(&d->scene->alloc, w); return ARPR_ERR_THREAD; }
 #endif
   for (t = 0; t < threads; t++) {
     w[t].job = &job;
@@ -2827,7 +3011,7 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
 #if ARPR__THREADS
   pthread_mutex_destroy(&job.lock);
 #endif
-  ARPR_FREE(w, NULL);
+  arpr__free(&d->scene->alloc, w);
   return job.status;
 }
 

@@ -11,7 +11,7 @@
   X(test_double_soup) X(test_double_closed) X(test_double_far)                 \
   X(test_build_options) X(test_build_one_triangle) X(test_build_equal_centroids) \
   X(test_build_identical_triangles) X(test_build_degenerate)                   \
-  X(test_build_extreme_coordinates) X(test_build_get_triangle_normal)          \
+  X(test_build_get_triangle_normal)          \
   X(test_build_million)                                                        \
   X(test_render_deterministic) X(test_render_seeds_coverage)                   \
   X(test_render_average) X(test_render_invalid_desc) X(test_render_stats)      \
@@ -21,4 +21,6 @@
   X(test_extremes_degenerate_triangles) X(test_extremes_identical_one_empty)   \
   X(test_extremes_packet_shapes)                                               \
   X(test_accuracy_leaks) X(test_accuracy_self_intersection) X(test_accuracy_fuzz_regressions) \
-  X(test_interval_conservative) X(test_interval_mechanisms)
+  X(test_interval_conservative) X(test_interval_mechanisms) \
+  X(test_holes_big_floor_self_hits) X(test_holes_t_underflow) X(test_holes_coordinate_range) \
+  X(test_holes_render_checks) X(test_holes_stack_64k) X(test_holes_scale_invariance)

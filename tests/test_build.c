@@ -276,20 +276,7 @@ void test_build_degenerate(void) {
   tm_free(&m);
 }
 
-/* coordinates at 1e30 and 1e-30, and near FLT_MAX */
-void test_build_extreme_coordinates(void) {
-  rng r = { 2006 };
-  int v;
-  for (v = 0; v < 3; v++) {
-    tmesh m = { 0 };
-    uint32_t i;
-    float sc = v == 0 ? 1e30f : v == 1 ? 1e-30f : 3e37f;
-    gen_soup(&m, &r, 300, -1, 1, 0.3f);
-    for (i = 0; i < 3 * m.nv; i++) m.p[i] *= sc;
-    build_and_trace(&m, 0, 0, -1, 1, &r, v == 2 ? 0 : 4, v == 0 ? "1e30" : v == 1 ? "1e-30" : "3e37");
-    tm_free(&m);
-  }
-}
+/* coordinates beyond the supported range: test_holes_coordinate_range */
 
 void test_build_get_triangle_normal(void) {
   rng r = { 2007 };
