@@ -44,7 +44,7 @@ $(BUILD)/gen_scenes: scenes/gen_scenes.c | $(BUILD)
 scenes: $(BUILD)/gen_scenes
 	$(BUILD)/gen_scenes scenes
 
-run: $(BUILD)/pathtrace
+run: $(BUILD)/pathtrace $(BUILD)/pathtrace_stats
 	$(BUILD)/pathtrace scenes/atrium.obj --out $(BUILD)/atrium.png --res 640x480 --spp 4 --workload diffuse --bounces 2 --threads 2
 	@echo "wrote $(BUILD)/atrium.png"
 

@@ -65,9 +65,12 @@
       A scene owns one block for nodes and triangles, allocated through the
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
       Traversal allocates nothing: its working set lives on the caller's
-      stack (about 80 bytes per ray of ARPR_PACKET_MAX plus 10 KB: some
-      31 KB at 256).
-      The rendering driver allocates one tile buffer per thread.
+      stack. Measured (tests/test_holes.c, every mode, intersect and
+      occluded, ARPR_PACKET_MAX 256, gcc 12): about 40 KB with the SSE and
+      scalar back ends, 43 KB with AVX2, 48-50 KB with AVX-512, at -O0 to
+      -O3 alike (clang: up to 52 KB): a 64 KB stack is enough.
+      The rendering driver allocates one tile buffer and one worker record
+      per thread, through the scene's allocator.
       There is no global mutable state.
 
    4. ERRORS
@@ -126,9 +129,18 @@
       plain textbook box test
       (not conservative: it can lose hits on box faces, edges and vertices,
       and then modes may disagree; it exists to measure the price).
-      A hit needs a finite t: a distance that overflows float is no hit. arpr_offset_origin() moves a hit point off its
-      surface by an integer number of ulps along the normal (Waechter and
-      Binder 2019) so that secondary rays do not re-hit it at any scale.
+      A hit needs a finite t. A watertight hit also needs |t| > dt, a
+      conservative bound on the rounding error of t (pbrt-v4's, in units
+      that do not depend on the direction's length): a surface closer to
+      the origin than its own error may lie on either side of it, and is
+      no hit (a hit at t = -0 is never reported). Moller-Trumbore rejects
+      t = +-0 only. Secondary rays: start them at arpr_hit_origin(scene,
+      tri, u, v, dir) - the hit point moved off the triangle's exact plane
+      by a bound on its own rounding error - and they never hit the surface
+      they leave, at any scale or distance from the origin. arpr_offset_origin
+      (p, n) does the same for points whose error is a few ulps of their
+      largest coordinate (16 ulps of it, relative: pictures do not change
+      with the scene's units).
 
    8. SHADING CALLBACK AND RENDERING DRIVER
    ----------------------------------------
@@ -153,6 +165,14 @@
       At most 2^31-1 triangles and vertices. Scenes are static: rebuild to
       change them. The scene is read-only after creation, so any number of
       threads may trace it at once, each with its own packets and stats.
+      Coordinates: every vertex coordinate within +-2^40 (1.1e12), and the
+      non-degenerate triangles' bounds at least 2^-40 (9.1e-13) across;
+      arpr_scene_create returns ARPR_ERR_RANGE otherwise. Within that range
+      and for ray origins within it too (direction lengths 1e-20..1e20 tested),
+      hits are found at both ends (tested: closed spheres of radius 2^39
+      and 2^-39, every ray hits). Beyond it the triangle test's products of
+      three coordinates overflow or underflow and hits are lost, never
+      invented.
 */
 #ifndef ARPR_H
 #define ARPR_H

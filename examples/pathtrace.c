@@ -24,6 +24,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h> /* isatty: progress as one rewritten line only on a terminal */
 
 typedef struct options {
   const char *scene, *out;
@@ -85,11 +86,27 @@ static int parse_res(const char *s, wl_config *c) {
   return 0;
 }
 
+static int known_option(const char *opt) {
+  static const char *const names[] = { "--out", "--res", "--spp", "--threads", "--bounces", "--seed",
+                                       "--mode", "--workload", "--camera", "--threshold" };
+  size_t i;
+  for (i = 0; i < sizeof names / sizeof names[0]; i++)
+    if (!strcmp(opt, names[i])) return 1;
+  return 0;
+}
+
 /* One option with its value; returns 0, or the exit code on error. */
 static int parse_option(options *o, const char *opt, const char *val) {
   long n;
   wl_config *c = &o->cfg;
-  if (!val) return fail_arg(opt, val);
+  if (!known_option(opt)) {
+    fprintf(stderr, "pathtrace: unknown option %s (see --help)\n", opt);
+    return 2;
+  }
+  if (!val) {
+    fprintf(stderr, "pathtrace: %s needs a value (see --help)\n", opt);
+    return 2;
+  }
   if (!strcmp(opt, "--out")) o->out = val;
   else if (!strcmp(opt, "--res")) { if (parse_res(val, c)) return fail_arg(opt, val); }
   else if (!strcmp(opt, "--spp")) { if (parse_int(val, 1, 1 << 20, &n)) return fail_arg(opt, val); c->spp = (int)n; }
@@ -143,16 +160,18 @@ typedef struct progress {
   pthread_mutex_t lock;
   double start;
   int shown, last; /* printed anything; last percentage printed */
+  int tty;          /* stderr is a terminal: rewrite one line; else a line per 10% */
 } progress;
 
 static void on_progress(void *user, int done, int total) {
   progress *p = (progress *)user;
   int pct = total > 0 ? (int)(100.0 * done / total) : 0;
   pthread_mutex_lock(&p->lock);
-  if (pct != p->last && wl_now() - p->start > 1.0) {
-    fprintf(stderr, "\rpathtrace: %3d%% (%d/%d tiles)", pct, done, total);
+  if (pct != p->last && wl_now() - p->start > 1.0 && (p->tty || pct / 10 != p->last / 10)) {
+    if (p->tty) fprintf(stderr, "\rpathtrace: %3d%% (%d/%d tiles)", pct, done, total);
+    else fprintf(stderr, "pathtrace: %3d%% (%d/%d tiles)\n", pct, done, total);
     fflush(stderr);
-    p->shown = 1;
+    p->shown = p->tty;
     p->last = pct;
   }
   pthread_mutex_unlock(&p->lock);
@@ -222,11 +241,13 @@ static int render(options *o, const wl_scene *s) {
   progress pr;
   wl_result res;
   int rc;
+  memset(&res, 0, sizeof res);
   if (!img) { fprintf(stderr, "pathtrace: out of memory for the image\n"); return 1; }
   pthread_mutex_init(&pr.lock, NULL);
   pr.start = wl_now();
   pr.shown = 0;
   pr.last = -1;
+  pr.tty = isatty(2);
   o->cfg.progress = on_progress;
   o->cfg.progress_user = &pr;
   rc = wl_render(s, &o->cfg, img, &res);

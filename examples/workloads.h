@@ -528,6 +528,7 @@ typedef struct wl__path {
   float p[3], n[3];     /* hit point, geometric normal on the viewer's side */
   float wo[3];          /* unit direction back to the previous vertex */
   uint32_t tri;
+  float u, v;           /* barycentrics of the hit (for arpr_hit_origin) */
   int delta;            /* arrived by a mirror bounce (or from the camera) */
 } wl__path;
 
@@ -568,6 +569,8 @@ WL__FN void wl__gather(wl__batch *w, const arpr_packet *pk) {
     wl__scale3(pa->wo, d, -1.0f);
     wl__normalize(pa->wo);
     pa->tri = t;
+    pa->u = u;
+    pa->v = v;
     if (pa->delta) {
       wl__surface(w->c, t, &sf);
       for (k = 0; k < 3; k++) pa->rad[k] += pa->thr[k] * sf.ke[k];
@@ -613,8 +616,9 @@ WL__FN void wl__shadow_ray(wl__batch *w, int j, wl__path *pa, uint32_t seed, int
   wl__surf sf;
   int k;
   wl__sample_light(s, seed, depth, pa->p, q, nl, le);
-  arpr_offset_origin(pa->p, pa->n, o);
-  arpr_offset_origin(q, nl, q);
+  arpr_offset_origin(q, nl, q); /* the light end, towards p */
+  wl__sub(d, q, pa->p);
+  arpr_hit_origin(s->scene, pa->tri, pa->u, pa->v, d, o); /* off p's surface, on d's side */
   wl__sub(d, q, o);
   arpr_packet_set_ray(&w->pk, j, o, d, 0.0f, 1.0f);
   d2 = wl__dot(d, d);
@@ -679,7 +683,7 @@ WL__FN void wl__bounce(wl__batch *w, int depth) {
     int i = w->live[j];
     float wi[3], o[3];
     if (!wl__scatter(w->c, &w->path[i], b->seed[i], depth, wi)) continue;
-    arpr_offset_origin(w->path[i].p, w->path[i].n, o);
+    arpr_hit_origin(b->scene, w->path[i].tri, w->path[i].u, w->path[i].v, wi, o);
     arpr_packet_set_ray(&w->pk, n, o, wi, 0.0f, INFINITY);
     w->map[n++] = i;
   }

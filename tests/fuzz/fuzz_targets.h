@@ -170,6 +170,28 @@ FZ__FN void fz_rays(fz_reader *r, arpr_packet *p, const float *pos, uint32_t nv)
   }
 }
 
+/* The largest extent of the non-degenerate triangles' bounds (0 if none). */
+static double fz_extent(const float *pos, const uint32_t *ix, uint32_t nt) {
+  double lo[3] = { INFINITY, INFINITY, INFINITY }, hi[3] = { -INFINITY, -INFINITY, -INFINITY }, e = 0;
+  uint32_t t;
+  int k, j;
+  for (t = 0; t < nt; t++) {
+    const float *a = pos + 3 * ix[3 * t], *b = pos + 3 * ix[3 * t + 1], *c = pos + 3 * ix[3 * t + 2];
+    double e1[3], e2[3];
+    for (k = 0; k < 3; k++) { e1[k] = (double)b[k] - a[k]; e2[k] = (double)c[k] - a[k]; }
+    if (e1[1] * e2[2] - e1[2] * e2[1] == 0 && e1[2] * e2[0] - e1[0] * e2[2] == 0 && e1[0] * e2[1] - e1[1] * e2[0] == 0)
+      continue;
+    for (j = 0; j < 3; j++)
+      for (k = 0; k < 3; k++) {
+        double x = pos[3 * ix[3 * t + j] + k];
+        if (x < lo[k]) lo[k] = x;
+        if (x > hi[k]) hi[k] = x;
+      }
+  }
+  for (k = 0; k < 3; k++) if (hi[k] - lo[k] > e) e = hi[k] - lo[k];
+  return e;
+}
+
 FZ__FN int fz_scene_bytes(const uint8_t *data, size_t size, char *msg, size_t msz) {
   static arpr_packet p;
   fz_reader r;
@@ -177,7 +199,7 @@ FZ__FN int fz_scene_bytes(const uint8_t *data, size_t size, char *msg, size_t ms
   uint32_t nv, nt, i, range;
   float *pos;
   uint32_t *ix;
-  int raw, any_nonfinite = 0, any_range = 0, rc = 0;
+  int raw, any_nonfinite = 0, any_range = 0, any_big = 0, rc = 0;
   arpr_scene_options o;
   arpr_scene *s = NULL;
   arpr_status st, want;
@@ -209,8 +231,12 @@ FZ__FN int fz_scene_bytes(const uint8_t *data, size_t size, char *msg, size_t ms
     ix[i] = fz_u8(&r) % range;
     if (ix[i] >= nv) any_range = 1;
   }
-  want = any_nonfinite ? ARPR_ERR_NONFINITE : any_range ? ARPR_ERR_INDEX_RANGE : ARPR_OK;
+  for (i = 0; !any_nonfinite && i < 3 * nv; i++)
+    if (fabsf(pos[i]) > 0x1p40f) any_big = 1;
+  want = any_nonfinite ? ARPR_ERR_NONFINITE : any_big ? ARPR_ERR_RANGE : any_range ? ARPR_ERR_INDEX_RANGE : ARPR_OK;
   st = arpr_scene_create(&s, pos, nv, ix, nt, &o);
+  /* a scene less than 2^-40 across (its non-degenerate triangles) is out of range too */
+  if (want == ARPR_OK && st == ARPR_ERR_RANGE && fz_extent(pos, ix, nt) < 0x1p-40) want = ARPR_ERR_RANGE;
   if (st != want && st != ARPR_ERR_OUT_OF_MEMORY) {
     rc = fz_fail(msg, msz, "arpr_scene_create: %s, expected %s", arpr_status_string(st), arpr_status_string(want));
   } else if (st != ARPR_OK) {
