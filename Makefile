@@ -130,7 +130,19 @@ $(BUILD)/big_scene: bench/big_scene.c arpr.h | $(BUILD)
 bench-big: $(BUILD)/big_scene
 	$(BUILD)/big_scene $(BIG_TRIS)
 
-.PHONY: bench-accuracy bench-accuracy-quick bench-big
+# make bench-tbound: the price of the triangle test's |t| > dt rule, against
+# the release before it (2affcc1's arpr.h, taken from git into build/)
+$(BUILD)/arpr_prev.h: | $(BUILD)
+	git show 2affcc1:arpr.h > $@
+
+$(BUILD)/bench_tbound: bench/tbound.c bench/tbound_prev.c $(BUILD)/arpr_prev.h arpr.h $(EXAMPLE_HEADERS) | $(BUILD)
+	$(CC) $(CFLAGS) -Wall -Wextra $(SIMD) -O3 -I$(BUILD) -c -o $(BUILD)/tbound_prev.o bench/tbound_prev.c
+	$(CC) $(ALL_CFLAGS) -O3 -o $@ bench/tbound.c $(BUILD)/tbound_prev.o $(LDLIBS)
+
+bench-tbound: $(BUILD)/bench_tbound
+	$(BUILD)/bench_tbound $(SCENES_DIR)/conference/conference.obj $(SCENES_DIR)/sponza/sponza.obj --reps 5 --res 256
+
+.PHONY: bench-accuracy bench-accuracy-quick bench-big bench-tbound
 
 # ---- fuzz --------------------------------------------------------------------
 # make fuzz: libFuzzer (clang) on the OBJ loader and on scene creation +

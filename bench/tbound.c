@@ -36,6 +36,55 @@ static int cmp_d(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
+/* Double-precision distance of the ray to triangle t's plane crossing, and
+   whether the crossing is inside it (Moller-Trumbore in double). */
+static double dbl_t(const obj_mesh *m, uint32_t t, const arpr_packet *p, int i, int *inside) {
+  const float *a = m->positions + 3 * m->indices[3 * t], *b = m->positions + 3 * m->indices[3 * t + 1];
+  const float *c = m->positions + 3 * m->indices[3 * t + 2];
+  double e1[3], e2[3], o[3], d[3], pv[3], tv[3], qv[3], det, u, v;
+  int k;
+  o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+  d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+  for (k = 0; k < 3; k++) { e1[k] = (double)b[k] - a[k]; e2[k] = (double)c[k] - a[k]; tv[k] = o[k] - a[k]; }
+  pv[0] = d[1] * e2[2] - d[2] * e2[1]; pv[1] = d[2] * e2[0] - d[0] * e2[2]; pv[2] = d[0] * e2[1] - d[1] * e2[0];
+  qv[0] = tv[1] * e1[2] - tv[2] * e1[1]; qv[1] = tv[2] * e1[0] - tv[0] * e1[2]; qv[2] = tv[0] * e1[1] - tv[1] * e1[0];
+  det = e1[0] * pv[0] + e1[1] * pv[1] + e1[2] * pv[2];
+  u = (tv[0] * pv[0] + tv[1] * pv[1] + tv[2] * pv[2]) / det;
+  v = (d[0] * qv[0] + d[1] * qv[1] + d[2] * qv[2]) / det;
+  *inside = u >= -1e-6 && v >= -1e-6 && u + v <= 1 + 1e-6;
+  return (e2[0] * qv[0] + e2[1] * qv[1] + e2[2] * qv[2]) / det;
+}
+
+/* The closest-hit rays where the previous release found a hit and this one
+   does not (or a farther one): self-hits (the previous hit is at a double
+   distance <= 1e-4 of the scene's size, or behind the origin) or real
+   hits lost (farther than that, inside the triangle). */
+static void classify(const cap *c, const arpr_scene *s, const void *ps, const obj_mesh *m, double size) {
+  static arpr_packet a, b;
+  long self = 0, lost = 0, other = 0, differ = 0, rounding = 0;
+  int i, j;
+  for (i = 0; i < c->n; i++) {
+    if (c->occ[i]) continue;
+    a = c->p[i]; b = c->p[i];
+    arpr_intersect(s, &a, ARPR_MODE_SINGLE, NULL);
+    prev_trace(ps, &b, ARPR_MODE_SINGLE, 0);
+    for (j = 0; j < a.count; j++) {
+      int in;
+      double td;
+      if (b.tri[j] == ARPR_NO_HIT || (a.tri[j] == b.tri[j] && a.tmax[j] == b.tmax[j])) continue;
+      if (a.tri[j] == b.tri[j]) { rounding++; continue; } /* t computed in another order */
+      differ++;
+      td = dbl_t(m, b.tri[j], &c->p[i], j, &in);
+      if (td * sqrt((double)b.dx[j] * b.dx[j] + (double)b.dy[j] * b.dy[j] + (double)b.dz[j] * b.dz[j]) <= 1e-4 * size) self++;
+      else if (in) lost++;
+      else other++;
+    }
+  }
+  printf("\nclosest-hit rays: same triangle, t rounded differently: %ld; another triangle or none: %ld, of which "
+         "the previous hit was within 1e-4 scene sizes of the origin or behind it (a self-hit): %ld, "
+         "a real hit lost: %ld, outside its triangle in double: %ld\n\n", rounding, differ, self, lost, other);
+}
+
 /* seconds to trace every captured packet; which = 0 this header, 1 previous */
 static double pass(const cap *c, const arpr_scene *s, const void *ps, int which, int mode, long *hits) {
   static arpr_packet q;
@@ -84,16 +133,24 @@ static void scene_price(const char *path, int reps, int res) {
     printf("| %s | %s | %ld | %.3f | %.3f | %.3f | %ld | %ld |\n", path, arpr_mode_name((arpr_mode)mode), c.rays,
            t[1][n / 2], t[0][n / 2], t[0][n / 2] / t[1][n / 2], hits[1], hits[0]);
   }
+  {
+    double size = 0;
+    int k;
+    for (k = 0; k < 3; k++)
+      if (ws.bmax[k] - ws.bmin[k] > size) size = ws.bmax[k] - ws.bmin[k];
+    classify(&c, ws.scene, ps, &ws.mesh, size);
+  }
   prev_destroy(ps);
   free(c.p); free(c.occ);
   wl_scene_free(&ws);
 }
 
-/* Rays that start h (relative to the triangle's size, 3300) in front of a
-   floor triangle spanning +-1650, aimed straight at it: the fraction that
-   hits, with this header and the previous one. */
+/* Rays that start h in front of a big tilted triangle (3300 across, plane
+   y = 0.3x + 0.5z through the origin), at points within 500 of the origin,
+   aimed at it obliquely: the fraction that hits, with this header and the
+   previous one (the |t| > dt rule's smallest distance). */
 static void lost_hits(void) {
-  static const float pos[9] = { -1650, 0, -1650, 1650, 0, -1650, 0, 0, 1650 };
+  static const float pos[9] = { -1650, -1320, -1650, 1650, -330, -1650, 0, 825, 1650 };
   static const uint32_t ix[3] = { 0, 1, 2 };
   static arpr_packet p, q;
   arpr_scene *s;
@@ -102,18 +159,21 @@ static void lost_hits(void) {
   uint64_t seed = 7;
   int i;
   if (arpr_scene_create(&s, pos, 3, ix, 1, NULL) != ARPR_OK || !ps) return;
-  printf("\n| h (scene units; the triangle is 3300 across) | hits, previous | hits, |t| > dt |\n|--:|--:|--:|\n");
+  printf("\n| h (distance to a tilted triangle 3300 across) | hits, previous | hits, |t| > dt |\n|--:|--:|--:|\n");
   for (h = 1e-1; h > 1e-9; h /= 10) {
     int a = 0, b = 0;
     p.count = ARPR_PACKET_MAX;
     for (i = 0; i < p.count; i++) {
       float o[3], d[3];
       seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-      o[0] = (float)((double)(seed >> 40) / 16777216.0 * 1000 - 500);
-      seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-      o[2] = (float)((double)(seed >> 40) / 16777216.0 * 1000 - 500);
-      o[1] = (float)h;
-      d[0] = 0.3f; d[1] = -1; d[2] = 0.2f;
+      {
+        double x = (double)(seed >> 40) / 16777216.0 * 1000 - 500, z, n[3] = { -0.3, 1, -0.5 }, l;
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        z = (double)(seed >> 40) / 16777216.0 * 1000 - 500;
+        l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        o[0] = (float)(x + h * n[0] / l); o[1] = (float)(0.3 * x + 0.5 * z + h * n[1] / l); o[2] = (float)(z + h * n[2] / l);
+        d[0] = (float)(-n[0] / l + 0.2); d[1] = (float)(-n[1] / l); d[2] = (float)(-n[2] / l + 0.1);
+      }
       arpr_packet_set_ray(&p, i, o, d, 0, INFINITY);
     }
     q = p;

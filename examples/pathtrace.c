@@ -212,7 +212,15 @@ static void print_stats(const wl_result *r) {
   printf(",\"stats_rays\":%llu", (unsigned long long)s->rays);
 }
 
-static void print_json(const options *o, const wl_scene *s, const wl_result *r) {
+/* mean of the linear RGB image (before tone mapping), for comparing renders */
+static double image_mean(const float *img, int w, int h) {
+  double sum = 0;
+  size_t i, n = (size_t)w * (size_t)h * 3;
+  for (i = 0; i < n; i++) sum += img[i];
+  return n ? sum / (double)n : 0.0;
+}
+
+static void print_json(const options *o, const wl_scene *s, const wl_result *r, double mean) {
   const wl_config *c = &o->cfg;
   int k;
   printf("{\"scene\":");
@@ -229,7 +237,7 @@ static void print_json(const options *o, const wl_scene *s, const wl_result *r) 
   for (k = 1; k <= c->bounces; k++)
     printf(",\"bounce%d\":%llu", k, (unsigned long long)r->kind_rays[WL_KIND_BOUNCE(k)]);
   if (o->stats) print_stats(r);
-  printf(",\"out\":");
+  printf(",\"mean\":%.6g,\"out\":", mean);
   json_string(o->out);
   printf("}\n");
 }
@@ -259,8 +267,8 @@ static int render(options *o, const wl_scene *s) {
     return 1;
   }
   rc = write_png(o->out, img, o->cfg.width, o->cfg.height);
+  if (rc == 0) print_json(o, s, &res, image_mean(img, o->cfg.width, o->cfg.height));
   free(img);
-  if (rc == 0) print_json(o, s, &res);
   return rc;
 }
 
