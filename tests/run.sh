@@ -163,6 +163,21 @@ pathtrace_bad_obj() {
   [ "$rc" -ne 0 ] && [ "$(wc -l < "$T/bad.out")" -eq 1 ] && grep -q "$T/bad2.obj:5:" "$T/bad.out"
 }
 
+pathtrace_cli() { # issue 8.7: an unknown last option is named; no carriage returns off a terminal
+  build/pathtrace scenes/cornell.obj --res 8x8 --out "$T/cli.png" --bogus > "$T/cli.out" 2>&1 < /dev/null
+  rc=$?
+  cat "$T/cli.out"
+  [ "$rc" -eq 2 ] && grep -q "unknown option --bogus" "$T/cli.out" || { echo "--bogus not named"; return 1; }
+  build/pathtrace scenes/cornell.obj --res 8x8 --out "$T/cli.png" --spp > "$T/cli.out" 2>&1 < /dev/null
+  rc=$?
+  [ "$rc" -eq 2 ] && grep -q -- "--spp needs a value" "$T/cli.out" || { echo "--spp without value"; cat "$T/cli.out"; return 1; }
+  # long enough (over a second) for progress lines, written to a file
+  build/pathtrace scenes/atrium.obj --res 640x480 --spp 2 --threads 1 --out "$T/cli.png" > "$T/cli.out" 2> "$T/cli.err" < /dev/null || return 1
+  grep -q "pathtrace: .*%" "$T/cli.err" || { echo "no progress lines (render too fast?)"; cat "$T/cli.err"; return 1; }
+  if od -c "$T/cli.err" | grep -q '\\r'; then echo "carriage returns in a log"; return 1; fi
+  return 0
+}
+
 pathtrace_missing_file() {
   build/pathtrace "$T/does-not-exist.obj" --out "$T/bad.png" > "$T/missing.out" 2>&1 < /dev/null
   rc=$?
@@ -256,6 +271,7 @@ echo "== end to end: build/pathtrace"
 if [ -x build/pathtrace ]; then
   check pathtrace_malformed_obj pathtrace_bad_obj
   check pathtrace_missing_file pathtrace_missing_file
+  check pathtrace_cli pathtrace_cli
   check pathtrace_cornell_identical pathtrace_golden scenes/cornell.obj 64x64 --spp 2 --workload diffuse --bounces 2
   check pathtrace_atrium_identical pathtrace_golden scenes/atrium.obj 48x32 --spp 1 --workload material --bounces 2
 else

@@ -176,6 +176,20 @@ void test_api_packet_set_ray(void) {
     CHECK(same_f(p->dx[i], d[0]) && same_f(p->dy[i], d[1]) && same_f(p->dz[i], d[2]));
     CHECK(p->tmin[i] == 0.125f && p->tmax[i] == INFINITY);
   }
+  { /* a bad index or pointer is a status and writes nothing (issue 8.7) */
+    arpr_packet *q = pk_new();
+    memcpy(q, p, sizeof *q);
+    CHECK(arpr_packet_set_ray(p, 0, o, d, 0, 1) == ARPR_OK);
+    CHECK(arpr_packet_set_ray(p, -1, o, d, 0, 1) == ARPR_ERR_PACKET_SIZE);
+    CHECK(arpr_packet_set_ray(p, ARPR_PACKET_MAX, o, d, 0, 1) == ARPR_ERR_PACKET_SIZE);
+    CHECK(arpr_packet_set_ray(p, 1 << 30, o, d, 0, 1) == ARPR_ERR_PACKET_SIZE);
+    CHECK(arpr_packet_set_ray(NULL, 0, o, d, 0, 1) == ARPR_ERR_NULL);
+    CHECK(arpr_packet_set_ray(p, 1, NULL, d, 0, 1) == ARPR_ERR_NULL);
+    CHECK(arpr_packet_set_ray(p, 1, o, NULL, 0, 1) == ARPR_ERR_NULL);
+    CHECK(memcmp(p->ox + 1, q->ox + 1, sizeof(float) * (ARPR_PACKET_MAX - 1)) == 0);
+    CHECK(memcmp(p->tmax + 1, q->tmax + 1, sizeof(float) * (ARPR_PACKET_MAX - 1)) == 0);
+    free(q);
+  }
   free(p);
 }
 
