@@ -511,7 +511,7 @@ OBJ__FN int obj__check_line(obj__parser *ps, const char *s, const char *e) {
 /* Parses the whole text as OBJ (mtl = 0) or MTL (mtl = 1). */
 OBJ__FN int obj__run(obj__parser *ps, int mtl, const char *basedir) {
   while (ps->p < ps->end) {
-    const char *eol = memchr(ps->p, '\n', (size_t)(ps->end - ps->p));
+    const char *eol = (const char *)memchr(ps->p, '\n', (size_t)(ps->end - ps->p));
     const char *line_end = eol ? eol : ps->end;
     size_t tl;
     ps->line++;

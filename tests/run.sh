@@ -72,6 +72,7 @@ compile_checks() {
   check compile_gcc_c99_stats compile_run gcc -std=c99 $WARN -O2 -DARPR_STATS -- tests/compile/impl.c
   check compile_gcc_c99_no_threads compile_run gcc -std=c99 $WARN -O2 -DARPR_NO_THREADS -- tests/compile/impl.c
   check compile_gpp_cxx11 compile_run g++ -x c++ -std=c++11 $WARN -O2 -- tests/compile/impl.c
+  check compile_examples_gpp_cxx11 compile_run g++ -x c++ -std=c++11 $WARN -O1 -Iexamples -- tests/compile/examples_cpp.c
   check compile_static_two_tus compile_run gcc -std=c99 $WARN -O2 -- tests/compile/static_a.c tests/compile/static_b.c tests/compile/static_main.c
   check compile_static_two_tus_link compile_run gcc -std=c99 -w -O2 -- tests/compile/static_a.c tests/compile/static_b.c tests/compile/static_main.c
   check compile_included_twice compile_run gcc -std=c99 $WARN -O2 -- tests/compile/twice.c
