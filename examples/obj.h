@@ -560,7 +560,7 @@ OBJ__FN int obj__read_file(const char *path, char **out, size_t *len, char *err,
   if (obj__ends_with(path, ".gz")) {
     char cmd[4200], *c = cmd;
     const char *s;
-    if (strlen(path) > 1000) { snprintf(err, errsize, "%s: path too long", path); return -1; }
+    if (strlen(path) > 1000) { snprintf(err, errsize, "%.200s...: path too long", path); return -1; }
     c += sprintf(c, "gzip -dc '");
     for (s = path; *s; s++) {
       if (*s == '\'') { memcpy(c, "'\\''", 4); c += 4; } else *c++ = *s;
@@ -570,11 +570,11 @@ OBJ__FN int obj__read_file(const char *path, char **out, size_t *len, char *err,
   } else {
     f = fopen(path, "rb");
   }
-  if (!f) { snprintf(err, errsize, "%s: %s", path, strerror(errno)); return -1; }
+  if (!f) { snprintf(err, errsize, "%.400s: %s", path, strerror(errno)); return -1; }
   rc = obj__read_stream(f, out, len);
   if (obj__ends_with(path, ".gz")) st = pclose(f); else fclose(f);
   if (rc == 0 && st != 0) { free(*out); rc = -1; errno = EIO; }
-  if (rc) snprintf(err, errsize, "%s: cannot read (%s)", path,
+  if (rc) snprintf(err, errsize, "%.400s: cannot read (%s)", path,
                    obj__ends_with(path, ".gz") ? "gzip -dc failed" : strerror(errno));
   return rc;
 }
