@@ -437,7 +437,7 @@ ARPR_API arpr_status arpr_hit_origin(const arpr_scene *scene, uint32_t tri,
                                      float out[3]);
 
 /* Moves point p off a surface with normal n (need not be unit, pointing to
-   the side the new ray leaves from) by 256 ulps of p's largest coordinate
+   the side the new ray leaves from) by 16 ulps of p's largest coordinate
    (Waechter, Binder 2019, with a step relative to the point instead of
    their fixed one near the origin, so pictures do not depend on units).
    Enough when p's own error is a few ulps of its coordinates: a point
@@ -2741,7 +2741,7 @@ ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3
 /* >>offset: secondary-ray origins off a surface ------------------------------ */
 /* arpr_offset_origin: Waechter and Binder's integer-ulp offset (Ray Tracing
    Gems, 2019), with their fixed absolute step near the origin (1/65536 below
-   1/32, which made pictures depend on the scene's units) replaced by 256
+   1/32, which made pictures depend on the scene's units) replaced by 16
    ulps of the point's largest coordinate, so the step scales with the scene.
    arpr_hit_origin: the hit point from the triangle's vertices, moved off the
    exact plane by twice a bound on its rounding error (pbrt-v4's way); the
