@@ -884,6 +884,8 @@ static double arpr__now(void) {
    middle index, so the build terminates on every input. */
 typedef struct arpr__box { float lo[4], hi[4]; } arpr__box; /* [3] unused (0) */
 
+typedef struct arpr__bins arpr__bins;
+
 typedef struct arpr__builder {
   const arpr__box *tb;   /* bounds per triangle */
   const float *cen;      /* centroid per triangle (4 floats, [3] = 0) */
@@ -893,6 +895,7 @@ typedef struct arpr__builder {
   int bins, leaf_max;
   int in_float;          /* extents allow float areas (1e-15..1e15) */
   uint32_t max_depth, leaf_count, max_leaf;
+  arpr__bins *bs;        /* the bins, one set for the whole build (7 KB) */
 } arpr__builder;
 
 static void arpr__box_empty(arpr__box *b) {
@@ -921,37 +924,49 @@ static double arpr__box_area(const arpr__box *b) {
 typedef struct arpr__split { int axis, bin; double cost; } arpr__split;
 
 /* Bin of centroid coordinate c; clamped before the conversion to int, so a
-   NaN or huge product (tiny extents) cannot overflow it. */
+   NaN or huge product (tiny extents) cannot overflow it. arpr__bin3 gives
+   the same bins for all three axes at once. */
 ARPR__INLINE int arpr__bin(float c, float cmin, float scale, int nb) {
   float f = (c - cmin) * scale;
   if (!(f >= 0)) return 0;
   if (f >= (float)nb) return nb - 1;
   return (int)f;
 }
+ARPR__INLINE void arpr__bin3(const float *c, const float *cmin, const float *scale, float top, int out[4]) {
+#if ARPR__BACKEND >= 4
+  __m128 f = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(c), _mm_loadu_ps(cmin)), _mm_loadu_ps(scale));
+  f = _mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), _mm_set1_ps(top)); /* NaN: 0 (max's second operand) */
+  _mm_storeu_si128((__m128i *)(void *)out, _mm_cvttps_epi32(f));
+#else
+  int a;
+  for (a = 0; a < 3; a++) out[a] = arpr__bin(c[a], cmin[a], scale[a], (int)top + 1);
+  out[3] = 0;
+#endif
+}
 
 /* The bins of all three axes, filled in one pass over the triangles. */
-typedef struct arpr__bins {
+struct arpr__bins {
   arpr__box box[3][64];
   uint32_t cnt[3][64];
-  float scale[3];
-} arpr__bins;
+  float scale[4]; /* [3] = 0 */
+};
 
 static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
                           const arpr__box *cb, int nb, arpr__bins *bs) {
   uint32_t i;
-  int a, k;
+  int a, k, bin[4];
   for (a = 0; a < 3; a++) {
-    double ext = (double)cb->hi[a] - (double)cb->lo[a];
-    bs->scale[a] = ext > 0 ? (float)((double)nb / ext) : 0.0f;
+    double ext = (double)cb->hi[a] - (double)cb->lo[a], sc = ext > 0 ? (double)nb / ext : 0.0;
+    bs->scale[a] = sc < (double)FLT_MAX ? (float)sc : FLT_MAX;
     for (k = 0; k < nb; k++) { arpr__box_empty(&bs->box[a][k]); bs->cnt[a][k] = 0; }
   }
+  bs->scale[3] = 0;
   for (i = begin; i < end; i++) {
     uint32_t t = b->ids[i];
-    const float *c = b->cen + 4 * (size_t)t;
+    arpr__bin3(b->cen + 4 * (size_t)t, cb->lo, bs->scale, (float)(nb - 1), bin);
     for (a = 0; a < 3; a++) {
-      int bin = arpr__bin(c[a], cb->lo[a], bs->scale[a], nb);
-      bs->cnt[a][bin]++;
-      arpr__box_grow(&bs->box[a][bin], &b->tb[t]);
+      bs->cnt[a][bin[a]]++;
+      arpr__box_grow(&bs->box[a][bin[a]], &b->tb[t]);
     }
   }
 }
@@ -993,18 +1008,33 @@ static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, double pare
   }
 }
 
-/* Partitions ids[begin,end) by the split; returns the first right index. */
-static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end,
-                                const arpr__split *s, float cmin, float scale, int nb) {
+/* Partitions ids[begin,end) by the split; returns the first right index.
+   lc, rc: the centroid bounds of the two sides. */
+static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end, const arpr__split *s,
+                                float cmin, float scale, int nb, arpr__box *lc, arpr__box *rc) {
   uint32_t i = begin, j = end;
+  arpr__box_empty(lc);
+  arpr__box_empty(rc);
   while (i < j) {
     uint32_t t = b->ids[i];
-    int bin = arpr__bin(b->cen[4 * (size_t)t + s->axis], cmin, scale, nb);
-    if (bin <= s->bin) { i++; continue; }
+    const float *c = b->cen + 4 * (size_t)t;
+    if (arpr__bin(c[s->axis], cmin, scale, nb) <= s->bin) {
+      arpr__box_grow4(lc, c, c);
+      i++;
+      continue;
+    }
+    arpr__box_grow4(rc, c, c);
     b->ids[i] = b->ids[--j];
     b->ids[j] = t;
   }
   return i;
+}
+
+/* The bounds of the triangles in bins [k0, k1) of an axis. */
+static void arpr__bins_box(const arpr__bins *bs, int axis, int k0, int k1, arpr__box *out) {
+  int k;
+  arpr__box_empty(out);
+  for (k = k0; k < k1; k++) arpr__box_grow(out, &bs->box[axis][k]);
 }
 
 static void arpr__make_leaf(arpr__builder *b, arpr__node *n, uint32_t begin,
@@ -1030,46 +1060,58 @@ static void arpr__range_bounds(const arpr__builder *b, uint32_t begin, uint32_t 
   }
 }
 
-static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin,
-                             uint32_t end, uint32_t depth) {
+/* Node ni over ids[begin,end), whose triangles' bounds are box and their
+   centroids' cb: a leaf, or a split whose children's bounds come from the
+   bins (triangle boxes) and the partition (centroids), so each level reads
+   every triangle twice (binning, partition), not three times. */
+static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint32_t end,
+                             uint32_t depth, const arpr__box *box, const arpr__box *cb) {
   arpr__node *n = &b->nodes[ni];
-  arpr__box box, cb;
+  arpr__bins *bs = b->bs;
+  arpr__box cbox[2], ccen[2];
   arpr__split best;
   uint32_t mid, count = end - begin, child;
-  int k;
-  arpr__range_bounds(b, begin, end, &box, &cb);
-  for (k = 0; k < 3; k++) { n->lo[k] = box.lo[k]; n->hi[k] = box.hi[k]; }
+  int k, nb;
+  double area;
+  for (k = 0; k < 3; k++) { n->lo[k] = box->lo[k]; n->hi[k] = box->hi[k]; }
   if (count <= 1 || depth + 1 >= ARPR_STACK_MAX) {
     arpr__make_leaf(b, n, begin, end, depth);
     return;
   }
   best.axis = -1; best.bin = 0; best.cost = DBL_MAX;
-  {
-    /* a small node gets fewer bins: at most twice its triangles */
-    int nb = count * 2 < (uint32_t)b->bins ? (int)count * 2 : b->bins;
-    arpr__bins bs;
-    double area = arpr__area(&box, b->in_float);
-    if (nb < 4) nb = 4;
-    if (!(area > 0)) area = 1;
-    arpr__bin_all(b, begin, end, &cb, nb, &bs);
-    for (k = 0; k < 3; k++)
-      if (bs.scale[k] > 0) arpr__split_axis(&bs, k, nb, area, b->in_float, &best);
-    if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost)) {
-      arpr__make_leaf(b, n, begin, end, depth);
-      return;
+  /* a small node gets fewer bins: at most twice its triangles */
+  nb = count * 2 < (uint32_t)b->bins ? (int)count * 2 : b->bins;
+  if (nb < 4) nb = 4;
+  area = arpr__area(box, b->in_float);
+  if (!(area > 0)) area = 1;
+  arpr__bin_all(b, begin, end, cb, nb, bs);
+  for (k = 0; k < 3; k++)
+    if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, area, b->in_float, &best);
+  if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost)) {
+    arpr__make_leaf(b, n, begin, end, depth);
+    return;
+  }
+  mid = 0;
+  if (best.axis >= 0) {
+    uint32_t m = arpr__partition(b, begin, end, &best, cb->lo[best.axis], bs->scale[best.axis], nb, &ccen[0],
+                                 &ccen[1]);
+    if (m > begin && m < end) {
+      mid = m;
+      arpr__bins_box(bs, best.axis, 0, best.bin + 1, &cbox[0]);
+      arpr__bins_box(bs, best.axis, best.bin + 1, nb, &cbox[1]);
     }
+  }
+  if (!mid) { /* the bins could not separate them: the middle of the current order */
     mid = begin + count / 2;
-    if (best.axis >= 0) {
-      uint32_t m = arpr__partition(b, begin, end, &best, cb.lo[best.axis], bs.scale[best.axis], nb);
-      if (m > begin && m < end) mid = m;
-    }
+    arpr__range_bounds(b, begin, mid, &cbox[0], &ccen[0]);
+    arpr__range_bounds(b, mid, end, &cbox[1], &ccen[1]);
   }
   child = b->node_count;
   b->node_count += 2;
   n->first = child;
   n->meta = (uint32_t)(best.axis < 0 ? 0 : best.axis);
-  arpr__build_node(b, child, begin, mid, depth + 1);
-  arpr__build_node(b, child + 1, mid, end, depth + 1);
+  arpr__build_node(b, child, begin, mid, depth + 1, &cbox[0], &ccen[0]);
+  arpr__build_node(b, child + 1, mid, end, depth + 1, &cbox[1], &ccen[1]);
 }
 
 static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
@@ -1148,11 +1190,12 @@ typedef struct arpr__temp {
   float *cen;
   uint32_t *ids, *live; /* live: caller index of each non-degenerate tri */
   arpr__node *nodes;
+  arpr__bins *bins;
 } arpr__temp;
 
 static void arpr__temp_free(const arpr_allocator *a, arpr__temp *t) {
   arpr__free(a, t->tb); arpr__free(a, t->cen); arpr__free(a, t->ids);
-  arpr__free(a, t->live); arpr__free(a, t->nodes);
+  arpr__free(a, t->live); arpr__free(a, t->nodes); arpr__free(a, t->bins);
 }
 
 /* Bounds and centroids of the non-degenerate triangles; returns their count. */
@@ -1286,7 +1329,8 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   t.ids = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
   t.live = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
   t.nodes = (arpr__node *)arpr__alloc(&al, sizeof(arpr__node) * 2 * (size_t)nt);
-  if (!t.tb || !t.cen || !t.ids || !t.live || !t.nodes) {
+  t.bins = (arpr__bins *)arpr__alloc(&al, sizeof(arpr__bins));
+  if (!t.tb || !t.cen || !t.ids || !t.live || !t.nodes || !t.bins) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_OUT_OF_MEMORY;
   }
@@ -1296,12 +1340,16 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
     return ARPR_ERR_RANGE;
   }
   memset(&b, 0, sizeof(b));
-  b.tb = t.tb; b.cen = t.cen; b.ids = t.ids; b.nodes = t.nodes;
+  b.tb = t.tb; b.cen = t.cen; b.ids = t.ids; b.nodes = t.nodes; b.bs = t.bins;
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
   b.in_float = arpr__float_areas(t.tb, m);
   b.node_count = 2; /* slot 1 stays empty: child pairs start at even slots */
-  if (m) arpr__build_node(&b, 0, 0, m, 0);
+  if (m) {
+    arpr__box box, cb;
+    arpr__range_bounds(&b, 0, m, &box, &cb);
+    arpr__build_node(&b, 0, 0, m, 0, &box, &cb);
+  }
   else memset(t.nodes, 0, sizeof(arpr__node));
   memset(&t.nodes[1], 0, sizeof(arpr__node));
   *out = arpr__pack(&al, &b, m, &t, pos, nv, idx, nt);

@@ -150,7 +150,13 @@ void test_render_deterministic(void) {
              arpr_mode_name(all_modes[mi]), th);
       CHECKF(bad_total(&c) == 0, "mode %s threads %d: %d bad batch entries", arpr_mode_name(all_modes[mi]), th,
              bad_total(&c));
-      if (th == 3) CHECKF(c.batches[1] + c.batches[2] > 0, "threads 3: every tile on thread 0");
+      if (th == 3) { /* the other threads got tiles: on a loaded machine thread 0 may take all
+                        nine before they start, so up to 20 tries */
+        int tries = 0;
+        while (c.batches[1] + c.batches[2] == 0 && tries++ < 20)
+          CHECK(render(s, &c, w, h, 2, all_modes[mi], th, 77, img, NULL) == ARPR_OK);
+        CHECKF(c.batches[1] + c.batches[2] > 0, "threads 3: every tile on thread 0, 21 times");
+      }
     }
   CHECK(render(s, &c, w, h, 2, ARPR_MODE_ADAPTIVE, 2, 78, img, NULL) == ARPR_OK);
   CHECKF(memcmp(img, base, sizeof(float) * (size_t)n) != 0, "the render seed changes nothing");
