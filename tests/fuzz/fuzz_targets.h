@@ -290,7 +290,14 @@ FZ__FN int fz_obj_bytes(const uint8_t *data, size_t size, char *msg, size_t msz)
   if (!rc) {
     arpr_scene *s = NULL;
     arpr_status st = arpr_scene_create(&s, m.positions, m.vertex_count, m.indices, m.triangle_count, NULL);
-    if (st != ARPR_OK && st != ARPR_ERR_OUT_OF_MEMORY) rc = fz_fail(msg, msz, "valid mesh: %s", arpr_status_string(st));
+    int big = 0, out_of_range;
+    for (i = 0; i < 3 * m.vertex_count; i++) big |= fabsf(m.positions[i]) > 0x1p40f;
+    /* outside the supported coordinate range (beyond 2^40, or less than 2^-40 across) is a status */
+    out_of_range = big || fz_extent(m.positions, m.indices, m.triangle_count) < 0x1p-40;
+    if (st == ARPR_OK && big) rc = fz_fail(msg, msz, "a coordinate beyond 2^40 accepted");
+    if (st == ARPR_ERR_RANGE && !out_of_range) rc = fz_fail(msg, msz, "ARPR_ERR_RANGE for a mesh in range");
+    else if (st != ARPR_OK && st != ARPR_ERR_RANGE && st != ARPR_ERR_OUT_OF_MEMORY)
+      rc = fz_fail(msg, msz, "valid mesh: %s", arpr_status_string(st));
     else if (st == ARPR_OK) {
       if (arpr_scene_validate(s) != ARPR_OK) rc = fz_fail(msg, msz, "arpr_scene_validate failed");
       else if (m.triangle_count <= 4096) {
