@@ -52,6 +52,12 @@ run: $(BUILD)/pathtrace
 test:
 	sh tests/run.sh
 
+# mutation testing (not part of "make test" or CI): the one-line mutants of
+# tests/mutate/mutants.txt, each on a copy of arpr.h; prints the kill rate
+# and the survivors with the reason each is equivalent
+mutate:
+	sh tests/mutate/mutate.sh
+
 # ---- bench ----------------------------------------------------------------
 SCENES_DIR ?= $(shell if [ -d ../shared/scenes ]; then echo ../shared/scenes; else echo scenes; fi)
 
@@ -160,4 +166,4 @@ fuzz: $(BUILD)/fuzz_obj $(BUILD)/fuzz_scene
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: all run test bench bench-wide bench-quick bench-embree clean scenes
+.PHONY: all run test mutate bench bench-wide bench-quick bench-embree clean scenes

@@ -1,7 +1,8 @@
 /* tests/main.c - the test runner: runs every test of tests/list.h (or those
    whose name contains an argument), each in its own process where fork()
    exists so that a crash fails one test, not the run.
-     runner [--scale X] [--big] [--nofork] [--digest FILE] [--list] [names]
+     runner [--scale X] [--big] [--nofork] [--stop] [--digest FILE] [--list] [names]
+   --stop ends the run at the first failed test (tests/mutate/mutate.sh).
    Prints one line per test and "runner: N passed, N failed, N skipped";
    exit status 1 when any test failed. */
 #define _POSIX_C_SOURCE 200809L
@@ -73,12 +74,13 @@ static int selected(const char *name, int argc, char **argv, int first) {
 }
 
 int main(int argc, char **argv) {
-  int i, passed = 0, failed = 0, skipped = 0, fork_it = RUNNER_FORK;
+  int i, passed = 0, failed = 0, skipped = 0, fork_it = RUNNER_FORK, stop = 0;
   setvbuf(stdout, NULL, _IOLBF, 0);
   for (i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--scale") && i + 1 < argc) { t_scale = atof(argv[i + 1]); argv[++i] = (char *)"-"; }
     else if (!strcmp(argv[i], "--big")) t_big = 1;
     else if (!strcmp(argv[i], "--nofork")) fork_it = 0;
+    else if (!strcmp(argv[i], "--stop")) stop = 1;
     else if (!strcmp(argv[i], "--digest") && i + 1 < argc) return digest_write(argv[i + 1]) ? 1 : 0;
     else if (!strcmp(argv[i], "--list")) {
       for (i = 0; all_tests[i].name; i++) printf("%s\n", all_tests[i].name);
@@ -93,6 +95,7 @@ int main(int argc, char **argv) {
     bad = run_one(&all_tests[i], fork_it);
     printf("%s %s (%.2fs)\n", bad == 1 ? "FAIL" : bad ? "skip" : "ok  ", all_tests[i].name, now() - t0);
     if (bad == 1) failed++; else if (bad) skipped++; else passed++;
+    if (bad == 1 && stop) break;
   }
   printf("runner: %d passed, %d failed, %d skipped\n", passed, failed, skipped);
   return failed ? 1 : 0;
