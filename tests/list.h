@@ -21,4 +21,7 @@
   X(test_extremes_degenerate_triangles) X(test_extremes_identical_one_empty)   \
   X(test_extremes_packet_shapes)                                               \
   X(test_accuracy_leaks) X(test_accuracy_self_intersection) X(test_accuracy_fuzz_regressions) \
-  X(test_interval_conservative) X(test_interval_mechanisms)
+  X(test_interval_conservative) X(test_interval_mechanisms)                   \
+  X(test_counters_one_ray) X(test_counters_packet_alternating)                 \
+  X(test_counters_interval_tests) X(test_decision_thresholds)                 \
+  X(test_quality_sah) X(test_quality_counts)

@@ -37,6 +37,23 @@ void gen_box(tmesh *m, const float lo[3], const float hi[3], int n);
 void gen_grid(tmesh *m, int nx, int ny, float z, rng *r);
 void gen_dups(tmesh *m, rng *r, int groups, int copies);
 arpr_scene *tm_scene(const tmesh *m, const arpr_scene_options *opt);
+/* the scenes of the counter and quality tests: binary tree, 16 bins, leaves
+   of at most 4 (see util.c); o may be NULL; its zero fields are filled */
+arpr_scene *counter_scene(const tmesh *m, arpr_scene_options *o);
+/* lanes of the back end arpr.h picks (its documented rule, section 2) */
+#if defined(ARPR_NO_SIMD)
+#define TEST_W 1
+#elif defined(ARPR_SIMD_WIDTH)
+#define TEST_W 0 /* not derived here: the tests that need it skip */
+#elif defined(__AVX512F__)
+#define TEST_W 16
+#elif defined(__AVX2__)
+#define TEST_W 8
+#elif defined(__SSE2__) || defined(_M_X64)
+#define TEST_W 4
+#else
+#define TEST_W 1
+#endif
 
 /* ---- rays ---- */
 enum ray_kind {
