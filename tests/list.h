@@ -24,4 +24,6 @@
   X(test_interval_conservative) X(test_interval_mechanisms)                   \
   X(test_counters_one_ray) X(test_counters_packet_alternating)                 \
   X(test_counters_interval_tests) X(test_decision_thresholds)                 \
-  X(test_quality_sah) X(test_quality_counts)
+  X(test_quality_sah) X(test_quality_counts)                                   \
+  X(test_whitebox_box_pad) X(test_whitebox_box_grazing) X(test_whitebox_interval_ulps) \
+  X(test_tail_sizes) X(test_tail_counts) X(test_soundness_cull_slack)

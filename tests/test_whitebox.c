@@ -1,0 +1,281 @@
+/* tests/test_whitebox.c - white-box soundness tests of the box tests and of
+   the interval tests, on a private copy of the implementation (ARPR_STATIC:
+   every arpr_ and arpr__ function of this file is its own static copy, so
+   it links beside tests/impl.c; only this copy's functions are used here).
+   Zero tolerance throughout: a claim is checked against the exact ray (in
+   double precision, and only where the double answer is decisive: a
+   margin far above double rounding).
+   - test_whitebox_box_pad: the robust box test grows every box by the pad
+     (2^-18 of the largest coordinate magnitude, arpr.h section 7): a ray
+     passing half a pad outside a face, edge or corner hits it in the scalar
+     (SINGLE), register (SIMD) and packet-sweep box tests.
+   - test_whitebox_box_grazing: with the pad at 0, the robust exit scale
+     alone must keep rays that graze a box corner (the box's faces within an
+     ulp of a point of the ray in every axis) hitting it (Ize 2013).
+   - test_whitebox_interval_ulps: boxes whose faces sit within a few ulps
+     of the packet's extreme rays: the all-miss test never claims a miss
+     that a ray hits, the all-hit test never claims a hit that a ray misses,
+     with loose and tight intervals, with the pad (robust) and without
+     (plain box test). */
+#define ARPR_STATIC
+#define ARPR_IMPLEMENTATION
+#include "arpr.h"
+#include "harness.h"
+#include "util.h"
+
+static arpr_scene *wb_scene(float m, int plain) {
+  float pos[9] = { -1, -1, 0, 1, -1, 0, 0, 1, 0 };
+  uint32_t idx[3] = { 0, 1, 2 };
+  arpr_scene_options o;
+  arpr_scene *s = NULL;
+  int k;
+  for (k = 0; k < 9; k++) pos[k] *= m;
+  memset(&o, 0, sizeof o);
+  o.box_test = plain ? ARPR_BOX_PLAIN : ARPR_BOX_ROBUST;
+  CHECK(arpr_scene_create(&s, pos, 3, idx, 1, &o) == ARPR_OK);
+  return s;
+}
+
+/* the three box tests of arpr.h on ray i of r (i < W: group 0) */
+static void box3(const arpr__rays *r, int i, const arpr__node *n, int got[3]) {
+  float tn;
+  arpr__vray v;
+  arpr__vbox vb;
+  arpr__vf t;
+  got[0] = arpr__box1(n, r, i, &tn);
+  arpr__vray_load(&v, r, 0);
+  got[1] = (arpr__vbits(arpr__boxvr(n, &v, arpr__vld(r->tcull), &t)) >> i) & 1;
+  arpr__vbox_load(&vb, n, r);
+  got[2] = (arpr__vbits(arpr__boxg(&vb, r, 0, &t)) >> i) & 1;
+}
+
+static arpr__rays wb_rays; /* large: static */
+
+void test_whitebox_box_pad(void) {
+  rng rg = { 31 };
+  int trial, miss[3] = { 0, 0, 0 }, tested = 0;
+  const float M = 4;
+  arpr_scene *s = wb_scene(M, 0);
+  arpr_packet *p = pk_new();
+  if (!s) { free(p); return; }
+  for (trial = 0; trial < 4000; trial++) {
+    arpr__node n;
+    float q[3], d[3], o[3], t0 = rng_range(&rg, 0.5f, 2), pad;
+    int k, axes = 0, got[3], which;
+    memset(&n, 0, sizeof n);
+    for (k = 0; k < 3; k++) {
+      float a = rng_range(&rg, -1, 1), b = rng_range(&rg, -1, 1);
+      n.lo[k] = a < b ? a : b; n.hi[k] = a < b ? b : a;
+      if (n.hi[k] - n.lo[k] < 0.01f) n.hi[k] = n.lo[k] + 0.01f;
+      rng_dir(&rg, d);
+    }
+    rng_dir(&rg, d);
+    for (k = 0; k < 3; k++) if (rng_int(&rg, 6) == 0) d[k] = 0; /* parallel to a slab */
+    if (d[0] == 0 && d[1] == 0 && d[2] == 0) d[2] = 1;
+    /* pad of the ray: the scene's magnitude M (origins stay within it) */
+    pad = M * 3.814697265625e-06f;
+    /* q: half a pad outside the box in 1..3 axes (a face, edge or corner),
+       inside it in the others */
+    which = 1 + rng_int(&rg, 7);
+    for (k = 0; k < 3; k++) {
+      if (which >> k & 1) { q[k] = rng_int(&rg, 2) ? n.hi[k] + 0.5f * pad : n.lo[k] - 0.5f * pad; axes++; }
+      else q[k] = rng_range(&rg, n.lo[k], n.hi[k]);
+    }
+    for (k = 0; k < 3; k++) o[k] = q[k] - t0 * d[k];
+    /* the ray's own rounding of o + t0 d is ~2^-24 * 4, far below the pad
+       margin 0.5 * 2^-18 * 4; it passes within the box grown by pad */
+    p->count = 1;
+    pk_ray(p, 0, o, d, 0, INFINITY);
+    arpr__rays_load(&wb_rays, s, p, 0, NULL);
+    if (wb_rays.n != 1 || wb_rays.pad[0] != pad) { CHECKF(0, "pad %g, expected %g", wb_rays.pad[0], pad); break; }
+    box3(&wb_rays, 0, &n, got);
+    tested++;
+    for (k = 0; k < 3; k++) miss[k] += !got[k];
+    (void)axes;
+  }
+  CHECKF(miss[0] == 0 && miss[1] == 0 && miss[2] == 0,
+         "of %d rays half a pad outside a box, missed: box1 %d, boxvr %d, boxg %d", tested, miss[0], miss[1], miss[2]);
+  arpr_scene_destroy(s);
+  free(p);
+}
+
+/* largest float <= x, smallest float >= x */
+static float fdown(double x) { float f = (float)x; while ((double)f > x) f = nextafterf(f, -INFINITY); return f; }
+static float fup(double x) { float f = (float)x; while ((double)f < x) f = nextafterf(f, INFINITY); return f; }
+
+void test_whitebox_box_grazing(void) {
+  rng rg = { 77 };
+  int trial, miss[3] = { 0, 0, 0 }, tested = 0;
+  arpr_scene *s = wb_scene(1000, 0);
+  arpr_packet *p = pk_new();
+  if (!s) { free(p); return; }
+  for (trial = 0; trial < 20000; trial++) {
+    arpr__node n;
+    float o[3], d[3], t1 = rng_range(&rg, 0.1f, 100);
+    double q[3];
+    int k, got[3], ok = 1;
+    memset(&n, 0, sizeof n);
+    rng_dir(&rg, d);
+    for (k = 0; k < 3; k++) { o[k] = rng_range(&rg, -100, 100); if (d[k] == 0) d[k] = 0.5f; }
+    /* q = o + t1 d exactly (in double, products of floats are exact to
+       2^-48): the box has q on a corner: each face within an ulp of q */
+    for (k = 0; k < 3; k++) {
+      float ext = rng_range(&rg, 0.001f, 10);
+      q[k] = (double)o[k] + (double)t1 * (double)d[k];
+      if (rng_int(&rg, 2)) { n.lo[k] = fdown(q[k]); n.hi[k] = n.lo[k] + ext; }
+      else { n.hi[k] = fup(q[k]); n.lo[k] = n.hi[k] - ext; }
+      /* decisive: q inside the closed box by more than double rounding */
+      if (!(q[k] - n.lo[k] >= 1e-12 * fabs(q[k]) || n.lo[k] == q[k]) ||
+          !(n.hi[k] - q[k] >= 1e-12 * fabs(q[k]) || n.hi[k] == q[k]))
+        ok = 0;
+    }
+    if (!ok) continue;
+    p->count = 1;
+    pk_ray(p, 0, o, d, 0, INFINITY);
+    arpr__rays_load(&wb_rays, s, p, 0, NULL);
+    /* white box: the pad at 0, leaving the robust exit scale alone */
+    wb_rays.pad[0] = 0;
+    wb_rays.pad_max = 0;
+    box3(&wb_rays, 0, &n, got);
+    tested++;
+    for (k = 0; k < 3; k++) miss[k] += !got[k];
+  }
+  CHECKF(tested > 10000, "only %d decisive cases", tested);
+  CHECKF(miss[0] == 0 && miss[1] == 0 && miss[2] == 0,
+         "of %d rays through a box corner (pad 0), missed: box1 %d, boxvr %d, boxg %d", tested, miss[0], miss[1],
+         miss[2]);
+  arpr_scene_destroy(s);
+  free(p);
+}
+
+/* exact (double) ray-box overlap within [t0, t1]: 1 hit, 0 miss, -1 too
+   close to call */
+static int exact_hit(const arpr__node *n, const arpr__rays *r, int i, double t0, double t1) {
+  double o[3], d[3], eps = 1e-9;
+  int k;
+  o[0] = r->ox[i]; o[1] = r->oy[i]; o[2] = r->oz[i];
+  d[0] = r->dx[i]; d[1] = r->dy[i]; d[2] = r->dz[i];
+  for (k = 0; k < 3; k++) {
+    double a, b, w = fabs(n->lo[k]) + fabs(n->hi[k]) + fabs(o[k]) + 1e-30;
+    if (d[k] == 0) {
+      if (o[k] < n->lo[k] - eps * w || o[k] > n->hi[k] + eps * w) return 0;
+      if (o[k] < n->lo[k] + eps * w || o[k] > n->hi[k] - eps * w) return -1;
+      continue;
+    }
+    a = ((double)n->lo[k] - o[k]) / d[k];
+    b = ((double)n->hi[k] - o[k]) / d[k];
+    if (a > b) { double t = a; a = b; b = t; }
+    if (a > t0) t0 = a;
+    if (b < t1) t1 = b;
+  }
+  if (t0 > t1 + eps * (fabs(t0) + fabs(t1))) return 0;
+  if (t0 < t1 - eps * (fabs(t0) + fabs(t1))) return 1;
+  return -1;
+}
+
+void test_whitebox_interval_ulps(void) {
+  rng rg = { 5 };
+  int trial, tested = 0, claims_miss = 0, claims_hit = 0, bad_miss = 0, bad_hit = 0;
+  arpr_packet *p = pk_new();
+  arpr_scene *sc[2];
+  float *tn = (float *)calloc(ARPR__N, sizeof(float));
+  sc[0] = wb_scene(10, 0);
+  sc[1] = wb_scene(10, 1);
+  for (trial = 0; trial < 6000 && sc[0] && sc[1]; trial++) {
+    int plain = trial & 1, tight = (trial >> 1) & 1, n = 8 + rng_int(&rg, 56), i, k, a;
+    float base[3], c[3], spread = (float)pow(10.0, rng_range(&rg, -4, 0)), ts = rng_range(&rg, 0.2f, 8);
+    int end_at_ts = rng_int(&rg, 2);
+    arpr__ia I;
+    arpr__node box, parent;
+    double ext_lo[3], ext_hi[3];
+    rng_dir(&rg, base);
+    for (k = 0; k < 3; k++) c[k] = rng_range(&rg, -3, 3) * (rng_int(&rg, 4) ? 1.0f : 1e-3f);
+    p->count = n;
+    for (i = 0; i < n; i++) {
+      float o[3], d[3];
+      for (k = 0; k < 3; k++) {
+        o[k] = c[k] + spread * rng_range(&rg, -1, 1);
+        d[k] = base[k] + spread * rng_range(&rg, -1, 1);
+        if (rng_int(&rg, 8) == 0) d[k] = base[k];
+      }
+      /* half the packets end at ts: a face a few ulps past the extreme
+         point at ts is then just out of reach (all-miss near its edge) */
+      pk_ray(p, i, o, d, 0, end_at_ts ? ts : INFINITY);
+    }
+    arpr__rays_load(&wb_rays, sc[plain], p, 0, NULL);
+    if (wb_rays.n != n) continue;
+    /* the extreme points of the rays at a parameter ts: faces go there */
+    for (k = 0; k < 3; k++) { ext_lo[k] = INFINITY; ext_hi[k] = -INFINITY; }
+    for (i = 0; i < n; i++) {
+      /* a ray that ends at ts reaches up to tcull (ts plus the culling
+         slack): its extreme point is there */
+      double q[3], tt = end_at_ts ? (double)wb_rays.tcull[i] : (double)ts;
+      q[0] = (double)wb_rays.ox[i] + tt * (double)wb_rays.dx[i];
+      q[1] = (double)wb_rays.oy[i] + tt * (double)wb_rays.dy[i];
+      q[2] = (double)wb_rays.oz[i] + tt * (double)wb_rays.dz[i];
+      for (k = 0; k < 3; k++) { if (q[k] < ext_lo[k]) ext_lo[k] = q[k]; if (q[k] > ext_hi[k]) ext_hi[k] = q[k]; }
+    }
+    memset(&box, 0, sizeof box);
+    for (a = 0; a < 3; a++) {
+      /* each face: a few ulps inside or outside the extreme ray, or far */
+      int ulps_lo = rng_int(&rg, 9) - 4, ulps_hi = rng_int(&rg, 9) - 4, u;
+      float lo = fdown(ext_lo[a]), hi = fup(ext_hi[a]);
+      int mode = rng_int(&rg, 4);
+      if (mode == 0) { lo = fup(ext_hi[a]); hi = lo + spread; }        /* beyond the max: all-miss side */
+      else if (mode == 1) { hi = fdown(ext_lo[a]); lo = hi - spread; } /* below the min */
+      else if (mode == 2) { lo -= spread; hi += spread; }              /* around every ray */
+      for (u = 0; u < (ulps_lo < 0 ? -ulps_lo : ulps_lo); u++) lo = nextafterf(lo, ulps_lo < 0 ? -INFINITY : INFINITY);
+      for (u = 0; u < (ulps_hi < 0 ? -ulps_hi : ulps_hi); u++) hi = nextafterf(hi, ulps_hi < 0 ? -INFINITY : INFINITY);
+      if (hi < lo) { float t = lo; lo = hi; hi = t; }
+      box.lo[a] = lo; box.hi[a] = hi;
+    }
+    if (tight) {
+      /* the parent: a box around every ray's path from 0 to 2 ts; tn from
+         the scalar box test, as the packet modes take it from their sweep */
+      memset(&parent, 0, sizeof parent);
+      for (k = 0; k < 3; k++) { parent.lo[k] = box.lo[k] - 100; parent.hi[k] = box.hi[k] + 100; }
+      for (i = 0; i < n; i++) {
+        float t;
+        if (!arpr__box1(&parent, &wb_rays, i, &t)) t = 0;
+        tn[i] = t;
+      }
+      arpr__ia_compute(&I, &wb_rays, tn, 0, n);
+    } else {
+      arpr__ia_compute(&I, &wb_rays, NULL, 0, n);
+    }
+    {
+      int miss = arpr__ia_all_miss(&I, &box), hit = arpr__ia_all_hit(&I, &box), any = 0, all = 1, unsure = 0;
+      for (i = 0; i < n; i++) {
+        int e = exact_hit(&box, &wb_rays, i, wb_rays.tlo[i], wb_rays.tcull[i]);
+        if (e < 0) unsure = 1;
+        if (e == 1) any = 1;
+        if (e == 0) all = 0;
+      }
+      tested++;
+      claims_miss += miss;
+      claims_hit += hit;
+      if (miss && any) {
+        bad_miss++;
+        if (bad_miss <= 3) printf("  all-miss claimed, a ray hits (trial %d, %s, %s)\n", trial, plain ? "plain" : "robust",
+                                  tight ? "tight" : "loose");
+      }
+      if (hit && !all) {
+        bad_hit++;
+        if (bad_hit <= 3) printf("  all-hit claimed, a ray misses (trial %d, %s, %s)\n", trial, plain ? "plain" : "robust",
+                                 tight ? "tight" : "loose");
+      }
+      (void)unsure;
+    }
+  }
+  printf("  %d packets: %d all-miss and %d all-hit claims\n", tested, claims_miss, claims_hit);
+  CHECKF(bad_miss == 0, "%d wrong all-miss claims", bad_miss);
+  CHECKF(bad_hit == 0, "%d wrong all-hit claims", bad_hit);
+  /* the test must exercise the all-hit claim near the boundary (all-miss
+     claims are rare on these boxes: the interval ray is the hull of the
+     packet; test_interval_conservative covers all-miss on random boxes) */
+  CHECKF(claims_hit > 50, "too few all-hit claims: %d", claims_hit);
+  arpr_scene_destroy(sc[0]);
+  arpr_scene_destroy(sc[1]);
+  free(tn);
+  free(p);
+}
