@@ -28,17 +28,24 @@ typedef struct qscene {
   /* per ray box and triangle tests of SINGLE, SIMD, PACKET, ADAPTIVE,
      EXACT on the workload (same commit, config e: SSE, 4 lanes) */
   double box[5], tri[5];
+  /* PACKET, ADAPTIVE, EXACT on the same workload: successful all-hit and
+     all-miss tests (the work the interval tests save), compactions and
+     reorder moves (the work reordering costs); same commit and config */
+  double allhit_ok[3], allmiss_ok[3], compactions[3], moves[3];
 } qscene;
 
 static qscene table[3] = {
   /* issue 9: the bounds as the builder and traversals stood (arpr.h of
      commit 2affcc1); cornell 7940 rays, atrium 8167, soup 4491 */
   { "scenes/cornell.obj", 12.8143,
-    { 15.9433, 4.6746, 2.9236, 3.3612, 2.8402 }, { 2.8267, 1.2679, 1.2298, 0.8081, 0.7067 } },
+    { 15.9433, 4.6746, 2.9236, 3.3612, 2.8402 }, { 2.8267, 1.2679, 1.2298, 0.8081, 0.7067 },
+    { 0, 44, 105 }, { 97, 81, 95 }, { 0, 241, 576 }, { 0, 10056, 14610 } },
   { "scenes/atrium.obj", 42.6674,
-    { 55.2074, 23.7685, 93.9356, 16.6137, 13.0835 }, { 4.2724, 2.9114, 2.9480, 2.2335, 1.8981 } },
+    { 55.2074, 23.7685, 93.9356, 16.6137, 13.0835 }, { 4.2724, 2.9114, 2.9480, 2.2335, 1.8981 },
+    { 0, 262, 598 }, { 524, 255, 440 }, { 0, 942, 23105 }, { 0, 30626, 55402 } },
   { "soup", 144.7165,
-    { 23.6898, 9.5181, 14.9334, 8.1890, 5.3360 }, { 4.3549, 2.1060, 2.2153, 1.6740, 1.2841 } },
+    { 23.6898, 9.5181, 14.9334, 8.1890, 5.3360 }, { 4.3549, 2.1060, 2.2153, 1.6740, 1.2841 },
+    { 0, 64, 422 }, { 327, 54, 229 }, { 0, 460, 2867 }, { 0, 9078, 16952 } },
 };
 
 static int load(int which, tmesh *m, obj_mesh *om) {
@@ -169,10 +176,24 @@ void test_quality_counts(void) {
       }
       box = (double)st.box_tests / (double)st.rays;
       tri = (double)st.triangle_tests / (double)st.rays;
-      printf("  %s %s: %lu rays, box %.4f tri %.4f per ray\n", table[w].name, arpr_mode_name(all_modes[mode]),
-             (unsigned long)st.rays, box, tri);
+      printf("  %s %s: %lu rays, box %.4f tri %.4f per ray; interval %lu all-hit %lu/%lu all-miss %lu/%lu compactions %lu moves %lu\n",
+             table[w].name, arpr_mode_name(all_modes[mode]), (unsigned long)st.rays, box, tri,
+             (unsigned long)st.interval_tests, (unsigned long)st.allhit_success, (unsigned long)st.allhit_tests,
+             (unsigned long)st.allmiss_success, (unsigned long)st.allmiss_tests, (unsigned long)st.compactions,
+             (unsigned long)st.reorder_moves);
       CHECKF(near(box, table[w].box[mode]), "%s %s: %.4f box tests per ray, bound %.4f +- %.1f%%", table[w].name,
              arpr_mode_name(all_modes[mode]), box, table[w].box[mode], 100 * QUALITY_TOL);
+      if (mode >= 2) {
+        const char *mn = arpr_mode_name(all_modes[mode]);
+        CHECKF(near((double)st.allhit_success, table[w].allhit_ok[mode - 2]), "%s %s: %lu all-hit successes, bound %.0f",
+               table[w].name, mn, (unsigned long)st.allhit_success, table[w].allhit_ok[mode - 2]);
+        CHECKF(near((double)st.allmiss_success, table[w].allmiss_ok[mode - 2]), "%s %s: %lu all-miss successes, bound %.0f",
+               table[w].name, mn, (unsigned long)st.allmiss_success, table[w].allmiss_ok[mode - 2]);
+        CHECKF(near((double)st.compactions, table[w].compactions[mode - 2]), "%s %s: %lu compactions, bound %.0f",
+               table[w].name, mn, (unsigned long)st.compactions, table[w].compactions[mode - 2]);
+        CHECKF(near((double)st.reorder_moves, table[w].moves[mode - 2]), "%s %s: %lu moves, bound %.0f",
+               table[w].name, mn, (unsigned long)st.reorder_moves, table[w].moves[mode - 2]);
+      }
       CHECKF(near(tri, table[w].tri[mode]), "%s %s: %.4f triangle tests per ray, bound %.4f +- %.1f%%", table[w].name,
              arpr_mode_name(all_modes[mode]), tri, table[w].tri[mode], 100 * QUALITY_TOL);
     }
