@@ -36,13 +36,20 @@ typedef struct qscene {
 
 static qscene table[3] = {
   /* issue 9: the bounds as the builder and traversals stood (arpr.h of
-     commit 2affcc1); cornell 7940 rays, atrium 8167, soup 4491 */
+     commit 2affcc1); cornell 7940 rays, atrium 8167, soup 4491.
+     Moved on purpose in issue 8 (the |t| > dt rule of the watertight test
+     and arpr_offset_origin's step of 16 ulps of the point's largest
+     coordinate): the bounce rays of cornell and atrium no longer re-hit
+     their own surface at t ~ 0, so they travel on and do more work (e.g.
+     atrium SINGLE 55.21 -> 55.83 box and 4.27 -> 4.90 triangle tests per
+     ray). The SAH costs did not change (the builder rewrite of that issue
+     gives the same trees); the soup's rays never left a surface. */
   { "scenes/cornell.obj", 12.8143,
-    { 15.9433, 4.6746, 2.9236, 3.3612, 2.8402 }, { 2.8267, 1.2679, 1.2298, 0.8081, 0.7067 },
-    { 0, 44, 105 }, { 97, 81, 95 }, { 0, 241, 576 }, { 0, 10056, 14610 } },
+    { 15.9489, 4.6756, 2.9239, 3.4514, 2.9417 }, { 3.1937, 1.3679, 1.3298, 0.9111, 0.8004 },
+    { 0, 33, 94 }, { 97, 81, 95 }, { 0, 240, 583 }, { 0, 10426, 14656 } },
   { "scenes/atrium.obj", 42.6674,
-    { 55.2074, 23.7685, 93.9356, 16.6137, 13.0835 }, { 4.2724, 2.9114, 2.9480, 2.2335, 1.8981 },
-    { 0, 262, 598 }, { 524, 255, 440 }, { 0, 942, 23105 }, { 0, 30626, 55402 } },
+    { 55.8292, 23.9680, 94.0637, 16.8214, 13.2562 }, { 4.8967, 3.1173, 3.1577, 2.4136, 2.0540 },
+    { 0, 261, 574 }, { 524, 254, 440 }, { 0, 954, 23139 }, { 0, 31616, 56858 } },
   { "soup", 144.7165,
     { 23.6898, 9.5181, 14.9334, 8.1890, 5.3360 }, { 4.3549, 2.1060, 2.2153, 1.6740, 1.2841 },
     { 0, 64, 422 }, { 327, 54, 229 }, { 0, 460, 2867 }, { 0, 9078, 16952 } },
