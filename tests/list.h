@@ -28,4 +28,6 @@
   X(test_counters_interval_tests) X(test_decision_thresholds)                 \
   X(test_quality_sah) X(test_quality_counts)                                   \
   X(test_whitebox_box_pad) X(test_whitebox_box_grazing) X(test_whitebox_interval_ulps) \
-  X(test_tail_sizes) X(test_tail_counts) X(test_soundness_cull_slack)
+  X(test_tail_sizes) X(test_tail_counts) X(test_soundness_cull_slack) \
+  X(test_guards_interval_margins) X(test_guards_allhit_face_on_bound) X(test_guards_careful_plain) \
+  X(test_guards_sim_counters) X(test_guards_last_bin_split)
