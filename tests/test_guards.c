@@ -53,11 +53,13 @@ void test_guards_interval_margins(void) {
     if (!g_one_ray(s, o, tmax, &I)) continue;
     pad = g_rays.pad[0];
     checked++;
-    /* origins: below (above) the padded origin by the margin */
+    /* origins: below (above) the padded origin by both margins, the
+       points' own (2^-20 of |o|) and the bound's (2^-20 of the bound) */
     for (k = 0; k < 3; k++) {
       double lo = (double)o[k] - pad, hi = (double)o[k] + pad;
-      CHECKF((double)I.olo[k] <= lo - rel * fabs(lo), "olo[%d] %a, origin - pad %a: no outward margin", k, I.olo[k], lo);
-      CHECKF((double)I.ohi[k] >= hi + rel * fabs(hi), "ohi[%d] %a, origin + pad %a: no outward margin", k, I.ohi[k], hi);
+      if (fabs((double)o[k]) < 4 * pad) continue; /* near 0 the first margin vanishes */
+      CHECKF((double)I.olo[k] <= lo - 2 * rel * fabs(lo), "olo[%d] %a, origin - pad %a: no outward margin", k, I.olo[k], lo);
+      CHECKF((double)I.ohi[k] >= hi + 2 * rel * fabs(hi), "ohi[%d] %a, origin + pad %a: no outward margin", k, I.ohi[k], hi);
     }
     /* the segment ends: s1 (tcull) rounded up twice over (the segment's
        own padding and the bound's); s1lo, the all-hit side, keeps one */
