@@ -834,8 +834,14 @@ struct arpr_scene {
   arpr_scene_info info;
 };
 
-ARPR__INLINE uint32_t arpr__node_count(const arpr__node *n) { return n->meta >> 2; }
+/* The accessors of a binary node: the traversal kernels read nodes only
+   through these (box, child k, leaf range, split axis). */
+ARPR__INLINE uint32_t arpr__node_count(const arpr__node *n) { return n->meta >> 2; } /* 0: inner */
 ARPR__INLINE int arpr__node_axis(const arpr__node *n) { return (int)(n->meta & 3u); }
+ARPR__INLINE const float *arpr__node_lo(const arpr__node *n) { return n->lo; }
+ARPR__INLINE const float *arpr__node_hi(const arpr__node *n) { return n->hi; }
+ARPR__INLINE uint32_t arpr__node_child(const arpr__node *n, int k) { return n->first + (uint32_t)k; }
+ARPR__INLINE uint32_t arpr__node_first(const arpr__node *n) { return n->first; } /* leaf: first triangle */
 
 static void *arpr__alloc(const arpr_allocator *a, size_t size) {
   if (size == 0) size = 1;
@@ -1823,9 +1829,9 @@ ARPR__INLINE float arpr__robust_exit(float tf) {
 ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__rays *r, int i, float *tnear) {
   float tn = r->tlo[i], tf = INFINITY;
   float pad = r->pad[i];
-  arpr__slab1((n->lo[0] - (r->ox[i] + pad)) * r->rx[i], (n->hi[0] - (r->ox[i] - pad)) * r->rx[i], &tn, &tf);
-  arpr__slab1((n->lo[1] - (r->oy[i] + pad)) * r->ry[i], (n->hi[1] - (r->oy[i] - pad)) * r->ry[i], &tn, &tf);
-  arpr__slab1((n->lo[2] - (r->oz[i] + pad)) * r->rz[i], (n->hi[2] - (r->oz[i] - pad)) * r->rz[i], &tn, &tf);
+  arpr__slab1((arpr__node_lo(n)[0] - (r->ox[i] + pad)) * r->rx[i], (arpr__node_hi(n)[0] - (r->ox[i] - pad)) * r->rx[i], &tn, &tf);
+  arpr__slab1((arpr__node_lo(n)[1] - (r->oy[i] + pad)) * r->ry[i], (arpr__node_hi(n)[1] - (r->oy[i] - pad)) * r->ry[i], &tn, &tf);
+  arpr__slab1((arpr__node_lo(n)[2] - (r->oz[i] + pad)) * r->rz[i], (arpr__node_hi(n)[2] - (r->oz[i] - pad)) * r->rz[i], &tn, &tf);
   if (r->robust) tf = arpr__robust_exit(tf);
   *tnear = tn;
   return tn <= arpr__minf(tf, r->tcull[i]);
@@ -1873,9 +1879,9 @@ ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr
                                   arpr__vf *tnear) {
   arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
   int careful = v->flags & 2;
-  arpr__slabv(arpr__v1(n->lo[0]), arpr__v1(n->hi[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
-  arpr__slabv(arpr__v1(n->lo[1]), arpr__v1(n->hi[1]), v->ay, v->by, v->ry, careful, &tn, &tf);
-  arpr__slabv(arpr__v1(n->lo[2]), arpr__v1(n->hi[2]), v->az, v->bz, v->rz, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(arpr__node_lo(n)[0]), arpr__v1(arpr__node_hi(n)[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(arpr__node_lo(n)[1]), arpr__v1(arpr__node_hi(n)[1]), v->ay, v->by, v->ry, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(arpr__node_lo(n)[2]), arpr__v1(arpr__node_hi(n)[2]), v->az, v->bz, v->rz, careful, &tn, &tf);
   return arpr__vbox_hit(tn, tf, tcull, v->flags & 1, tnear);
 }
 
@@ -1887,8 +1893,8 @@ typedef struct arpr__vbox { arpr__vf lo[3], hi[3]; int flags; } arpr__vbox;
 ARPR__INLINE void arpr__vbox_load(arpr__vbox *b, const arpr__node *n, const arpr__rays *r) {
   int k;
   for (k = 0; k < 3; k++) {
-    b->lo[k] = arpr__v1(n->lo[k] - r->pad_max);
-    b->hi[k] = arpr__v1(n->hi[k] + r->pad_max);
+    b->lo[k] = arpr__v1(arpr__node_lo(n)[k] - r->pad_max);
+    b->hi[k] = arpr__v1(arpr__node_hi(n)[k] + r->pad_max);
   }
   b->flags = r->robust | r->careful << 1;
 }
@@ -1920,7 +1926,7 @@ static void arpr__single_leaf(arpr__rays *r, const arpr__node *n, int i) {
   ARPR__STAT(r->stats, primitive_visits, 1);
   ARPR__STAT(r->stats, triangle_tests, c);
   for (k = 0; k < c; k++)
-    if (arpr__tri1(r, &r->scene->tris[n->first + k], i) && r->occlusion) return;
+    if (arpr__tri1(r, &r->scene->tris[arpr__node_first(n) + k], i) && r->occlusion) return;
 }
 
 static void arpr__trace_single(arpr__rays *r, int i) {
@@ -1937,13 +1943,13 @@ static void arpr__trace_single(arpr__rays *r, int i) {
       arpr__single_leaf(r, n, i);
       if (r->occlusion && r->out->occluded[r->idx[i]]) return;
     } else {
-      const arpr__node *c0 = &nodes[n->first], *c1 = c0 + 1;
+      const arpr__node *c0 = &nodes[arpr__node_child(n, 0)], *c1 = &nodes[arpr__node_child(n, 1)];
       int h0 = arpr__box1(c0, r, i, &t0), h1 = arpr__box1(c1, r, i, &t1);
       ARPR__STAT(r->stats, box_tests, 2);
       depth++;
       if (h0 && h1) {
         int swap = t1 < t0;
-        stack[sp].node = n->first + (uint32_t)!swap;
+        stack[sp].node = arpr__node_child(n, !swap);
         stack[sp].tnear = swap ? t0 : t1;
         stack[sp++].depth = depth;
         n = swap ? c1 : c0;
@@ -1972,7 +1978,7 @@ static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
   ARPR__STAT(r->stats, primitive_visits, 1);
   ARPR__STAT(r->stats, triangle_tests, c);
   for (k = 0; k < c && m; k++) {
-    int got = arpr__triv(r, &r->scene->tris[n->first + k], p, m);
+    int got = arpr__triv(r, &r->scene->tris[arpr__node_first(n) + k], p, m);
     if (r->occlusion) { done |= got; m &= ~got; }
   }
   return done;
@@ -2017,7 +2023,7 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
       if (!lanes) return;
       tc = arpr__vld(r->tcull + p);
     } else {
-      const arpr__node *c0 = &nodes[n->first], *c1 = c0 + 1;
+      const arpr__node *c0 = &nodes[arpr__node_child(n, 0)], *c1 = &nodes[arpr__node_child(n, 1)];
       int m0 = arpr__vbits(arpr__boxvr(c0, &v, tc, &t0)) & lanes;
       int m1 = arpr__vbits(arpr__boxvr(c1, &v, tc, &t1)) & lanes;
       ARPR__STAT(r->stats, box_tests, 2);
@@ -2027,7 +2033,7 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
       if (m0 && m1) {
         int both = m0 & m1, first1 = arpr__vbits(arpr__vlt(t1, t0)) & both;
         int swap = 2 * arpr__popcount((unsigned)first1) > arpr__popcount((unsigned)both);
-        stack[sp].node = n->first + (uint32_t)!swap;
+        stack[sp].node = arpr__node_child(n, !swap);
         stack[sp].tnear = swap ? t0 : t1;
         stack[sp].mask = swap ? m0 : m1;
         stack[sp++].depth = depth;
@@ -2164,9 +2170,9 @@ static int arpr__ia_all_miss(const arpr__ia *I, const arpr__node *n) {
   int a;
   for (a = 0; a < 3; a++) {
     if (!I->sgn[a]) continue;
-    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->lo[a] : n->hi[a], &lo, &hi);
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? arpr__node_lo(n)[a] : arpr__node_hi(n)[a], &lo, &hi);
     tn = arpr__maxf(tn, lo);
-    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->hi[a] : n->lo[a], &lo, &hi);
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? arpr__node_hi(n)[a] : arpr__node_lo(n)[a], &lo, &hi);
     tf = arpr__minf(tf, hi);
   }
   return tn > tf;
@@ -2180,9 +2186,9 @@ static int arpr__ia_all_hit(const arpr__ia *I, const arpr__node *n) {
   int a;
   for (a = 0; a < 3; a++) {
     if (!I->sgn[a]) continue;
-    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->lo[a] : n->hi[a], &lo, &hi);
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? arpr__node_lo(n)[a] : arpr__node_hi(n)[a], &lo, &hi);
     enter = arpr__maxf(enter, hi);
-    arpr__ia_plane(I, a, I->sgn[a] > 0 ? n->hi[a] : n->lo[a], &lo, &hi);
+    arpr__ia_plane(I, a, I->sgn[a] > 0 ? arpr__node_hi(n)[a] : arpr__node_lo(n)[a], &lo, &hi);
     leave = arpr__minf(leave, lo);
   }
   if (!(enter <= leave)) return 0;
@@ -2190,8 +2196,8 @@ static int arpr__ia_all_hit(const arpr__ia *I, const arpr__node *n) {
   if (!(s >= I->s0hi && s <= I->s1lo) || !arpr__finitef(s)) return 0;
   for (a = 0; a < 3; a++) {
     float p0 = s * I->dlo[a], p1 = s * I->dhi[a];
-    if (arpr__down(I->olo[a] + arpr__minf(p0, p1)) < n->lo[a]) return 0;
-    if (arpr__up(I->ohi[a] + arpr__maxf(p0, p1)) > n->hi[a]) return 0;
+    if (arpr__down(I->olo[a] + arpr__minf(p0, p1)) < arpr__node_lo(n)[a]) return 0;
+    if (arpr__up(I->ohi[a] + arpr__maxf(p0, p1)) > arpr__node_hi(n)[a]) return 0;
   }
   return 1;
 }
@@ -2276,7 +2282,7 @@ static void arpr__leaf_groups(arpr__rays *r, const arpr__node *n, int p0, int *g
   uint32_t c = arpr__node_count(n), k;
   int g, p;
   for (k = 0; k < c; k++) {
-    const arpr__tri *T = &r->scene->tris[n->first + k];
+    const arpr__tri *T = &r->scene->tris[arpr__node_first(n) + k];
     for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
       int got;
       if (!gm[g]) continue;
@@ -2355,8 +2361,8 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
     }
     {
       int neg = arpr__dir(r, arpr__node_axis(n), first) < 0;
-      stack[sp].node = n->first + (uint32_t)!neg; stack[sp].first = first; stack[sp].depth = e.depth + 1; sp++;
-      stack[sp].node = n->first + (uint32_t)neg; stack[sp].first = first; stack[sp].depth = e.depth + 1; sp++;
+      stack[sp].node = arpr__node_child(n, !neg); stack[sp].first = first; stack[sp].depth = e.depth + 1; sp++;
+      stack[sp].node = arpr__node_child(n, neg); stack[sp].first = first; stack[sp].depth = e.depth + 1; sp++;
     }
   }
 }
@@ -2582,9 +2588,9 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
     {
       int neg = arpr__dir(r, arpr__node_axis(n), next.first) < 0;
       next.depth = e.depth + 1;
-      next.node = n->first + (uint32_t)!neg;
+      next.node = arpr__node_child(n, !neg);
       stack[sp++] = next;
-      next.node = n->first + (uint32_t)neg;
+      next.node = arpr__node_child(n, neg);
       stack[sp++] = next;
     }
   }
