@@ -250,6 +250,10 @@ typedef struct arpr_scene_options {
   arpr_triangle_test triangle_test;
   arpr_box_test box_test;
   arpr_allocator allocator;
+  int branching;     /* children per node of the tree SINGLE traverses:
+                        0 = the widest for the back end (8 on AVX2 and
+                        AVX-512, else 4), 4, 8, or 2 = the paper's binary
+                        tree only (the packet modes always use it) */
 } arpr_scene_options;
 
 /* Builds a scene from positions[3*vertex_count] (x,y,z) and
@@ -276,6 +280,9 @@ typedef struct arpr_scene_info {
   double bytes_per_triangle;
   float bounds_min[3], bounds_max[3];
   int bins, leaf_max;
+  int branching;               /* 2, 4 or 8: the tree SINGLE traverses */
+  uint32_t wide_node_count;    /* nodes of the wide tree (0 when 2) */
+  size_t wide_bytes;           /* its share of `bytes` */
 } arpr_scene_info;
 
 ARPR_API arpr_status arpr_scene_get_info(const arpr_scene *scene,
@@ -287,7 +294,8 @@ ARPR_API arpr_status arpr_scene_get_triangle(const arpr_scene *scene,
                                              float v1[3], float v2[3]);
 
 /* Checks the BVH's invariants (every triangle in exactly one leaf, child
-   bounds inside the parent's, leaf sizes, depth); ARPR_OK when they hold. */
+   bounds inside the parent's, leaf sizes, depth), of the binary tree and of
+   the wide one (also: its traversal stack bound); ARPR_OK when they hold. */
 ARPR_API arpr_status arpr_scene_validate(const arpr_scene *scene);
 
 /* ---- ray packets and traversal ----------------------------------------- */
@@ -391,6 +399,25 @@ ARPR_API arpr_status arpr_occluded_ex(const arpr_scene *scene,
                                       arpr_packet *packet, arpr_mode mode,
                                       const arpr_trace_options *options,
                                       arpr_stats *stats);
+
+/* ---- one ray ---------------------------------------------------------- */
+
+/* One ray: origin, tmin, direction (need not be normalised), tmax. */
+typedef struct arpr_ray { float org[3], tmin, dir[3], tmax; } arpr_ray;
+/* Its closest hit: distance t, barycentrics u, v (as in arpr_packet) and the
+   triangle index, ARPR_NO_HIT on a miss (then t = tmax, u = v = 0). */
+typedef struct arpr_hit { float t, u, v; uint32_t tri; } arpr_hit;
+
+/* The closest hit of one ray, without a packet: the same bits as
+   arpr_intersect of a packet holding the ray, in every mode. Traverses the
+   wide tree (the binary one with branching 2), one node's children per SIMD
+   step; uses under 2 KB of stack (ARPR_STACK_MAX 64) and allocates nothing.
+   Returns 1 on a hit, else 0. A bad ray (NaN or Inf, zero direction, tmin >
+   tmax) or a NULL scene or ray is a miss; with hit == NULL nothing is done. */
+ARPR_API int arpr_intersect1(const arpr_scene *scene, const arpr_ray *ray, arpr_hit *hit);
+/* 1 when any triangle lies within [tmin, tmax] of the ray (as
+   arpr_occluded), else 0 (also for a bad ray or NULL pointers). */
+ARPR_API int arpr_occluded1(const arpr_scene *scene, const arpr_ray *ray);
 
 /* Brute-force reference: every ray against every triangle with the same
    triangle test as the traversal modes, no BVH. O(rays * triangles); for
@@ -821,10 +848,33 @@ typedef struct arpr__tri {
   uint32_t id;
 } arpr__tri;
 
+/* A wide node holds up to `branching` children in S slots (S = the
+   branching, at least the lanes of the child test), as a structure of
+   arrays: 6 planes of S floats (lo x, hi x, lo y, hi y, lo z, hi z), then S
+   child references and S leaf sizes, S*32 bytes in all (128 or 256: whole
+   cache lines). A slot is a leaf when its size is not 0 (its reference is
+   then the first triangle), an inner node (its index) when the size is 0,
+   and empty when the reference is ARPR__EMPTY (box +inf..-inf: never hit).
+   Children come after their parent; node 0 is the root. */
+#if ARPR__BACKEND >= 8
+#define ARPR__NL 8 /* lanes of the child test */
+#elif ARPR__BACKEND == 4
+#define ARPR__NL 4
+#else
+#define ARPR__NL 1
+#endif
+#define ARPR__BRANCH_DEFAULT (ARPR__NL >= 8 ? 8 : 4)
+#define ARPR__EMPTY 0xFFFFFFFFu
+/* Entries of the wide traversal stack: the build keeps every path's sum of
+   (children - 1) within this, so a one-ray trace never overflows. */
+#define ARPR__WSTACK 100
+
 struct arpr_scene {
   arpr_allocator alloc;
   void *block;             /* the one allocation holding all of this */
   arpr__node *nodes;
+  float *wide;             /* wide nodes (NULL when branching is 2) */
+  uint32_t wide_count, wide_slots; /* nodes, slots S per node */
   arpr__tri *tris;         /* non-degenerate triangles in leaf order */
   uint32_t tri_count;      /* entries of tris */
   float *positions;        /* copy of the caller's vertices */
@@ -842,6 +892,24 @@ ARPR__INLINE const float *arpr__node_lo(const arpr__node *n) { return n->lo; }
 ARPR__INLINE const float *arpr__node_hi(const arpr__node *n) { return n->hi; }
 ARPR__INLINE uint32_t arpr__node_child(const arpr__node *n, int k) { return n->first + (uint32_t)k; }
 ARPR__INLINE uint32_t arpr__node_first(const arpr__node *n) { return n->first; } /* leaf: first triangle */
+
+/* The accessors of a wide node of S slots: plane 0..5 of its child boxes
+   (lo x, hi x, lo y, hi y, lo z, hi z: S floats each), child reference and
+   leaf size (0: inner or empty) of slot j. */
+ARPR__INLINE const float *arpr__wnode(const arpr_scene *s, uint32_t i) {
+  return s->wide + (size_t)i * 8 * s->wide_slots;
+}
+ARPR__INLINE const float *arpr__wplane(const float *nd, int plane, int S) { return nd + plane * S; }
+ARPR__INLINE uint32_t arpr__wchild(const float *nd, int j, int S) {
+  uint32_t v;
+  memcpy(&v, nd + 6 * S + j, sizeof v);
+  return v;
+}
+ARPR__INLINE uint32_t arpr__wcount(const float *nd, int j, int S) {
+  uint32_t v;
+  memcpy(&v, nd + 7 * S + j, sizeof v);
+  return v;
+}
 
 static void *arpr__alloc(const arpr_allocator *a, size_t size) {
   if (size == 0) size = 1;
@@ -1075,9 +1143,126 @@ static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
   return total;
 }
 
+/* >>bvh_wide: the binary tree collapsed into wide nodes -------------------- */
+/* Each wide node starts from a binary inner node's two children and
+   repeatedly replaces the inner child of largest surface area by its two
+   children, up to `branching` (Wald, Benthin, Boulos 2008's collapse). The
+   expansion is refused when it could make some path's stack need (the sum
+   of children - 1 over its nodes) exceed ARPR__WSTACK: with h the binary
+   height of a child, acc + (children - 1) + h <= ARPR__WSTACK is kept, which
+   the plain binary split always satisfies (heights stay under
+   ARPR_STACK_MAX), so every tree collapses. The plan records, per wide slot,
+   the binary node it holds and (inner ones) the wide node made of it. */
+typedef struct arpr__collapse {
+  const arpr__node *nodes;
+  uint8_t *height;      /* binary height of each binary node (leaf 0) */
+  uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
+  uint32_t count, slots, branching;
+} arpr__collapse;
+
+/* Heights bottom up: binary children come after their parent. */
+static void arpr__heights(const arpr__node *nodes, uint32_t count, uint8_t *h) {
+  uint32_t i = count;
+  while (i-- > 0) {
+    const arpr__node *n = &nodes[i];
+    if (i == 1 || arpr__node_count(n)) { h[i] = 0; continue; }
+    h[i] = (uint8_t)(1 + (h[n->first] > h[n->first + 1] ? h[n->first] : h[n->first + 1]));
+  }
+}
+
+static double arpr__node_area(const arpr__node *n) {
+  arpr__box b;
+  int k;
+  for (k = 0; k < 3; k++) { b.lo[k] = n->lo[k]; b.hi[k] = n->hi[k]; }
+  return arpr__box_area(&b);
+}
+
+/* Largest binary height of the inner kids, kid `skip` replaced by heights hs. */
+static uint32_t arpr__kids_height(const arpr__collapse *c, const uint32_t *kid, int nk, int skip, uint32_t hs) {
+  uint32_t h = hs;
+  int j;
+  for (j = 0; j < nk; j++)
+    if (j != skip && !arpr__node_count(&c->nodes[kid[j]]) && c->height[kid[j]] > h) h = c->height[kid[j]];
+  return h;
+}
+
+/* The kid to expand next, or -1: largest area among those allowed. */
+static int arpr__expand_pick(const arpr__collapse *c, const uint32_t *kid, int nk, uint32_t acc) {
+  double best_area = -1;
+  int j, best = -1;
+  for (j = 0; j < nk; j++) {
+    const arpr__node *n = &c->nodes[kid[j]];
+    uint32_t hs, h;
+    double a;
+    if (arpr__node_count(n)) continue;
+    hs = arpr__node_count(&c->nodes[n->first]) ? 0 : c->height[n->first];
+    if (!arpr__node_count(&c->nodes[n->first + 1]) && c->height[n->first + 1] > hs) hs = c->height[n->first + 1];
+    h = arpr__kids_height(c, kid, nk, j, hs);
+    if (acc + (uint32_t)nk + h > ARPR__WSTACK) continue;
+    a = arpr__node_area(n);
+    if (a > best_area) { best_area = a; best = j; }
+  }
+  return best;
+}
+
+/* Plans wide node w from binary inner node bn, with acc stack entries
+   possibly pending above it; returns w. */
+static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc) {
+  uint32_t w = c->count++, kid[8], *slot = c->kid + (size_t)w * c->slots;
+  int nk = 2, j;
+  kid[0] = arpr__node_child(&c->nodes[bn], 0);
+  kid[1] = arpr__node_child(&c->nodes[bn], 1);
+  while ((uint32_t)nk < c->branching) {
+    int e = arpr__expand_pick(c, kid, nk, acc);
+    uint32_t n;
+    if (e < 0) break;
+    n = kid[e];
+    kid[e] = arpr__node_child(&c->nodes[n], 0);
+    kid[nk++] = arpr__node_child(&c->nodes[n], 1);
+  }
+  for (j = 0; j < (int)c->slots; j++) slot[j] = j < nk ? kid[j] : ARPR__EMPTY;
+  for (j = 0; j < nk; j++)
+    if (!arpr__node_count(&c->nodes[kid[j]]))
+      c->wid[(size_t)w * c->slots + j] = arpr__collapse_node(c, kid[j], acc + (uint32_t)nk - 1);
+  return w;
+}
+
+/* Plans the whole wide tree: a binary root that is a leaf becomes the one
+   child of wide node 0. */
+static void arpr__collapse_tree(arpr__collapse *c) {
+  uint32_t j;
+  c->count = 0;
+  if (!arpr__node_count(&c->nodes[0])) {
+    arpr__collapse_node(c, 0, 0);
+    return;
+  }
+  c->count = 1;
+  for (j = 0; j < c->slots; j++) c->kid[j] = j ? ARPR__EMPTY : 0;
+}
+
+/* Writes wide node w of the plan into dst (S = c->slots floats per plane). */
+static void arpr__wide_write(const arpr__collapse *c, uint32_t w, float *dst) {
+  int S = (int)c->slots, j, k;
+  for (j = 0; j < S; j++) {
+    uint32_t b = c->kid[(size_t)w * c->slots + j], ref = ARPR__EMPTY, cnt = 0;
+    if (b == ARPR__EMPTY) {
+      for (k = 0; k < 3; k++) { dst[(2 * k) * S + j] = INFINITY; dst[(2 * k + 1) * S + j] = -INFINITY; }
+    } else {
+      const arpr__node *n = &c->nodes[b];
+      for (k = 0; k < 3; k++) { dst[(2 * k) * S + j] = n->lo[k]; dst[(2 * k + 1) * S + j] = n->hi[k]; }
+      cnt = arpr__node_count(n);
+      ref = cnt ? n->first : c->wid[(size_t)w * c->slots + j];
+    }
+    memcpy(dst + 6 * S + j, &ref, sizeof ref);
+    memcpy(dst + 7 * S + j, &cnt, sizeof cnt);
+  }
+}
+
 /* >>scene_create: input validation, build, packing ------------------------ */
 static arpr_status arpr__check_options(const arpr_scene_options *o) {
   if (!o) return ARPR_OK;
+  if (o->branching != 0 && o->branching != 2 && o->branching != 4 && o->branching != 8)
+    return ARPR_ERR_BAD_OPTION;
   if (o->bins != 0 && (o->bins < 4 || o->bins > 64)) return ARPR_ERR_BAD_OPTION;
   if (o->leaf_max != 0 && (o->leaf_max < 1 || o->leaf_max > 64)) return ARPR_ERR_BAD_OPTION;
   if (o->triangle_test != ARPR_TRIANGLE_WATERTIGHT && o->triangle_test != ARPR_TRIANGLE_MOLLER)
@@ -1102,6 +1287,35 @@ static arpr_status arpr__check_input(const float *pos, uint32_t nv, const uint32
   for (i = 0; i < n; i++)
     if (idx[i] >= nv) return ARPR_ERR_INDEX_RANGE;
   return ARPR_OK;
+}
+
+/* Children per node of the tree SINGLE traverses (2: binary only). */
+static int arpr__branching(const arpr_scene_options *o) {
+  return o && o->branching ? o->branching : ARPR__BRANCH_DEFAULT;
+}
+
+/* The wide tree's plan (temporary arrays allocated here; c->kid == NULL
+   when there is nothing to plan: branching 2 or no triangles). */
+static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
+                                   const arpr_scene_options *o, arpr__collapse *c) {
+  size_t bound = (size_t)(b->node_count - 1 - b->leaf_count) + 1;
+  int br = arpr__branching(o);
+  memset(c, 0, sizeof(*c));
+  if (br == 2 || m == 0) return ARPR_OK;
+  c->nodes = b->nodes;
+  c->branching = (uint32_t)br;
+  c->slots = (uint32_t)(br > ARPR__NL ? br : ARPR__NL);
+  c->height = (uint8_t *)arpr__alloc(al, b->node_count);
+  c->kid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
+  c->wid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
+  if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
+  arpr__heights(b->nodes, b->node_count, c->height);
+  arpr__collapse_tree(c);
+  return ARPR_OK;
+}
+
+static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
+  arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
 }
 
 /* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
@@ -1184,10 +1398,12 @@ static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
 /* Copies the build into one 64-byte aligned block: scene, nodes, triangles,
    positions, indices. */
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
-                              const arpr__temp *t, const float *pos, uint32_t nv,
-                              const uint32_t *idx, uint32_t nt) {
+                              const arpr__temp *t, const arpr__collapse *c, const float *pos,
+                              uint32_t nv, const uint32_t *idx, uint32_t nt) {
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
-  size_t o_tris = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
+  size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
+  size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
+  size_t o_tris = o_wide + arpr__round64(wide_bytes);
   size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
   size_t o_idx = o_pos + arpr__round64(sizeof(float) * 3 * (size_t)nv);
   size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
@@ -1205,7 +1421,14 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->positions = (float *)(void *)(base + o_pos);
   s->indices = (uint32_t *)(void *)(base + o_idx);
   s->tri_count = m;
+  s->info.wide_bytes = wide_bytes;
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
+  if (c) {
+    s->wide = (float *)(void *)(base + o_wide);
+    s->wide_count = c->count;
+    s->wide_slots = c->slots;
+    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s->wide + (size_t)i * 8 * c->slots);
+  }
   memcpy(s->positions, pos, sizeof(float) * 3 * (size_t)nv);
   memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
   for (i = 0; i < m; i++) {
@@ -1238,6 +1461,8 @@ static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt,
   in->bytes_per_triangle = (double)in->bytes / (double)nt;
   in->bins = b->bins;
   in->leaf_max = b->leaf_max;
+  in->branching = s->wide ? arpr__branching(o) : 2;
+  in->wide_node_count = s->wide_count;
   for (k = 0; k < 3; k++) {
     in->bounds_min[k] = s->tri_count ? s->nodes[0].lo[k] : 0;
     in->bounds_max[k] = s->tri_count ? s->nodes[0].hi[k] : 0;
@@ -1257,6 +1482,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   arpr_allocator al;
   arpr__temp t;
   arpr__builder b;
+  arpr__collapse plan;
   arpr_status st;
   uint32_t m;
   double t0 = arpr__now();
@@ -1290,8 +1516,11 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   if (m) arpr__build_node(&b, 0, 0, m, 0);
   else memset(t.nodes, 0, sizeof(arpr__node));
   memset(&t.nodes[1], 0, sizeof(arpr__node));
-  *out = arpr__pack(&al, &b, m, &t, pos, nv, idx, nt);
+  st = arpr__plan_wide(&al, &b, m, o, &plan);
+  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt);
+  arpr__plan_free(&al, &plan);
   arpr__temp_free(&al, &t);
+  if (st != ARPR_OK) return st;
   if (!*out) return ARPR_ERR_OUT_OF_MEMORY;
   arpr__fill_info(*out, &b, nt, o, arpr__now() - t0);
   (*out)->info.build_seconds = arpr__now() - t0;
@@ -1339,6 +1568,26 @@ ARPR__DEF arpr_status arpr_scene_get_normal(const arpr_scene *s, uint32_t id, fl
   return ARPR_OK;
 }
 
+/* Triangles first..first+count-1 of a leaf: inside its box (lo..hi), each
+   seen for the first time. */
+static int arpr__validate_leaf(const arpr_scene *s, uint32_t first, uint32_t count, const float *lo,
+                               const float *hi, uint8_t *seen) {
+  uint32_t i;
+  int k;
+  if ((size_t)first + count > s->tri_count) return 0;
+  for (i = first; i < first + count; i++) {
+    const arpr__tri *t = &s->tris[i];
+    if (seen[i]) return 0;
+    seen[i] = 1;
+    for (k = 0; k < 3; k++) {
+      float a = arpr__minf(t->v0[k], arpr__minf(t->v1[k], t->v2[k]));
+      float b = arpr__maxf(t->v0[k], arpr__maxf(t->v1[k], t->v2[k]));
+      if (a < lo[k] || b > hi[k]) return 0;
+    }
+  }
+  return 1;
+}
+
 /* Walks the tree: child boxes inside parents, triangles inside leaves, every
    triangle slot in exactly one leaf, leaf sizes and depth within limits. */
 static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth, uint8_t *seen) {
@@ -1357,16 +1606,37 @@ static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth,
     return 1;
   }
   if (c > (uint32_t)s->info.leaf_max && depth + 1 < ARPR_STACK_MAX) return 0;
-  if ((size_t)n->first + c > s->tri_count) return 0;
-  for (i = n->first; i < n->first + c; i++) {
-    const arpr__tri *t = &s->tris[i];
-    if (seen[i]) return 0;
-    seen[i] = 1;
-    for (k = 0; k < 3; k++) {
-      float lo = arpr__minf(t->v0[k], arpr__minf(t->v1[k], t->v2[k]));
-      float hi = arpr__maxf(t->v0[k], arpr__maxf(t->v1[k], t->v2[k]));
-      if (lo < n->lo[k] || hi > n->hi[k]) return 0;
+  return arpr__validate_leaf(s, n->first, c, n->lo, n->hi, seen);
+}
+
+/* The wide tree: every slot's box inside its parent's (lo..hi), inner
+   children after their parent, empty slots empty, leaves as above (and
+   the binary tree's leaves: no larger than its largest), the stack need
+   (acc: entries pending above this node) within ARPR__WSTACK. */
+static int arpr__validate_wide(const arpr_scene *s, uint32_t w, const float lo[3], const float hi[3],
+                               uint32_t acc, uint32_t depth, uint8_t *seen) {
+  int S = (int)s->wide_slots, j, k, used = 0;
+  const float *nd = arpr__wnode(s, w);
+  if (depth >= ARPR_STACK_MAX) return 0;
+  for (j = 0; j < S; j++) used += arpr__wchild(nd, j, S) != ARPR__EMPTY;
+  if (used < 1 || used > s->info.branching || acc + (uint32_t)used - 1 > ARPR__WSTACK) return 0;
+  for (j = 0; j < S; j++) {
+    uint32_t ref = arpr__wchild(nd, j, S), cnt = arpr__wcount(nd, j, S);
+    float clo[3], chi[3];
+    if (ref == ARPR__EMPTY) {
+      if (cnt || arpr__wplane(nd, 0, S)[j] != INFINITY) return 0;
+      continue;
     }
+    for (k = 0; k < 3; k++) {
+      clo[k] = arpr__wplane(nd, 2 * k, S)[j];
+      chi[k] = arpr__wplane(nd, 2 * k + 1, S)[j];
+      if (!(clo[k] >= lo[k] && chi[k] <= hi[k])) return 0;
+    }
+    if (cnt) {
+      if (cnt > s->info.max_leaf_size || !arpr__validate_leaf(s, ref, cnt, clo, chi, seen)) return 0;
+    } else if (ref <= w || ref >= s->wide_count ||
+               !arpr__validate_wide(s, ref, clo, chi, acc + (uint32_t)used - 1, depth + 1, seen))
+      return 0;
   }
   return 1;
 }
@@ -1382,6 +1652,11 @@ ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   memset(seen, 0, s->tri_count);
   ok = arpr__validate_node(s, 0, 0, seen);
   for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
+  if (ok && s->wide) {
+    memset(seen, 0, s->tri_count);
+    ok = arpr__validate_wide(s, 0, s->nodes[0].lo, s->nodes[0].hi, 0, 0, seen);
+    for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
+  }
   arpr__free(&s->alloc, seen);
   return ok ? ARPR_OK : ARPR_ERR_CORRUPT;
 }
@@ -1445,19 +1720,85 @@ static int arpr__ray_valid(const float o[3], const float d[3], float tmin, float
   return 1;
 }
 
+/* One ray's constants and state, for the one-ray paths (SINGLE, the
+   reference, arpr_intersect1): the same fields as a record of arpr__rays,
+   computed by the same code (arpr__ray1_init), about 100 bytes. */
+typedef struct arpr__ray1 {
+  float o[3], d[3], rcp[3];
+  float sx, sy, sz;  /* watertight shear constants */
+  int kx, ky, kz;    /* watertight axes */
+  float pad, slack, tmin, tlo, t, tcull;
+  float u, v;        /* the hit so far: t, tri, u, v */
+  uint32_t tri;
+  int occlusion, moller, robust, careful, hit;
+} arpr__ray1;
+
 /* Watertight-test axes: kz the largest |d|, kx, ky the others in winding
    order (swapped when d[kz] < 0); shear constants sx, sy, sz. */
-static void arpr__ray_shear(arpr__rays *r, int j, const float d[3]) {
+static void arpr__ray_shear(arpr__ray1 *q) {
+  const float *d = q->d;
   int kz = 0, kx, ky, t;
   if (arpr__absf(d[1]) > arpr__absf(d[kz])) kz = 1;
   if (arpr__absf(d[2]) > arpr__absf(d[kz])) kz = 2;
   kx = kz == 2 ? 0 : kz + 1;
   ky = kx == 2 ? 0 : kx + 1;
   if (d[kz] < 0) { t = kx; kx = ky; ky = t; }
-  r->k[j] = kx | ky << 2 | kz << 4;
-  r->sx[j] = d[kx] / d[kz];
-  r->sy[j] = d[ky] / d[kz];
-  r->sz[j] = 1.0f / d[kz];
+  q->kx = kx; q->ky = ky; q->kz = kz;
+  q->sx = d[kx] / d[kz];
+  q->sy = d[ky] / d[kz];
+  q->sz = 1.0f / d[kz];
+}
+
+/* The constants of a valid ray (arpr__ray_valid) against scene s. */
+static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3], const float d[3],
+                            float tmin, float tmax, int occlusion) {
+  float m = s->maxabs;
+  int k;
+  m = arpr__maxf(m, arpr__maxf(arpr__absf(o[0]), arpr__maxf(arpr__absf(o[1]), arpr__absf(o[2]))));
+  for (k = 0; k < 3; k++) { q->o[k] = o[k]; q->d[k] = d[k]; q->rcp[k] = 1.0f / d[k]; }
+  arpr__ray_shear(q);
+  q->occlusion = occlusion;
+  q->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
+  q->robust = s->box_test == ARPR_BOX_ROBUST;
+  q->careful = !arpr__finitef(q->rcp[0]) || !arpr__finitef(q->rcp[1]) || !arpr__finitef(q->rcp[2]);
+  /* slack: 2^-16 of the scene's magnitude in units of this ray's t */
+  q->slack = arpr__minf(m * ARPR__SLACK_REL * arpr__absf(q->sz), FLT_MAX); /* finite */
+  q->pad = q->robust ? m * ARPR__PAD_REL : 0.0f;
+  q->tmin = tmin;
+  q->tlo = tmin - q->slack;
+  q->t = tmax;
+  q->tcull = arpr__cull(tmax, q->slack);
+  q->u = q->v = 0;
+  q->tri = ARPR_NO_HIT;
+  q->hit = 0;
+}
+
+/* Record i of the working copy as one ray (its hit so far included). */
+static void arpr__ray1_get(const arpr__rays *r, int i, arpr__ray1 *q) {
+  int slot = r->idx[i];
+  q->o[0] = r->ox[i]; q->o[1] = r->oy[i]; q->o[2] = r->oz[i];
+  q->d[0] = r->dx[i]; q->d[1] = r->dy[i]; q->d[2] = r->dz[i];
+  q->rcp[0] = r->rx[i]; q->rcp[1] = r->ry[i]; q->rcp[2] = r->rz[i];
+  q->sx = r->sx[i]; q->sy = r->sy[i]; q->sz = r->sz[i];
+  q->kx = r->k[i] & 3; q->ky = (r->k[i] >> 2) & 3; q->kz = (r->k[i] >> 4) & 3;
+  q->pad = r->pad[i]; q->slack = r->slack[i]; q->tmin = r->tmin[i]; q->tlo = r->tlo[i];
+  q->t = r->t[i]; q->tcull = r->tcull[i];
+  q->u = r->out->u[slot]; q->v = r->out->v[slot]; q->tri = r->out->tri[slot];
+  q->hit = r->out->occluded[slot];
+  q->occlusion = r->occlusion; q->moller = r->moller; q->robust = r->robust;
+  q->careful = !arpr__finitef(q->rcp[0]) || !arpr__finitef(q->rcp[1]) || !arpr__finitef(q->rcp[2]);
+}
+
+/* The hit of a ray traced by a one-ray path back into record i. */
+static void arpr__ray1_put(arpr__rays *r, int i, const arpr__ray1 *q) {
+  int slot = r->idx[i];
+  r->t[i] = q->t; r->tcull[i] = q->tcull; r->tlo[i] = q->tlo;
+  if (r->occlusion) {
+    r->live -= q->hit && !r->out->occluded[slot];
+    r->out->occluded[slot] = (uint8_t)q->hit;
+    return;
+  }
+  r->out->tri[slot] = q->tri; r->out->u[slot] = q->u; r->out->v[slot] = q->v;
 }
 
 /* An inert record: never hits a box or a triangle (padding lanes). */
@@ -1471,19 +1812,19 @@ static void arpr__ray_inert(arpr__rays *r, int j) {
 static void arpr__ray_add(arpr__rays *r, int i, const float o[3], const float d[3],
                           float tmin, float tmax) {
   int j = r->n++;
-  float m = r->scene->maxabs;
-  m = arpr__maxf(m, arpr__maxf(arpr__absf(o[0]), arpr__maxf(arpr__absf(o[1]), arpr__absf(o[2]))));
-  r->ox[j] = o[0]; r->oy[j] = o[1]; r->oz[j] = o[2];
-  r->dx[j] = d[0]; r->dy[j] = d[1]; r->dz[j] = d[2];
-  r->rx[j] = 1.0f / d[0]; r->ry[j] = 1.0f / d[1]; r->rz[j] = 1.0f / d[2];
-  arpr__ray_shear(r, j, d);
-  /* slack: 2^-16 of the scene's magnitude in units of this ray's t */
-  r->slack[j] = arpr__minf(m * ARPR__SLACK_REL * arpr__absf(r->sz[j]), FLT_MAX); /* finite */
-  r->pad[j] = r->robust ? m * ARPR__PAD_REL : 0.0f;
-  r->tmin[j] = tmin;
-  r->tlo[j] = tmin - r->slack[j];
-  r->t[j] = tmax;
-  r->tcull[j] = arpr__cull(tmax, r->slack[j]);
+  arpr__ray1 q;
+  arpr__ray1_init(&q, r->scene, o, d, tmin, tmax, r->occlusion);
+  r->ox[j] = q.o[0]; r->oy[j] = q.o[1]; r->oz[j] = q.o[2];
+  r->dx[j] = q.d[0]; r->dy[j] = q.d[1]; r->dz[j] = q.d[2];
+  r->rx[j] = q.rcp[0]; r->ry[j] = q.rcp[1]; r->rz[j] = q.rcp[2];
+  r->k[j] = q.kx | q.ky << 2 | q.kz << 4;
+  r->sx[j] = q.sx; r->sy[j] = q.sy; r->sz[j] = q.sz;
+  r->slack[j] = q.slack;
+  r->pad[j] = q.pad;
+  r->tmin[j] = q.tmin;
+  r->tlo[j] = q.tlo;
+  r->t[j] = q.t;
+  r->tcull[j] = q.tcull;
   r->idx[j] = i;
 }
 
@@ -1556,17 +1897,16 @@ ARPR__INLINE float arpr__max3a(float a, float b, float c) {
   return arpr__maxf(arpr__maxf(arpr__absf(a), arpr__absf(b)), arpr__absf(c));
 }
 
-static int arpr__tri_wt1(const arpr__tri *T, const arpr__rays *r, int i, float *t,
-                         float *u, float *v) {
-  const float o[3] = { r->ox[i], r->oy[i], r->oz[i] };
-  int kx = r->k[i] & 3, ky = (r->k[i] >> 2) & 3, kz = (r->k[i] >> 4) & 3;
+static int arpr__tri_wt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v) {
+  const float *o = q->o;
+  int kx = q->kx, ky = q->ky, kz = q->kz;
   float Akz = T->v0[kz] - o[kz], Bkz = T->v1[kz] - o[kz], Ckz = T->v2[kz] - o[kz];
-  float Ax = (T->v0[kx] - o[kx]) - arpr__mulx(r->sx[i], Akz);
-  float Ay = (T->v0[ky] - o[ky]) - arpr__mulx(r->sy[i], Akz);
-  float Bx = (T->v1[kx] - o[kx]) - arpr__mulx(r->sx[i], Bkz);
-  float By = (T->v1[ky] - o[ky]) - arpr__mulx(r->sy[i], Bkz);
-  float Cx = (T->v2[kx] - o[kx]) - arpr__mulx(r->sx[i], Ckz);
-  float Cy = (T->v2[ky] - o[ky]) - arpr__mulx(r->sy[i], Ckz);
+  float Ax = (T->v0[kx] - o[kx]) - arpr__mulx(q->sx, Akz);
+  float Ay = (T->v0[ky] - o[ky]) - arpr__mulx(q->sy, Akz);
+  float Bx = (T->v1[kx] - o[kx]) - arpr__mulx(q->sx, Bkz);
+  float By = (T->v1[ky] - o[ky]) - arpr__mulx(q->sy, Bkz);
+  float Cx = (T->v2[kx] - o[kx]) - arpr__mulx(q->sx, Ckz);
+  float Cy = (T->v2[ky] - o[ky]) - arpr__mulx(q->sy, Ckz);
   float U = arpr__mulx(Cx, By) - arpr__mulx(Cy, Bx);
   float V = arpr__mulx(Ax, Cy) - arpr__mulx(Ay, Cx);
   float W = arpr__mulx(Bx, Ay) - arpr__mulx(By, Ax);
@@ -1581,20 +1921,19 @@ static int arpr__tri_wt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   if (det == 0 || !arpr__finitef(det)) return 0; /* an overflowed det: no hit */
   T_ = (arpr__mulx(U, Akz) + arpr__mulx(V, Bkz)) + arpr__mulx(W, Ckz);
   rcp = 1.0f / det;
-  *t = arpr__mulx(arpr__mulx(T_, rcp), r->sz[i]);
+  *t = arpr__mulx(arpr__mulx(T_, rcp), q->sz);
   dt = arpr__wt_dt(arpr__max3a(Ax, Bx, Cx), arpr__max3a(Ay, By, Cy), arpr__max3a(Akz, Bkz, Ckz),
-                   arpr__max3a(U, V, W), arpr__absf(rcp), arpr__absf(r->sz[i]));
+                   arpr__max3a(U, V, W), arpr__absf(rcp), arpr__absf(q->sz));
   if (!(arpr__absf(*t) > dt)) return 0;
   *u = arpr__mulx(V, rcp);
   *v = arpr__mulx(W, rcp);
   return 1;
 }
 
-static int arpr__tri_mt1(const arpr__tri *T, const arpr__rays *r, int i, float *t,
-                         float *u, float *v) {
+static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v) {
   float e1x = T->v1[0] - T->v0[0], e1y = T->v1[1] - T->v0[1], e1z = T->v1[2] - T->v0[2];
   float e2x = T->v2[0] - T->v0[0], e2y = T->v2[1] - T->v0[1], e2z = T->v2[2] - T->v0[2];
-  float dx = r->dx[i], dy = r->dy[i], dz = r->dz[i];
+  float dx = q->d[0], dy = q->d[1], dz = q->d[2];
   float px = arpr__mulx(dy, e2z) - arpr__mulx(dz, e2y);
   float py = arpr__mulx(dz, e2x) - arpr__mulx(dx, e2z);
   float pz = arpr__mulx(dx, e2y) - arpr__mulx(dy, e2x);
@@ -1602,7 +1941,7 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   float inv, tx, ty, tz, qx, qy, qz, uu, vv;
   if (det == 0 || !arpr__finitef(det)) return 0; /* an overflowed det: no hit */
   inv = 1.0f / det;
-  tx = r->ox[i] - T->v0[0]; ty = r->oy[i] - T->v0[1]; tz = r->oz[i] - T->v0[2];
+  tx = q->o[0] - T->v0[0]; ty = q->o[1] - T->v0[1]; tz = q->o[2] - T->v0[2];
   uu = arpr__mulx((arpr__mulx(tx, px) + arpr__mulx(ty, py)) + arpr__mulx(tz, pz), inv);
   if (!(uu >= 0 && uu <= 1)) return 0;
   qx = arpr__mulx(ty, e1z) - arpr__mulx(tz, e1y);
@@ -1617,13 +1956,42 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__rays *r, int i, float *
   return 1;
 }
 
-/* Records a candidate when it is within [tmin, t] and wins the tie rule
-   (equal t: lower triangle id). Returns 1 when recorded. */
+/* A candidate (t, id) beats the hit so far (tcur, cur) when it is within
+   [tmin, tcur] and wins the tie rule (equal t: lower triangle id). */
+ARPR__INLINE int arpr__wins(float t, uint32_t id, float tmin, float tcur, uint32_t cur) {
+  if (!(t >= tmin && t <= tcur && t < INFINITY)) return 0; /* overflowed t: no hit */
+  return !(t == tcur && id >= cur);
+}
+
+/* Records a candidate of a one-ray path when it wins; returns 1 then. */
+ARPR__INLINE int arpr__accept1(arpr__ray1 *q, uint32_t id, float t, float u, float v) {
+  if (!arpr__wins(t, id, q->tmin, q->t, q->tri)) return 0;
+  q->hit = 1;
+  if (q->occlusion) {
+    q->tlo = FLT_MAX;
+    q->t = q->tcull = -FLT_MAX;
+    return 1;
+  }
+  q->t = t;
+  q->tcull = arpr__cull(t, q->slack);
+  q->tri = id;
+  q->u = u;
+  q->v = v;
+  return 1;
+}
+
+/* The triangle test of the one-ray paths: 1 when T became the hit. */
+ARPR__INLINE int arpr__tri1(arpr__ray1 *q, const arpr__tri *T) {
+  float t, u, v;
+  int hit = q->moller ? arpr__tri_mt1(T, q, &t, &u, &v) : arpr__tri_wt1(T, q, &t, &u, &v);
+  return hit && arpr__accept1(q, T->id, t, u, v);
+}
+
+/* Records a candidate of lane i of the working copy when it wins. */
 static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, float v) {
   arpr_packet *p = r->out;
   int slot = r->idx[i];
-  if (!(t >= r->tmin[i] && t <= r->t[i] && t < INFINITY)) return 0; /* overflowed t: no hit */
-  if (t == r->t[i] && id >= p->tri[slot]) return 0;
+  if (!arpr__wins(t, id, r->tmin[i], r->t[i], p->tri[slot])) return 0;
   if (r->occlusion) {
     p->occluded[slot] = 1;
     r->tlo[i] = FLT_MAX;
@@ -1637,12 +2005,6 @@ static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, flo
   p->u[slot] = u;
   p->v[slot] = v;
   return 1;
-}
-
-static int arpr__tri1(arpr__rays *r, const arpr__tri *T, int i) {
-  float t, u, v;
-  int hit = r->moller ? arpr__tri_mt1(T, r, i, &t, &u, &v) : arpr__tri_wt1(T, r, i, &t, &u, &v);
-  return hit && arpr__accept(r, i, T->id, t, u, v);
 }
 
 /* The same tests on the W rays at p..p+W-1 whose bit is set in `mask`. */
@@ -1826,16 +2188,26 @@ ARPR__INLINE float arpr__robust_exit(float tf) {
   return arpr__maxf(tf * ARPR__ROBUST_SCALE, tf * (1.0f / ARPR__ROBUST_SCALE));
 }
 
-ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__rays *r, int i, float *tnear) {
-  float tn = r->tlo[i], tf = INFINITY;
-  float pad = r->pad[i];
-  arpr__slab1((arpr__node_lo(n)[0] - (r->ox[i] + pad)) * r->rx[i], (arpr__node_hi(n)[0] - (r->ox[i] - pad)) * r->rx[i], &tn, &tf);
-  arpr__slab1((arpr__node_lo(n)[1] - (r->oy[i] + pad)) * r->ry[i], (arpr__node_hi(n)[1] - (r->oy[i] - pad)) * r->ry[i], &tn, &tf);
-  arpr__slab1((arpr__node_lo(n)[2] - (r->oz[i] + pad)) * r->rz[i], (arpr__node_hi(n)[2] - (r->oz[i] - pad)) * r->rz[i], &tn, &tf);
-  if (r->robust) tf = arpr__robust_exit(tf);
+ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__ray1 *q, float *tnear) {
+  const float *lo = arpr__node_lo(n), *hi = arpr__node_hi(n);
+  float tn = q->tlo, tf = INFINITY, pad = q->pad;
+  int k;
+  for (k = 0; k < 3; k++)
+    arpr__slab1((lo[k] - (q->o[k] + pad)) * q->rcp[k], (hi[k] - (q->o[k] - pad)) * q->rcp[k], &tn, &tf);
+  if (q->robust) tf = arpr__robust_exit(tf);
   *tnear = tn;
-  return tn <= arpr__minf(tf, r->tcull[i]);
+  return tn <= arpr__minf(tf, q->tcull);
 }
+
+#ifdef ARPR_STATS
+/* arpr__box1 of record i of the working copy (the counters' checks). */
+static int arpr__box1_at(const arpr__node *n, const arpr__rays *r, int i) {
+  arpr__ray1 q;
+  float tn;
+  arpr__ray1_get(r, i, &q);
+  return arpr__box1(n, &q, &tn);
+}
+#endif
 
 /* The W rays at p as vectors, loaded once per SIMD traversal; flags:
    1 robust exit, 2 careful (see above). */
@@ -1921,31 +2293,33 @@ ARPR__INLINE int arpr__depth_bucket(int d) { return d < ARPR_STATS_DEPTHS ? d : 
    lies beyond the (shortened) ray is dropped without a test. */
 typedef struct arpr__sentry { uint32_t node; float tnear; int depth; } arpr__sentry;
 
-static void arpr__single_leaf(arpr__rays *r, const arpr__node *n, int i) {
-  uint32_t c = arpr__node_count(n), k;
-  ARPR__STAT(r->stats, primitive_visits, 1);
-  ARPR__STAT(r->stats, triangle_tests, c);
-  for (k = 0; k < c; k++)
-    if (arpr__tri1(r, &r->scene->tris[arpr__node_first(n) + k], i) && r->occlusion) return;
+/* The triangles first..first+count-1 against one ray; 1 when an occlusion
+   ray is done. */
+ARPR__INLINE int arpr__leaf1(const arpr_scene *s, arpr__ray1 *q, uint32_t first, uint32_t count) {
+  uint32_t k;
+  for (k = 0; k < count; k++)
+    if (arpr__tri1(q, &s->tris[first + k]) && q->occlusion) return 1;
+  return 0;
 }
 
-static void arpr__trace_single(arpr__rays *r, int i) {
-  const arpr__node *nodes = r->scene->nodes, *n = nodes;
+static void arpr__trace_single(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+  const arpr__node *nodes = s->nodes, *n = nodes;
   arpr__sentry stack[ARPR_STACK_MAX + 1];
   int sp = 0, depth = 0;
   float tn, t0, t1;
-  ARPR__STAT(r->stats, box_tests, 1);
-  if (!arpr__box1(n, r, i, &tn)) return;
+  ARPR__STAT(st, box_tests, 1);
+  if (!arpr__box1(n, q, &tn)) return;
   for (;;) {
-    ARPR__STAT(r->stats, traversal_steps, 1);
-    ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], 1);
+    ARPR__STAT(st, traversal_steps, 1);
+    ARPR__STAT(st, depth_active_rays[arpr__depth_bucket(depth)], 1);
     if (arpr__node_count(n)) {
-      arpr__single_leaf(r, n, i);
-      if (r->occlusion && r->out->occluded[r->idx[i]]) return;
+      ARPR__STAT(st, primitive_visits, 1);
+      ARPR__STAT(st, triangle_tests, arpr__node_count(n));
+      if (arpr__leaf1(s, q, arpr__node_first(n), arpr__node_count(n))) return;
     } else {
       const arpr__node *c0 = &nodes[arpr__node_child(n, 0)], *c1 = &nodes[arpr__node_child(n, 1)];
-      int h0 = arpr__box1(c0, r, i, &t0), h1 = arpr__box1(c1, r, i, &t1);
-      ARPR__STAT(r->stats, box_tests, 2);
+      int h0 = arpr__box1(c0, q, &t0), h1 = arpr__box1(c1, q, &t1);
+      ARPR__STAT(st, box_tests, 2);
       depth++;
       if (h0 && h1) {
         int swap = t1 < t0;
@@ -1960,10 +2334,159 @@ static void arpr__trace_single(arpr__rays *r, int i) {
     do {
       if (!sp) return;
       sp--;
-    } while (stack[sp].tnear > r->tcull[i]);
+    } while (stack[sp].tnear > q->tcull);
     n = &nodes[stack[sp].node];
     depth = stack[sp].depth;
   }
+}
+
+/* >>trav_wide: one ray on the wide tree (ARPR_MODE_SINGLE, arpr_intersect1) */
+/* All children of a node are tested in one SIMD step of ARPR__NL lanes (two
+   for 8 slots on SSE): the same slab distances as arpr__box1, with the near
+   and far plane of each axis chosen once per ray by the sign of the
+   reciprocal direction (for lo <= hi, pad >= 0 and monotone rounding that
+   is the min and the max arpr__box1 takes), the same NaN rule for rays with
+   an infinite reciprocal, the same robust exit and culling distance; so
+   every box is hit exactly when arpr__box1 hits it. The hit children are
+   visited nearest first (insertion sort of the few hits; occlusion rays
+   take them in slot order and stop at the first hit); a popped entry
+   farther than the culling distance is dropped. */
+#if ARPR__BACKEND == 16
+typedef __m256 arpr__nf; /* 8 node lanes on the AVX-512 back end */
+typedef __m256 arpr__nm;
+ARPR__INLINE arpr__nf arpr__n1(float x) { return _mm256_set1_ps(x); }
+ARPR__INLINE arpr__nf arpr__nld(const float *p) { return _mm256_loadu_ps(p); }
+ARPR__INLINE void arpr__nst(float *p, arpr__nf v) { _mm256_storeu_ps(p, v); }
+ARPR__INLINE arpr__nf arpr__nsub(arpr__nf a, arpr__nf b) { return _mm256_sub_ps(a, b); }
+ARPR__INLINE arpr__nf arpr__nmul(arpr__nf a, arpr__nf b) { return _mm256_mul_ps(a, b); }
+ARPR__INLINE arpr__nf arpr__nmin(arpr__nf a, arpr__nf b) { return _mm256_min_ps(a, b); }
+ARPR__INLINE arpr__nf arpr__nmax(arpr__nf a, arpr__nf b) { return _mm256_max_ps(a, b); }
+ARPR__INLINE arpr__nm arpr__nunord(arpr__nf a, arpr__nf b) { return _mm256_cmp_ps(a, b, _CMP_UNORD_Q); }
+ARPR__INLINE arpr__nf arpr__nsel(arpr__nm m, arpr__nf a, arpr__nf b) { return _mm256_blendv_ps(b, a, m); }
+ARPR__INLINE int arpr__nle_bits(arpr__nf a, arpr__nf b) { return _mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_LE_OQ)); }
+#else
+typedef arpr__vf arpr__nf; /* the back end's own lanes (NL == W) */
+typedef arpr__vm arpr__nm;
+#define arpr__n1 arpr__v1
+#define arpr__nld arpr__vld
+#define arpr__nst arpr__vst
+#define arpr__nsub arpr__vsub
+#define arpr__nmul arpr__vmul
+#define arpr__nmin arpr__vmin
+#define arpr__nmax arpr__vmax
+ARPR__INLINE arpr__nm arpr__nunord(arpr__nf a, arpr__nf b) { return arpr__vunord(a, b); }
+ARPR__INLINE arpr__nf arpr__nsel(arpr__nm m, arpr__nf a, arpr__nf b) { return arpr__vsel(m, a, b); }
+ARPR__INLINE int arpr__nle_bits(arpr__nf a, arpr__nf b) { return arpr__vbits(arpr__vle(a, b)); }
+#endif
+
+/* One ray's constants for the child tests, broadcast once per ray. */
+typedef struct arpr__wray {
+  arpr__nf on[3], of[3], rcp[3]; /* origins of the near and far planes */
+  int near[3];                   /* plane index of each axis's near plane */
+} arpr__wray;
+
+static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q) {
+  int k;
+  for (k = 0; k < 3; k++) {
+    int neg = q->rcp[k] < 0;
+    float a = q->o[k] + q->pad, b = q->o[k] - q->pad; /* lo planes use a, hi planes b */
+    w->near[k] = 2 * k + neg;
+    w->on[k] = arpr__n1(neg ? b : a);
+    w->of[k] = arpr__n1(neg ? a : b);
+    w->rcp[k] = arpr__n1(q->rcp[k]);
+  }
+}
+
+/* Slots c..c+NL-1 of node nd: the hit mask, entry distances into tn[c..]. */
+ARPR__INLINE int arpr__wide_test(const float *nd, int S, int c, const arpr__wray *w,
+                                 const arpr__ray1 *q, float *tn) {
+  arpr__nf tnear = arpr__n1(q->tlo), tfar = arpr__n1(INFINITY);
+  int k;
+  for (k = 0; k < 3; k++) {
+    arpr__nf t0 = arpr__nmul(arpr__nsub(arpr__nld(nd + w->near[k] * S + c), w->on[k]), w->rcp[k]);
+    arpr__nf t1 = arpr__nmul(arpr__nsub(arpr__nld(nd + (w->near[k] ^ 1) * S + c), w->of[k]), w->rcp[k]);
+    if (q->careful) {
+      arpr__nm nan = arpr__nunord(t0, t1);
+      t0 = arpr__nsel(nan, arpr__n1(-INFINITY), t0);
+      t1 = arpr__nsel(nan, arpr__n1(INFINITY), t1);
+    }
+    tnear = arpr__nmax(t0, tnear);
+    tfar = arpr__nmin(t1, tfar);
+  }
+  if (q->robust)
+    tfar = arpr__nmax(arpr__nmul(tfar, arpr__n1(ARPR__ROBUST_SCALE)),
+                      arpr__nmul(tfar, arpr__n1(1.0f / ARPR__ROBUST_SCALE)));
+  arpr__nst(tn + c, tnear);
+  return arpr__nle_bits(tnear, arpr__nmin(tfar, arpr__n1(q->tcull)));
+}
+
+typedef struct arpr__wentry { uint32_t ref, count; float tnear; } arpr__wentry;
+
+/* Sorts stack[0..n) so that the nearest entry is on top (last). */
+ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
+  int i, j;
+  for (i = 1; i < n; i++) {
+    arpr__wentry x = e[i];
+    for (j = i; j > 0 && e[j - 1].tnear < x.tnear; j--) e[j] = e[j - 1];
+    e[j] = x;
+  }
+}
+
+/* Pushes the hit children of nd (mask m, distances tn); returns entries. */
+ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arpr__wentry *top) {
+  int n = 0;
+  while (m) {
+    int j = arpr__ctz((unsigned)m);
+    uint32_t ref = arpr__wchild(nd, j, S);
+    m &= m - 1;
+    if (ref == ARPR__EMPTY) continue; /* only with flush-to-zero directions */
+    top[n].ref = ref;
+    top[n].count = arpr__wcount(nd, j, S);
+    top[n++].tnear = tn[j];
+  }
+  return n;
+}
+
+ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S) {
+  arpr__wentry stack[ARPR__WSTACK + 8];
+  arpr__wray w;
+  float tn[8];
+  uint32_t ref = 0, count = 0; /* the root */
+  int sp = 0, c, m, n;
+  arpr__wray_init(&w, q);
+  for (;;) {
+    ARPR__STAT(st, traversal_steps, 1);
+    if (count) {
+      ARPR__STAT(st, primitive_visits, 1);
+      ARPR__STAT(st, triangle_tests, count);
+      if (arpr__leaf1(s, q, ref, count)) return;
+    } else {
+      const float *nd = arpr__wnode(s, ref);
+      for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, S, c, &w, q, tn) << c;
+      ARPR__STAT(st, box_tests, S / ARPR__NL);
+      n = m ? arpr__wpush(nd, S, m, tn, stack + sp) : 0;
+      if (n > 1 && !q->occlusion) arpr__wsort(stack + sp, n);
+      if (n) {
+        sp += n - 1;
+        ref = stack[sp].ref;
+        count = stack[sp].count;
+        continue;
+      }
+    }
+    do {
+      if (!sp) return;
+      sp--;
+    } while (stack[sp].tnear > q->tcull);
+    ref = stack[sp].ref;
+    count = stack[sp].count;
+  }
+}
+
+/* One ray, whole: the wide tree when the scene has one, else the binary. */
+static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+  if (!s->wide) arpr__trace_single(s, q, st);
+  else if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT);
+  else arpr__trace_wide(s, q, st, (int)s->wide_slots);
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
@@ -2335,8 +2858,7 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
 #ifdef ARPR_STATS
     if (st) {
       int i;
-      float tn;
-      for (i = e.first; i < r->n; i++) act[i] = (uint8_t)(r->tlo[i] <= r->tcull[i] && arpr__box1(n, r, i, &tn));
+      for (i = e.first; i < r->n; i++) act[i] = (uint8_t)(r->tlo[i] <= r->tcull[i] && arpr__box1_at(n, r, i));
       arpr__sim_box(st, act, e.first, r->n, 1, r->n - e.first, e.depth);
     }
 #endif
@@ -2444,9 +2966,8 @@ static int arpr__sweep(arpr__rays *r, arpr__awork *w, const arpr__node *n, const
 #ifdef ARPR_STATS
 static void arpr__allhit_check(arpr__rays *r, const arpr__node *n, int first, int last) {
   int i;
-  float tn;
   for (i = first; i < last; i++)
-    if (r->tlo[i] <= r->tcull[i] && !arpr__box1(n, r, i, &tn)) {
+    if (r->tlo[i] <= r->tcull[i] && !arpr__box1_at(n, r, i)) {
       ARPR__STAT(r->stats, allhit_wrong, 1);
       return;
     }
@@ -2662,7 +3183,12 @@ static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mo
   if (r.n) {
     switch (mode) {
     case ARPR_MODE_SINGLE:
-      for (i = 0; i < r.n; i++) arpr__trace_single(&r, i);
+      for (i = 0; i < r.n; i++) {
+        arpr__ray1 q;
+        arpr__ray1_get(&r, i, &q);
+        arpr__trace1(s, &q, st);
+        arpr__ray1_put(&r, i, &q);
+      }
       break;
     case ARPR_MODE_SIMD:
       for (i = 0; i < r.n; i += ARPR__W) arpr__trace_simd(&r, i, arpr__tail(r.n - i), 0, 0, 0);
@@ -2697,15 +3223,47 @@ static arpr_status arpr__reference(const arpr_scene *s, arpr_packet *p, int occl
   arpr__rays r;
   arpr_status status = arpr__check_trace(s, p, ARPR_MODE_SINGLE, NULL);
   int i;
-  uint32_t k;
   if (status != ARPR_OK) return status;
   arpr__rays_load(&r, s, p, occlusion, NULL);
-  for (i = 0; i < r.n; i++)
-    for (k = 0; k < s->tri_count; k++)
-      if (arpr__tri1(&r, &s->tris[k], i) && occlusion) break;
+  for (i = 0; i < r.n; i++) {
+    arpr__ray1 q;
+    arpr__ray1_get(&r, i, &q);
+    arpr__leaf1(s, &q, 0, s->tri_count);
+    arpr__ray1_put(&r, i, &q);
+  }
   arpr__rays_store(&r);
   return ARPR_OK;
 }
+/* A ray of the one-ray API made ready; 0 when it cannot hit anything. */
+static int arpr__ray1_load(arpr__ray1 *q, const arpr_scene *s, const arpr_ray *ray, int occlusion) {
+  if (!s || !ray || !s->tri_count || !arpr__ray_valid(ray->org, ray->dir, ray->tmin, ray->tmax)) return 0;
+  arpr__ray1_init(q, s, ray->org, ray->dir, ray->tmin, ray->tmax, occlusion);
+  return 1;
+}
+
+ARPR__DEF int arpr_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit *hit) {
+  arpr__ray1 q;
+  if (!hit) return 0;
+  hit->t = ray ? ray->tmax : 0;
+  hit->u = hit->v = 0;
+  hit->tri = ARPR_NO_HIT;
+  if (!arpr__ray1_load(&q, s, ray, 0)) return 0;
+  arpr__trace1(s, &q, NULL);
+  if (q.tri == ARPR_NO_HIT) return 0;
+  hit->t = q.t;
+  hit->u = q.u;
+  hit->v = q.v;
+  hit->tri = q.tri;
+  return 1;
+}
+
+ARPR__DEF int arpr_occluded1(const arpr_scene *s, const arpr_ray *ray) {
+  arpr__ray1 q;
+  if (!arpr__ray1_load(&q, s, ray, 1)) return 0;
+  arpr__trace1(s, &q, NULL);
+  return q.hit;
+}
+
 ARPR__DEF arpr_status arpr_intersect_reference(const arpr_scene *s, arpr_packet *p) {
   return arpr__reference(s, p, 0);
 }

@@ -151,7 +151,9 @@ static void check_tight(rng *r, arpr__rays *rays, const arpr_packet *p, float s,
   random_box(r, 2 * s, c, NULL, parent.lo, parent.hi);
   for (i = 0; i < rays->n; i++) {
     float tn;
-    if (arpr__box1(&parent, rays, i, &tn)) {
+    arpr__ray1 q;
+    arpr__ray1_get(rays, i, &q);
+    if (arpr__box1(&parent, &q, &tn)) {
       if (i != j) arpr__ray_swap(rays, i, j);
       tnear[j++] = tn;
     }
