@@ -866,8 +866,10 @@ typedef struct arpr__tri {
 #define ARPR__BRANCH_DEFAULT (ARPR__NL >= 8 ? 8 : 4)
 #define ARPR__EMPTY 0xFFFFFFFFu
 /* Entries of the wide traversal stack: the build keeps every path's sum of
-   (children - 1) within this, so a one-ray trace never overflows. */
-#define ARPR__WSTACK 100
+   (children - 1) within this, so a one-ray trace never overflows. At least
+   the binary tree's height (< ARPR_STACK_MAX), which the collapse needs;
+   80 (12 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
+#define ARPR__WSTACK (ARPR_STACK_MAX + 16)
 
 struct arpr_scene {
   arpr_allocator alloc;
@@ -2482,11 +2484,20 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
   }
 }
 
+/* The wide traversal for the default slot count (a constant: the child
+   loop unrolls) and for any other; each in its own frame. */
+static void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT);
+}
+static void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+  arpr__trace_wide(s, q, st, (int)s->wide_slots);
+}
+
 /* One ray, whole: the wide tree when the scene has one, else the binary. */
 static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   if (!s->wide) arpr__trace_single(s, q, st);
-  else if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT);
-  else arpr__trace_wide(s, q, st, (int)s->wide_slots);
+  else if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide_default(s, q, st);
+  else arpr__trace_wide_any(s, q, st);
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */

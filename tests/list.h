@@ -23,4 +23,6 @@
   X(test_accuracy_leaks) X(test_accuracy_self_intersection) X(test_accuracy_fuzz_regressions) \
   X(test_interval_conservative) X(test_interval_mechanisms) \
   X(test_holes_big_floor_self_hits) X(test_holes_t_underflow) X(test_holes_coordinate_range) \
-  X(test_holes_render_checks) X(test_holes_stack_64k) X(test_holes_scale_invariance)
+  X(test_holes_render_checks) X(test_holes_stack_64k) X(test_holes_scale_invariance) \
+  X(test_core_one_ray_api) X(test_core_modes_branching) X(test_core_wide_validate) \
+  X(test_core_bad_rays) X(test_core_stack)

@@ -1,0 +1,300 @@
+/* tests/test_core.c - the fast core (issue 10): the wide BVH and the one-ray
+   API.
+   - arpr_intersect1 / arpr_occluded1 give the bits of the reference (and so
+     of every mode on a packet) for every ray of many random scenes, with
+     every branching;
+   - every mode equals the reference with branching 0, 2, 4 and 8;
+   - arpr_scene_validate accepts the wide trees of every branching, also of
+     a scene built to make a deep tree, and the branching option is checked;
+   - bad rays and NULL pointers are misses of the one-ray API;
+   - arpr_intersect1 runs in under 2 KB of stack (measured in a thread). */
+#define _POSIX_C_SOURCE 200809L
+#include "util.h"
+#include <pthread.h>
+#include <stdio.h>
+
+static const int branchings[4] = { 0, 2, 4, 8 };
+
+static arpr_scene *c_scene(const tmesh *m, int branching) {
+  arpr_scene_options o;
+  memset(&o, 0, sizeof o);
+  o.branching = branching;
+  return tm_scene(m, &o);
+}
+
+/* The scenes of these tests: soups, a closed sphere, a grid (shared edges,
+   ties), duplicates, and clusters at 2^-36..2^38 (a deep, chain-like tree
+   whose wide version meets the stack bound of the collapse). */
+static void c_mesh(tmesh *m, rng *r, int which) {
+  int i, k;
+  switch (which % 6) {
+  case 0: gen_soup(m, r, 1 + rng_int(r, 40), -2, 2, 1.5f); break;
+  case 1: gen_soup(m, r, 2000, -10, 10, 0.6f); break;
+  case 2: gen_sphere(m, 0.1f, -0.2f, 0.3f, 1.0f, 32, 16); break;
+  case 3: gen_grid(m, 12, 12, 0.25f, r); break;
+  case 4: gen_dups(m, r, 20, 5); gen_soup(m, r, 200, -3, 3, 0.5f); break;
+  default:
+    for (i = -36; i <= 38; i++) {
+      float x = ldexpf(1.0f, i), s = 0.05f * x;
+      for (k = 0; k < 8; k++) {
+        float cx = x + rng_range(r, -2 * s, 2 * s), cy = rng_range(r, -2 * s, 2 * s), cz = rng_range(r, -2 * s, 2 * s);
+        uint32_t a = tm_vert(m, cx, cy, cz), b = tm_vert(m, cx + s, cy, cz + 0.3f * s), c = tm_vert(m, cx, cy + s, cz - 0.2f * s);
+        tm_tri(m, a, b, c);
+      }
+    }
+  }
+}
+
+/* One-ray answers of every ray of p against the reference; returns mismatches. */
+static int c_one_ray(const arpr_scene *s, const arpr_packet *p, const arpr_packet *ri,
+                     const arpr_packet *ro, const char *what, long *hits) {
+  int i, bad = 0;
+  for (i = 0; i < p->count; i++) {
+    arpr_ray ray;
+    arpr_hit h;
+    int got, occ, ok;
+    ray.org[0] = p->ox[i]; ray.org[1] = p->oy[i]; ray.org[2] = p->oz[i];
+    ray.dir[0] = p->dx[i]; ray.dir[1] = p->dy[i]; ray.dir[2] = p->dz[i];
+    ray.tmin = p->tmin[i]; ray.tmax = p->tmax[i];
+    got = arpr_intersect1(s, &ray, &h);
+    occ = arpr_occluded1(s, &ray);
+    ok = got == (ri->tri[i] != ARPR_NO_HIT) && h.tri == ri->tri[i] && same_f(h.t, ri->tmax[i]) &&
+         same_f(h.u, ri->u[i]) && same_f(h.v, ri->v[i]) && occ == ro->occluded[i];
+    CHECKF(ok, "%s ray %d: ref tri %u t %a u %a v %a occ %d, one-ray %d tri %u t %a u %a v %a occ %d", what, i,
+           ri->tri[i], ri->tmax[i], ri->u[i], ri->v[i], ro->occluded[i], got, h.tri, h.t, h.u, h.v, occ);
+    if (!ok && bad++ < 2) print_ray(p, i);
+    *hits += got;
+  }
+  return bad;
+}
+
+void test_core_one_ray_api(void) {
+  arpr_packet *p = pk_new(), *ri = pk_new(), *ro = pk_new();
+  rng r = { 1001 };
+  long rays = 0, hits = 0;
+  int sc, b, k, bad = 0, scenes = scaled(18, 6);
+  char what[96];
+  for (sc = 0; sc < scenes; sc++) {
+    tmesh m = { 0 };
+    c_mesh(&m, &r, sc);
+    for (b = 0; b < 4; b++) {
+      arpr_scene *s = c_scene(&m, branchings[b]);
+      CHECK(s != NULL);
+      if (!s) continue;
+      for (k = 0; k < RK_COUNT; k++) {
+        pk_fill(p, &r, ARPR_PACKET_MAX / 2, k, &m, k % 4);
+        trace_ref(s, p, ri, ro);
+        snprintf(what, sizeof what, "scene %d branching %d kind %d", sc, branchings[b], k);
+        bad += c_one_ray(s, p, ri, ro, what, &hits);
+        rays += p->count;
+      }
+      arpr_scene_destroy(s);
+    }
+    tm_free(&m);
+  }
+  printf("  %ld rays, %ld hits: arpr_intersect1/arpr_occluded1 equal the reference bit for bit\n", rays, hits);
+  CHECK(bad == 0);
+  CHECKF(hits > rays / 10 && hits < rays, "%ld hits of %ld rays: the case did not happen", hits, rays);
+  free(p); free(ri); free(ro);
+}
+
+void test_core_modes_branching(void) {
+  arpr_packet *p = pk_new();
+  rng r = { 1002 };
+  int sc, b, i, bad = 0, scenes = scaled(12, 6);
+  char what[96];
+  for (sc = 0; sc < scenes; sc++) {
+    tmesh m = { 0 };
+    c_mesh(&m, &r, sc);
+    for (b = 0; b < 4; b++) {
+      arpr_scene *s = c_scene(&m, branchings[b]);
+      CHECK(s != NULL);
+      if (!s) continue;
+      for (i = 0; i < 3; i++) {
+        int kind = (sc + i) % RK_COUNT, n = i == 0 ? 1 + rng_int(&r, ARPR_PACKET_MAX) : ARPR_PACKET_MAX;
+        pk_fill(p, &r, n, kind, &m, i);
+        snprintf(what, sizeof what, "scene %d branching %d kind %d", sc, branchings[b], kind);
+        bad += check_modes(s, p, what, NULL);
+      }
+      arpr_scene_destroy(s);
+    }
+    tm_free(&m);
+  }
+  CHECK(bad == 0);
+}
+
+void test_core_wide_validate(void) {
+  static const int bad_branching[] = { 1, 3, 5, 16, -1, 64 };
+  rng r = { 1003 };
+  int sc, b, expect_default = arpr_simd_width() >= 8 ? 8 : 4;
+  unsigned i;
+  for (sc = 0; sc < 6; sc++) {
+    tmesh m = { 0 };
+    c_mesh(&m, &r, sc);
+    for (b = 0; b < 4; b++) {
+      arpr_scene *s = c_scene(&m, branchings[b]);
+      arpr_scene_info in;
+      int want = branchings[b] ? branchings[b] : expect_default;
+      CHECK(s != NULL);
+      if (!s) continue;
+      CHECK(arpr_scene_get_info(s, &in) == ARPR_OK);
+      CHECKF(arpr_scene_validate(s) == ARPR_OK, "scene %d branching %d", sc, branchings[b]);
+      CHECKF(in.branching == want, "scene %d: branching %d reported %d", sc, want, in.branching);
+      CHECKF((in.wide_node_count > 0) == (want != 2) && (in.wide_bytes > 0) == (want != 2),
+             "scene %d branching %d: %u wide nodes, %zu bytes", sc, want, in.wide_node_count, in.wide_bytes);
+      /* every wide node holds at least two binary levels' worth: fewer nodes */
+      if (want != 2 && in.leaf_count > 1)
+        CHECKF(in.wide_node_count < in.node_count / 2, "scene %d branching %d: %u wide nodes of %u binary",
+               sc, want, in.wide_node_count, in.node_count);
+      if (sc == 5 && b == 3)
+        printf("  deep scene: binary depth %u, %u binary nodes, %u 8-wide nodes\n", in.max_depth, in.node_count,
+               in.wide_node_count);
+      arpr_scene_destroy(s);
+    }
+    tm_free(&m);
+  }
+  for (i = 0; i < sizeof bad_branching / sizeof bad_branching[0]; i++) {
+    static const float pos[9] = { 0, 0, 0, 1, 0, 0, 0, 1, 0 };
+    static const uint32_t idx[3] = { 0, 1, 2 };
+    arpr_scene_options o;
+    arpr_scene *s = (arpr_scene *)&o;
+    memset(&o, 0, sizeof o);
+    o.branching = bad_branching[i];
+    CHECKF(arpr_scene_create(&s, pos, 3, idx, 1, &o) == ARPR_ERR_BAD_OPTION && s == NULL, "branching %d",
+           bad_branching[i]);
+  }
+}
+
+/* A one-triangle scene and rays that must all miss arpr_intersect1 and
+   arpr_occluded1 (and miss the packet path too: checked alongside). */
+void test_core_bad_rays(void) {
+  static const float pos[9] = { -1, -1, 0, 1, -1, 0, 0, 1, 0 };
+  static const uint32_t idx[3] = { 0, 1, 2 };
+  static const float good_o[3] = { 0, 0, -1 }, good_d[3] = { 0, 0, 1 };
+  float nan = (float)NAN, inf = (float)INFINITY;
+  arpr_scene *s;
+  arpr_ray ray;
+  arpr_hit h;
+  arpr_packet *p = pk_new();
+  int i, k, n = 0;
+  CHECK(arpr_scene_create(&s, pos, 3, idx, 1, NULL) == ARPR_OK);
+  if (!s) { free(p); return; }
+  memcpy(ray.org, good_o, sizeof good_o); memcpy(ray.dir, good_d, sizeof good_d);
+  ray.tmin = 0; ray.tmax = inf;
+  CHECKF(arpr_intersect1(s, &ray, &h) == 1 && h.tri == 0 && h.t == 1.0f, "the good ray: tri %u t %g", h.tri, h.t);
+  CHECK(arpr_occluded1(s, &ray) == 1);
+  for (i = 0; i < 20; i++) {
+    float bad = i % 3 == 0 ? nan : (i % 3 == 1 ? inf : -inf);
+    memcpy(ray.org, good_o, sizeof good_o); memcpy(ray.dir, good_d, sizeof good_d);
+    ray.tmin = 0; ray.tmax = inf;
+    k = i / 3;
+    if (k < 3) ray.org[k] = bad;
+    else if (k < 6) ray.dir[k - 3] = bad;
+    else if (i == 18) { ray.dir[0] = ray.dir[1] = ray.dir[2] = 0; }
+    else { ray.tmin = 2; ray.tmax = 1; }
+    h.tri = 7; h.t = -5;
+    CHECKF(arpr_intersect1(s, &ray, &h) == 0 && h.tri == ARPR_NO_HIT && h.u == 0 && h.v == 0 &&
+           same_f(h.t, ray.tmax), "bad ray %d: tri %u t %g", i, h.tri, h.t);
+    CHECKF(arpr_occluded1(s, &ray) == 0, "bad ray %d occluded", i);
+    pk_ray(p, n++, ray.org, ray.dir, ray.tmin, ray.tmax);
+  }
+  ray.tmin = nan; ray.tmax = inf;
+  CHECK(arpr_intersect1(s, &ray, &h) == 0 && arpr_occluded1(s, &ray) == 0);
+  ray.tmin = 0; ray.tmax = nan;
+  CHECK(arpr_intersect1(s, &ray, &h) == 0 && arpr_occluded1(s, &ray) == 0);
+  /* NULL pointers: misses, and hit is still cleared */
+  memcpy(ray.org, good_o, sizeof good_o); memcpy(ray.dir, good_d, sizeof good_d);
+  ray.tmin = 0; ray.tmax = inf;
+  h.tri = 7;
+  CHECK(arpr_intersect1(NULL, &ray, &h) == 0 && h.tri == ARPR_NO_HIT);
+  h.tri = 7;
+  CHECK(arpr_intersect1(s, NULL, &h) == 0 && h.tri == ARPR_NO_HIT);
+  CHECK(arpr_intersect1(s, &ray, NULL) == 0);
+  CHECK(arpr_occluded1(NULL, &ray) == 0 && arpr_occluded1(s, NULL) == 0);
+  /* the packet path agrees: none of the bad rays hits */
+  p->count = n;
+  CHECK(arpr_intersect(s, p, ARPR_MODE_SINGLE, NULL) == ARPR_OK);
+  for (i = 0; i < n; i++) CHECKF(p->tri[i] == ARPR_NO_HIT, "packet ray %d hit", i);
+  arpr_scene_destroy(s);
+  free(p);
+}
+
+/* ---- the stack of arpr_intersect1 ---- */
+/* Two threads on painted stacks of 64 KB: one makes a trivial call, the
+   other traces rays with arpr_intersect1 and arpr_occluded1. The difference
+   of their high-water marks is the stack the one-ray calls use (the
+   thread's own start-up frames and TLS cancel out); it must stay under
+   2048 bytes. */
+#if defined(__SANITIZE_ADDRESS__)
+#define C_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define C_ASAN 1
+#endif
+#endif
+#ifndef C_ASAN
+#define C_ASAN 0
+#endif
+#define C_STACK (64 * 1024)
+typedef struct c_job { const arpr_scene *s; const arpr_packet *p; int trace; long hits; } c_job;
+static void *c_run(void *arg) {
+  c_job *j = (c_job *)arg;
+  static arpr_ray ray;
+  static arpr_hit h;
+  int i;
+  if (!j->trace) return NULL;
+  for (i = 0; i < j->p->count; i++) {
+    ray.org[0] = j->p->ox[i]; ray.org[1] = j->p->oy[i]; ray.org[2] = j->p->oz[i];
+    ray.dir[0] = j->p->dx[i]; ray.dir[1] = j->p->dy[i]; ray.dir[2] = j->p->dz[i];
+    ray.tmin = j->p->tmin[i]; ray.tmax = j->p->tmax[i];
+    j->hits += arpr_intersect1(j->s, &ray, &h);
+    j->hits += arpr_occluded1(j->s, &ray);
+  }
+  return NULL;
+}
+static size_t c_stack_used(c_job *j) {
+  unsigned char *stack = (unsigned char *)malloc(C_STACK);
+  pthread_attr_t at;
+  pthread_t th;
+  size_t i;
+  if (!stack) return 0;
+  memset(stack, 0xA5, C_STACK);
+  CHECK(pthread_attr_init(&at) == 0);
+  CHECK(pthread_attr_setstack(&at, stack, C_STACK) == 0);
+  CHECK(pthread_create(&th, &at, c_run, j) == 0);
+  CHECK(pthread_join(th, NULL) == 0);
+  pthread_attr_destroy(&at);
+  for (i = 0; i < C_STACK && stack[i] == 0xA5; i++) {}
+  free(stack);
+  return C_STACK - i;
+}
+
+void test_core_stack(void) {
+  tmesh m = { 0 };
+  rng r = { 1004 };
+  arpr_packet *p = pk_new();
+  c_job j;
+  size_t base, used;
+  int b;
+  if (C_ASAN) { free(p); SKIP("the sanitizer's frames are larger"); }
+  gen_soup(&m, &r, 3000, -1, 1, 0.2f);
+  gen_sphere(&m, 0, 0, 0, 0.5f, 40, 20);
+  pk_fill(p, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
+  for (b = 0; b < 4; b++) {
+    arpr_scene *s = c_scene(&m, branchings[b]);
+    CHECK(s != NULL);
+    if (!s) continue;
+    memset(&j, 0, sizeof j);
+    j.s = s; j.p = p;
+    base = c_stack_used(&j);
+    j.trace = 1;
+    used = c_stack_used(&j);
+    printf("  branching %d, %d lanes: arpr_intersect1/arpr_occluded1 use %zu bytes of stack (%zu - %zu of"
+           " the thread itself), %ld hits\n", branchings[b], arpr_simd_width(), used - base, used, base, j.hits);
+    CHECKF(j.hits > 0, "no ray hit: the case did not happen");
+    CHECKF(used > base && used - base < 2048, "branching %d: %zu bytes", branchings[b], used - base);
+    arpr_scene_destroy(s);
+  }
+  tm_free(&m);
+  free(p);
+}
