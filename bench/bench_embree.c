@@ -17,7 +17,17 @@
    structures. Hit agreement: the share of rays where Embree's primID (or a
    miss) equals arpr SINGLE's triangle id, and occlusion flags agree.
    Embree: default scene flags and build quality (not ROBUST), device
-   "threads=1". Built only when Embree is installed (make bench-embree). */
+   "threads=1" (plus ",isa=..." with --isa, e.g. --isa sse4.2). Built only
+   when Embree is installed (make bench-embree).
+
+   --one-ray: instead, one ray per call only, side by side per workload:
+   rtcIntersect1/rtcOccluded1 against arpr_intersect1/arpr_occluded1 (the
+   wide tree: the default scene), arpr_intersect1/arpr_occluded1 on a
+   branching-2 scene (the binary traversal, as SINGLE was before the wide
+   tree) and SINGLE on the captured packets; Mrays/s of intersection and of
+   occlusion rays separately, ratios and their geometric means over the
+   workloads; build seconds and bytes per triangle. Every arpr answer is
+   checked against the capture's reference (SINGLE) first, bit for bit. */
 #define _POSIX_C_SOURCE 200809L
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
@@ -75,9 +85,9 @@ static const scene_def defs[] = {
 };
 
 static struct {
-  const char *dir, *out_md;
+  const char *dir, *out_md, *isa;
   char scenes[256];
-  int width, height, repeats, json;
+  int width, height, repeats, json, one_ray;
 } O;
 
 static char *md;
@@ -367,6 +377,176 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
   wl_scene_free(&ws);
 }
 
+/* ---- --one-ray: per-ray calls side by side ---- */
+#define N1 4 /* Embree 1, arpr 1 (wide), arpr 1 (binary), SINGLE packets (wide) */
+static const char *const one_label[N1] = {"Embree rtc*1", "arpr *1 wide", "arpr *1 binary", "arpr SINGLE packets"};
+static uint32_t a_tri[ARPR_PACKET_MAX], a_tbits[ARPR_PACKET_MAX];
+static uint8_t a_occ[ARPR_PACKET_MAX];
+
+/* packet k of r through arpr_intersect1 / arpr_occluded1, answers in a_* */
+static void a_packet1(const arpr_scene *sc, const bench_rays *r, size_t k) {
+  size_t f = r->pk_first[k], n = r->pk_count[k], i;
+  arpr_ray ray;
+  arpr_hit h;
+  for (i = 0; i < n; i++) {
+    size_t j = f + i;
+    ray.org[0] = r->ox[j]; ray.org[1] = r->oy[j]; ray.org[2] = r->oz[j]; ray.tmin = r->tmin[j];
+    ray.dir[0] = r->dx[j]; ray.dir[1] = r->dy[j]; ray.dir[2] = r->dz[j]; ray.tmax = r->tmax[j];
+    if (r->pk_occl[k]) a_occ[i] = (uint8_t)arpr_occluded1(sc, &ray);
+    else {
+      arpr_intersect1(sc, &ray, &h);
+      a_tri[i] = h.tri;
+      memcpy(&a_tbits[i], &h.t, 4);
+    }
+  }
+}
+
+/* arpr answers of method m (1..3) differing from the reference */
+static uint64_t one_check(const arpr_scene *wide, const arpr_scene *bin, const bench_rays *r, int m) {
+  uint64_t bad = 0;
+  size_t k, i;
+  for (k = 0; k < r->npk; k++) {
+    size_t f = r->pk_first[k], n = r->pk_count[k];
+    if (m == 3) {
+      cap_trace_packet(wide, r, k, ARPR_MODE_SINGLE, NULL, &PK);
+      for (i = 0; i < n; i++) {
+        a_occ[i] = PK.occluded[i]; a_tri[i] = PK.tri[i];
+        memcpy(&a_tbits[i], &PK.tmax[i], 4);
+      }
+    } else a_packet1(m == 1 ? wide : bin, r, k);
+    for (i = 0; i < n; i++)
+      bad += r->pk_occl[k] ? a_occ[i] != r->ref_occ[f + i]
+                           : (a_tri[i] != r->ref_tri[f + i] || a_tbits[i] != r->ref_t[f + i]);
+  }
+  return bad;
+}
+
+/* one timed pass of method m over the packets of list[0..n): seconds */
+static double one_pass(RTCScene esc, const arpr_scene *wide, const arpr_scene *bin, const bench_rays *r,
+                       const size_t *list, size_t n, int m) {
+  double t0 = cap_now();
+  size_t a;
+  for (a = 0; a < n; a++) {
+    if (m == 0) e_packet(esc, r, list[a], 0);
+    else if (m == 3) cap_trace_packet(wide, r, list[a], ARPR_MODE_SINGLE, NULL, &PK);
+    else a_packet1(m == 1 ? wide : bin, r, list[a]);
+  }
+  return cap_now() - t0;
+}
+
+static RTCScene e_build(RTCDevice dev, const wl_scene *ws, double *seconds) {
+  double t0 = cap_now();
+  RTCScene sc = rtcNewScene(dev);
+  RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  float *vb = (float *)rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                               ws->mesh.vertex_count);
+  unsigned *ib = (unsigned *)rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                     3 * sizeof(unsigned), ws->mesh.triangle_count);
+  memcpy(vb, ws->mesh.positions, (size_t)ws->mesh.vertex_count * 3 * sizeof(float));
+  memcpy(ib, ws->mesh.indices, (size_t)ws->mesh.triangle_count * 3 * sizeof(unsigned));
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(sc, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(sc);
+  *seconds = cap_now() - t0;
+  return sc;
+}
+
+static void run_scene_one(RTCDevice dev, const scene_def *d) {
+  char path[1024], err[2048];
+  wl_scene ws;
+  arpr_scene *bin;
+  arpr_scene_info bi;
+  arpr_scene_options bo;
+  RTCScene esc;
+  double e_build_s, gsum[3][2], gbin[2];
+  int w, rep, m, c, gn = 0;
+  memset(gsum, 0, sizeof gsum); memset(gbin, 0, sizeof gbin);
+  if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
+  else snprintf(path, sizeof path, "%s/%s", O.dir, d->file);
+  fprintf(stderr, "bench_embree: %s: loading\n", d->name);
+  if (wl_scene_load(&ws, path, NULL, err, sizeof err)) { fprintf(stderr, "bench_embree: %s\n", err); exit(1); }
+  memset(&bo, 0, sizeof bo);
+  bo.branching = 2;
+  if (arpr_scene_create(&bin, ws.mesh.positions, ws.mesh.vertex_count, ws.mesh.indices, ws.mesh.triangle_count,
+                        &bo) != ARPR_OK) exit(1);
+  memset(&bi, 0, sizeof bi);
+  arpr_scene_get_info(bin, &bi);
+  esc = e_build(dev, &ws, &e_build_s);
+  out("\n### %s (%u triangles)\n\nBuild, one thread: Embree %.3f s; arpr %.3f s with the %d-wide tree "
+      "(%.1f bytes per triangle, %u wide nodes), %.3f s binary only (branching 2, %.1f bytes per triangle).\n\n",
+      d->name, ws.info.triangle_count, e_build_s, ws.info.build_seconds, ws.info.branching,
+      ws.info.bytes_per_triangle, ws.info.wide_node_count, bi.build_seconds, bi.bytes_per_triangle);
+  out("Mrays/s (median of %d interleaved passes), intersection rays | occlusion rays; ratio = arpr *1 wide / "
+      "Embree (above 1: arpr faster).\n\n", O.repeats);
+  out("| workload | rays int / occl |");
+  for (m = 0; m < N1; m++) out(" %s int | occl |", one_label[m]);
+  out(" ratio int | ratio occl | ratio all |\n|---|--:|");
+  for (m = 0; m < 2 * N1 + 3; m++) out("--:|");
+  out("\n");
+  for (w = 0; w < 9; w++) {
+    bench_rays r;
+    wl_config cfg;
+    size_t *list[2], nl[2] = {0, 0}, k;
+    uint64_t nr[2] = {0, 0};
+    meas T[N1][2];
+    double e_all, a_all;
+    memset(T, 0, sizeof T);
+    wl_config_default(&cfg);
+    cfg.width = O.width; cfg.height = O.height; cfg.threads = 1;
+    cfg.workload = wls[w].w; cfg.bounces = wls[w].bounces;
+    if (d->has_camera) { cfg.has_camera = 1; memcpy(cfg.camera, d->camera, sizeof cfg.camera); }
+    fprintf(stderr, "bench_embree: %s %s-%d\n", d->name, wl_workload_name(wls[w].w), wls[w].bounces);
+    if (cap_capture(&ws, &cfg, &r, &PK)) exit(1);
+    for (c = 0; c < 2; c++) list[c] = (size_t *)malloc((r.npk + 1) * sizeof(size_t));
+    for (k = 0; k < r.npk; k++) {
+      c = r.pk_occl[k];
+      list[c][nl[c]++] = k;
+      nr[c] += r.pk_count[k];
+    }
+    for (m = 1; m < N1; m++) {
+      uint64_t bad = one_check(ws.scene, bin, &r, m);
+      if (bad) { fprintf(stderr, "bench_embree: %s: %llu answers differ from the reference\n", one_label[m],
+                         (unsigned long long)bad); exit(1); }
+    }
+    for (rep = 0; rep < O.repeats; rep++)
+      for (m = 0; m < N1; m++)
+        for (c = 0; c < 2; c++) {
+          int mm = (m + rep) % N1;
+          meas *t = &T[mm][c];
+          if (nl[c] && t->n < MAXREP) t->v[t->n++] = one_pass(esc, ws.scene, bin, &r, list[c], nl[c], mm);
+        }
+    out("| %s-%d | %.2fM / %.2fM |", wl_workload_name(wls[w].w), wls[w].bounces, 1e-6 * (double)nr[0],
+        1e-6 * (double)nr[1]);
+    for (m = 0; m < N1; m++)
+      for (c = 0; c < 2; c++)
+        if (T[m][c].n) out(" %.2f |", 1e-6 * (double)nr[c] / med(&T[m][c]));
+        else out(" - |");
+    e_all = (T[0][0].n ? med(&T[0][0]) : 0) + (T[0][1].n ? med(&T[0][1]) : 0);
+    a_all = (T[1][0].n ? med(&T[1][0]) : 0) + (T[1][1].n ? med(&T[1][1]) : 0);
+    for (c = 0; c < 2; c++) {
+      if (!T[0][c].n) { out(" - |"); continue; }
+      out(" %.2f |", med(&T[0][c]) / med(&T[1][c]));
+      gsum[c][0] += log(med(&T[0][c]) / med(&T[1][c]));
+      gsum[c][1] += 1;
+      gbin[c] += log(med(&T[2][c]) / med(&T[1][c]));
+    }
+    out(" %.2f |\n", e_all / a_all);
+    gsum[2][0] += log(e_all / a_all);
+    gsum[2][1] += 1;
+    gn++;
+    for (c = 0; c < 2; c++) free(list[c]);
+    cap_free(&r);
+  }
+  out("\nGeometric means over the %d workloads of arpr *1 wide / Embree rtc*1: intersection %.2f, occlusion "
+      "%.2f, all rays %.2f; wide over binary arpr *1: intersection %.2f, occlusion %.2f.\n", gn,
+      exp(gsum[0][0] / gsum[0][1]), exp(gsum[1][0] / gsum[1][1]), exp(gsum[2][0] / gsum[2][1]),
+      exp(gbin[0] / gsum[0][1]), exp(gbin[1] / gsum[1][1]));
+  rtcReleaseScene(esc);
+  arpr_scene_destroy(bin);
+  wl_scene_free(&ws);
+}
+
 int main(int argc, char **argv) {
   RTCDevice dev;
   int i;
@@ -378,45 +558,54 @@ int main(int argc, char **argv) {
   for (i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : "";
     if (!strcmp(a, "--json")) { O.json = 1; continue; }
+    if (!strcmp(a, "--one-ray")) { O.one_ray = 1; continue; }
     if (!strcmp(a, "--help")) {
-      printf("usage: bench_embree [--scenes-dir DIR] [--scenes a,b] [--res WxH] [--repeats N] [--out-md FILE] [--json]\n");
+      printf("usage: bench_embree [--scenes-dir DIR] [--scenes a,b] [--res WxH] [--repeats N] [--out-md FILE] [--json]\n"
+             "                    [--isa sse4.2|avx2|avx512...] [--one-ray]\n");
       return 0;
     }
     i++;
     if (!strcmp(a, "--scenes-dir")) O.dir = v;
     else if (!strcmp(a, "--scenes")) snprintf(O.scenes, sizeof O.scenes, "%s", v);
     else if (!strcmp(a, "--out-md")) O.out_md = v;
+    else if (!strcmp(a, "--isa")) O.isa = v;
     else if (!strcmp(a, "--res")) { if (sscanf(v, "%dx%d", &O.width, &O.height) != 2) return 2; }
     else if (!strcmp(a, "--repeats")) { O.repeats = atoi(v); if (O.repeats < 1 || O.repeats > MAXREP) return 2; }
     else { fprintf(stderr, "bench_embree: unknown option %s\n", a); return 2; }
   }
-  dev = rtcNewDevice("threads=1");
+  {
+    char config[128];
+    snprintf(config, sizeof config, "threads=1%s%s", O.isa ? ",isa=" : "", O.isa ? O.isa : "");
+    dev = rtcNewDevice(config);
+  }
   if (!dev) { fprintf(stderr, "bench_embree: rtcNewDevice failed\n"); return 1; }
 #if RTC_VERSION_MAJOR < 4
   rtcInitIntersectContext(&CTX);
 #endif
   strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", gmtime(&now));
-  out("Written by `build/bench_embree` (bench/bench_embree.c, `make bench-embree`) on %s: Embree %d.%d.%d "
-      "(%s), arpr built with `%s`, %dx%d, one thread. The same captured rays (the bench's cameras) go "
-      "through Embree's per-ray (rtcIntersect1/rtcOccluded1), 16-wide packet (rtcIntersect16/rtcOccluded16) "
-      "and %s calls and through arpr's five modes, interleaved.\n",
-      date, RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH,
+  out("Written by `build/bench_embree%s` (bench/bench_embree.c, `make bench-embree`) on %s: Embree %d.%d.%d "
+      "(%s, device config threads=1%s%s), arpr built with `%s`, %d lanes, %dx%d, one thread. The same captured rays (the bench's cameras) go "
+      "through Embree's per-ray (rtcIntersect1/rtcOccluded1)%s calls and through arpr's %s, interleaved.\n",
+      O.one_ray ? " --one-ray" : "", date, RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH,
       rtcGetDeviceProperty(dev, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) ? "native 16-wide rays" : "16-wide rays emulated",
+      O.isa ? ",isa=" : "", O.isa ? O.isa : "",
 #ifdef BENCH_FLAGS
       BENCH_FLAGS,
 #else
       "?",
 #endif
-      O.width, O.height,
-      HAVE_STREAM ? "stream (rtcIntersect1M/rtcOccluded1M, COHERENT flag on primary packets, INCOHERENT on the rest)"
-                  : "no stream calls (Embree 4 removed rtcIntersect1M: column n/a)");
+      arpr_simd_width(), O.width, O.height,
+      O.one_ray ? "" : (HAVE_STREAM ? ", 16-wide packet (rtcIntersect16/rtcOccluded16) and stream (rtcIntersect1M/rtcOccluded1M, COHERENT flag on primary packets, INCOHERENT on the rest)"
+                  : ", 16-wide packet (rtcIntersect16/rtcOccluded16) and no stream calls (Embree 4 removed rtcIntersect1M: column n/a)"),
+      O.one_ray ? "one-ray calls (arpr_intersect1/arpr_occluded1, wide and binary tree) and SINGLE packets" : "five modes");
   snprintf(list, sizeof list, "%s", O.scenes);
   for (tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
     size_t j;
     const scene_def *d = NULL;
     for (j = 0; j < sizeof defs / sizeof defs[0]; j++) if (!strcmp(defs[j].name, tok)) d = &defs[j];
     if (!d) { fprintf(stderr, "bench_embree: unknown scene %s\n", tok); return 2; }
-    run_scene(dev, d);
+    if (O.one_ray) run_scene_one(dev, d);
+    else run_scene(dev, d);
   }
   rtcReleaseDevice(dev);
   if (O.out_md) {
