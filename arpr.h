@@ -590,6 +590,12 @@ ARPR_API uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample);
 #define ARPR__UNLIKELY(x) (x)
 #endif
 
+#if defined(__GNUC__) || defined(__clang__)
+#define ARPR__NOINLINE static __attribute__((noinline))
+#else
+#define ARPR__NOINLINE static
+#endif
+
 #ifdef ARPR_STATIC
 #if defined(__GNUC__) || defined(__clang__)
 #define ARPR__DEF static __attribute__((unused))
@@ -709,6 +715,10 @@ ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
   return _mm512_cmpeq_epi32_mask(v, _mm512_set1_epi32(want));
 }
 ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return (arpr__vm)bits; }
+/* the first n (1..16) floats at p, the other lanes 0 (nothing read there) */
+ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
+  return _mm512_maskz_loadu_ps((__mmask16)((1u << n) - 1), p);
+}
 #elif ARPR__BACKEND == 8
 typedef __m256 arpr__vf;
 typedef __m256 arpr__vm;
@@ -743,6 +753,10 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
   __m256i l = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
   __m256i b = _mm256_and_si256(_mm256_set1_epi32(bits), l);
   return _mm256_castsi256_ps(_mm256_cmpeq_epi32(b, l));
+}
+ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
+  __m256i m = _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  return _mm256_maskload_ps(p, m);
 }
 #elif ARPR__SSE
 typedef __m128 arpr__vf;
@@ -782,6 +796,8 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
   __m128i b = _mm_and_si128(_mm_set1_epi32(bits), _mm_setr_epi32(1, 2, 4, 8));
   return _mm_castsi128_ps(_mm_cmpeq_epi32(b, _mm_setr_epi32(1, 2, 4, 8)));
 }
+/* leaf blocks' planes hold multiples of 4 floats: a whole load is inside */
+ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return _mm_loadu_ps(p); }
 #else
 typedef float arpr__vf;
 typedef int arpr__vm;
@@ -808,6 +824,7 @@ ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
   return (*p & mask) == want;
 }
 ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return bits & 1; }
+ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return *p; }
 #endif
 #define ARPR__WMASK ((1 << ARPR__W) - 1)
 
@@ -855,7 +872,11 @@ typedef struct arpr__tri {
    cache lines). A slot is a leaf when its size is not 0 (its reference is
    then the first triangle), an inner node (its index) when the size is 0,
    and empty when the reference is ARPR__EMPTY (box +inf..-inf: never hit).
-   Children come after their parent; node 0 is the root. */
+   Children come after their parent; node 0 is the root.
+   A leaf of the wide tree is a block of its triangles' vertices as a
+   structure of arrays (10 planes of `stride` = size rounded up to 4
+   floats: x, y, z of v0, of v1, of v2, then the triangle ids; padding
+   lanes 0); its reference counts 40-float units from s->blocks. */
 #if ARPR__BACKEND >= 8
 #define ARPR__NL 8 /* lanes of the child test */
 #elif ARPR__BACKEND == 4
@@ -868,8 +889,8 @@ typedef struct arpr__tri {
 /* Entries of the wide traversal stack: the build keeps every path's sum of
    (children - 1) within this, so a one-ray trace never overflows. At least
    the binary tree's height (< ARPR_STACK_MAX), which the collapse needs;
-   80 (12 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
-#define ARPR__WSTACK (ARPR_STACK_MAX + 16)
+   64 (8 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
+#define ARPR__WSTACK ARPR_STACK_MAX
 
 struct arpr_scene {
   arpr_allocator alloc;
@@ -877,6 +898,8 @@ struct arpr_scene {
   arpr__node *nodes;
   float *wide;             /* wide nodes (NULL when branching is 2) */
   uint32_t wide_count, wide_slots; /* nodes, slots S per node */
+  float *blocks;           /* the wide tree's leaf blocks */
+  size_t block_units;      /* their size in 40-float units */
   arpr__tri *tris;         /* non-degenerate triangles in leaf order */
   uint32_t tri_count;      /* entries of tris */
   float *positions;        /* copy of the caller's vertices */
@@ -910,6 +933,15 @@ ARPR__INLINE uint32_t arpr__wchild(const float *nd, int j, int S) {
 ARPR__INLINE uint32_t arpr__wcount(const float *nd, int j, int S) {
   uint32_t v;
   memcpy(&v, nd + 7 * S + j, sizeof v);
+  return v;
+}
+/* The accessors of a leaf block: its first float and plane stride. */
+#define ARPR__UNIT 40
+ARPR__INLINE const float *arpr__block(const arpr_scene *s, uint32_t ref) { return s->blocks + (size_t)ref * ARPR__UNIT; }
+ARPR__INLINE uint32_t arpr__block_stride(uint32_t count) { return (count + 3) & ~3u; }
+ARPR__INLINE uint32_t arpr__block_id(const float *b, uint32_t stride, uint32_t j) {
+  uint32_t v;
+  memcpy(&v, b + 9 * stride + j, sizeof v);
   return v;
 }
 
@@ -1160,6 +1192,7 @@ typedef struct arpr__collapse {
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
   uint32_t count, slots, branching;
+  size_t units;         /* 40-float units of the leaf blocks */
 } arpr__collapse;
 
 /* Heights bottom up: binary children come after their parent. */
@@ -1242,9 +1275,34 @@ static void arpr__collapse_tree(arpr__collapse *c) {
   for (j = 0; j < c->slots; j++) c->kid[j] = j ? ARPR__EMPTY : 0;
 }
 
-/* Writes wide node w of the plan into dst (S = c->slots floats per plane). */
-static void arpr__wide_write(const arpr__collapse *c, uint32_t w, float *dst) {
+/* The units of the leaf blocks of the plan. */
+static void arpr__plan_units(arpr__collapse *c) {
+  size_t i, n = (size_t)c->count * c->slots;
+  c->units = 0;
+  for (i = 0; i < n; i++)
+    if (c->kid[i] != ARPR__EMPTY) c->units += arpr__block_stride(arpr__node_count(&c->nodes[c->kid[i]])) / 4;
+}
+
+/* The block of triangles tris[0..count) at dst (see the layout above). */
+static void arpr__block_write(const arpr__tri *tris, uint32_t count, float *dst) {
+  uint32_t stride = arpr__block_stride(count), j;
+  int k;
+  memset(dst, 0, sizeof(float) * 10 * stride);
+  for (j = 0; j < count; j++) {
+    for (k = 0; k < 3; k++) {
+      dst[k * stride + j] = tris[j].v0[k];
+      dst[(3 + k) * stride + j] = tris[j].v1[k];
+      dst[(6 + k) * stride + j] = tris[j].v2[k];
+    }
+    memcpy(dst + 9 * stride + j, &tris[j].id, sizeof(uint32_t));
+  }
+}
+
+/* Writes wide node w of the plan into s (S = c->slots floats per plane),
+   its leaves' blocks from unit *unit on. */
+static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s, uint32_t *unit) {
   int S = (int)c->slots, j, k;
+  float *dst = s->wide + (size_t)w * 8 * c->slots;
   for (j = 0; j < S; j++) {
     uint32_t b = c->kid[(size_t)w * c->slots + j], ref = ARPR__EMPTY, cnt = 0;
     if (b == ARPR__EMPTY) {
@@ -1253,7 +1311,11 @@ static void arpr__wide_write(const arpr__collapse *c, uint32_t w, float *dst) {
       const arpr__node *n = &c->nodes[b];
       for (k = 0; k < 3; k++) { dst[(2 * k) * S + j] = n->lo[k]; dst[(2 * k + 1) * S + j] = n->hi[k]; }
       cnt = arpr__node_count(n);
-      ref = cnt ? n->first : c->wid[(size_t)w * c->slots + j];
+      ref = cnt ? *unit : c->wid[(size_t)w * c->slots + j];
+      if (cnt) {
+        arpr__block_write(s->tris + n->first, cnt, s->blocks + (size_t)*unit * ARPR__UNIT);
+        *unit += arpr__block_stride(cnt) / 4;
+      }
     }
     memcpy(dst + 6 * S + j, &ref, sizeof ref);
     memcpy(dst + 7 * S + j, &cnt, sizeof cnt);
@@ -1313,6 +1375,9 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
+  arpr__plan_units(c);
+  /* stack entries name slots (node * S + slot) and blocks units: 32 bits */
+  if ((double)c->units > 4294967295.0 || (double)c->count * c->slots > 4294967295.0) return ARPR_ERR_TOO_LARGE;
   return ARPR_OK;
 }
 
@@ -1404,8 +1469,10 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
                               uint32_t nv, const uint32_t *idx, uint32_t nt) {
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
+  size_t block_bytes = c ? sizeof(float) * ARPR__UNIT * c->units : 0;
   size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
-  size_t o_tris = o_wide + arpr__round64(wide_bytes);
+  size_t o_blocks = o_wide + arpr__round64(wide_bytes);
+  size_t o_tris = o_blocks + arpr__round64(block_bytes);
   size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
   size_t o_idx = o_pos + arpr__round64(sizeof(float) * 3 * (size_t)nv);
   size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
@@ -1423,14 +1490,8 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->positions = (float *)(void *)(base + o_pos);
   s->indices = (uint32_t *)(void *)(base + o_idx);
   s->tri_count = m;
-  s->info.wide_bytes = wide_bytes;
+  s->info.wide_bytes = wide_bytes + block_bytes;
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
-  if (c) {
-    s->wide = (float *)(void *)(base + o_wide);
-    s->wide_count = c->count;
-    s->wide_slots = c->slots;
-    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s->wide + (size_t)i * 8 * c->slots);
-  }
   memcpy(s->positions, pos, sizeof(float) * 3 * (size_t)nv);
   memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
   for (i = 0; i < m; i++) {
@@ -1442,6 +1503,15 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
       s->tris[i].v2[k] = pos[3 * (size_t)idx[3 * (size_t)id + 2] + k];
     }
     s->tris[i].id = id;
+  }
+  if (c) {
+    uint32_t unit = 0;
+    s->wide = (float *)(void *)(base + o_wide);
+    s->blocks = (float *)(void *)(base + o_blocks);
+    s->block_units = c->units;
+    s->wide_count = c->count;
+    s->wide_slots = c->slots;
+    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit);
   }
   s->block = raw;
   return s;
@@ -1611,6 +1681,34 @@ static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth,
   return arpr__validate_leaf(s, n->first, c, n->lo, n->hi, seen);
 }
 
+/* A leaf block of the wide tree (unit ref, count triangles): inside the
+   block array, its triangles inside lo..hi, each id seen for the first
+   time (seen: one flag per caller triangle), padding lanes 0. */
+static int arpr__validate_block(const arpr_scene *s, uint32_t ref, uint32_t count, const float *lo,
+                                const float *hi, uint8_t *seen) {
+  uint32_t stride = arpr__block_stride(count), j;
+  const float *b;
+  int k;
+  if ((size_t)ref + stride / 4 > s->block_units) return 0;
+  b = arpr__block(s, ref);
+  for (j = 0; j < stride; j++) {
+    uint32_t id = arpr__block_id(b, stride, j);
+    if (j >= count) {
+      for (k = 0; k < 10; k++)
+        if (b[k * stride + j] != 0) return 0;
+      continue;
+    }
+    if (id >= s->info.triangle_count || seen[id]) return 0;
+    seen[id] = 1;
+    for (k = 0; k < 3; k++) {
+      float a = arpr__minf(b[k * stride + j], arpr__minf(b[(3 + k) * stride + j], b[(6 + k) * stride + j]));
+      float c = arpr__maxf(b[k * stride + j], arpr__maxf(b[(3 + k) * stride + j], b[(6 + k) * stride + j]));
+      if (a < lo[k] || c > hi[k]) return 0;
+    }
+  }
+  return 1;
+}
+
 /* The wide tree: every slot's box inside its parent's (lo..hi), inner
    children after their parent, empty slots empty, leaves as above (and
    the binary tree's leaves: no larger than its largest), the stack need
@@ -1635,7 +1733,7 @@ static int arpr__validate_wide(const arpr_scene *s, uint32_t w, const float lo[3
       if (!(clo[k] >= lo[k] && chi[k] <= hi[k])) return 0;
     }
     if (cnt) {
-      if (cnt > s->info.max_leaf_size || !arpr__validate_leaf(s, ref, cnt, clo, chi, seen)) return 0;
+      if (cnt > s->info.max_leaf_size || !arpr__validate_block(s, ref, cnt, clo, chi, seen)) return 0;
     } else if (ref <= w || ref >= s->wide_count ||
                !arpr__validate_wide(s, ref, clo, chi, acc + (uint32_t)used - 1, depth + 1, seen))
       return 0;
@@ -1654,12 +1752,18 @@ ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   memset(seen, 0, s->tri_count);
   ok = arpr__validate_node(s, 0, 0, seen);
   for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
-  if (ok && s->wide) {
-    memset(seen, 0, s->tri_count);
-    ok = arpr__validate_wide(s, 0, s->nodes[0].lo, s->nodes[0].hi, 0, 0, seen);
-    for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
-  }
   arpr__free(&s->alloc, seen);
+  if (ok && s->wide) { /* flags per caller triangle: each live one seen once */
+    uint32_t n = s->info.triangle_count, got = 0;
+    seen = (uint8_t *)arpr__alloc(&s->alloc, n);
+    if (!seen) return ARPR_ERR_OUT_OF_MEMORY;
+    memset(seen, 0, n);
+    ok = arpr__validate_wide(s, 0, s->nodes[0].lo, s->nodes[0].hi, 0, 0, seen);
+    for (i = 0; i < n; i++) got += seen[i];
+    for (i = 0; ok && i < s->tri_count; i++) ok = seen[s->tris[i].id];
+    ok = ok && got == s->tri_count;
+    arpr__free(&s->alloc, seen);
+  }
   return ok ? ARPR_OK : ARPR_ERR_CORRUPT;
 }
 
@@ -2055,8 +2159,9 @@ static void arpr__wt_gather(const arpr__rays *r, const arpr__tri *T, int p, int 
   }
 }
 
-/* Lanes whose U, V or W came out exactly 0 are recomputed in double. */
-static void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__vf *W, arpr__vf Ax,
+/* Lanes whose U, V or W came out exactly 0 are recomputed in double (rare:
+   kept out of line, so its buffers are no part of the kernels' frames). */
+ARPR__NOINLINE void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__vf *W, arpr__vf Ax,
                             arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy) {
   float ax[ARPR__W], ay[ARPR__W], bx[ARPR__W], by[ARPR__W], cx[ARPR__W], cy[ARPR__W];
   float u[ARPR__W], v[ARPR__W], w[ARPR__W];
@@ -2134,6 +2239,94 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(t)));
   if (!ok) return 0;
   return arpr__accept_lanes(r, T, p, ok, t, arpr__vmulx(V, rcp), arpr__vmulx(W, rcp));
+}
+
+/* >>leaf_block: one ray against W triangles of a leaf block at once ------ */
+/* Lane by lane the operations of arpr__tri_wt1 in its order (the vertex
+   planes per lane, the ray's constants broadcast), products through
+   arpr__vmulx, exactly zero U, V or W recomputed in double, the error bound
+   by arpr__wt_dtv: the same bits as arpr__tri_wt1 on each triangle. The
+   lanes that pass go through arpr__accept1 in lane order (the winner does
+   not depend on the order). Returns the lanes that hit; t, u, v in *out. */
+typedef struct arpr__bwt { arpr__vf t, u, v; } arpr__bwt;
+
+static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
+                          arpr__bwt *out) {
+  const float *p0 = b + c, *p1 = b + 3 * stride + c, *p2 = b + 6 * stride + c;
+  size_t sx_ = q->kx * (size_t)stride, sy_ = q->ky * (size_t)stride, sz_ = q->kz * (size_t)stride;
+  arpr__vf okx = arpr__v1(q->o[q->kx]), oky = arpr__v1(q->o[q->ky]), okz = arpr__v1(q->o[q->kz]);
+  arpr__vf sx = arpr__v1(q->sx), sy = arpr__v1(q->sy), sz = arpr__v1(q->sz), zero = arpr__v1(0);
+  arpr__vf Akz = arpr__vsub(arpr__vldn(p0 + sz_, n), okz), Bkz = arpr__vsub(arpr__vldn(p1 + sz_, n), okz);
+  arpr__vf Ckz = arpr__vsub(arpr__vldn(p2 + sz_, n), okz);
+  arpr__vf Ax = arpr__vsub(arpr__vsub(arpr__vldn(p0 + sx_, n), okx), arpr__vmulx(sx, Akz));
+  arpr__vf Ay = arpr__vsub(arpr__vsub(arpr__vldn(p0 + sy_, n), oky), arpr__vmulx(sy, Akz));
+  arpr__vf Bx = arpr__vsub(arpr__vsub(arpr__vldn(p1 + sx_, n), okx), arpr__vmulx(sx, Bkz));
+  arpr__vf By = arpr__vsub(arpr__vsub(arpr__vldn(p1 + sy_, n), oky), arpr__vmulx(sy, Bkz));
+  arpr__vf Cx = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sx_, n), okx), arpr__vmulx(sx, Ckz));
+  arpr__vf Cy = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sy_, n), oky), arpr__vmulx(sy, Ckz));
+  arpr__vf U = arpr__vsub(arpr__vmulx(Cx, By), arpr__vmulx(Cy, Bx));
+  arpr__vf V = arpr__vsub(arpr__vmulx(Ax, Cy), arpr__vmulx(Ay, Cx));
+  arpr__vf W = arpr__vsub(arpr__vmulx(Bx, Ay), arpr__vmulx(By, Ax));
+  arpr__vf det, T_, rcp, dt;
+  int lanes = n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1, ok;
+  ok = arpr__vbits(arpr__vor(arpr__vor(arpr__veq(U, zero), arpr__veq(V, zero)), arpr__veq(W, zero))) & lanes;
+  if (ARPR__UNLIKELY(ok)) arpr__wt_double(ok, &U, &V, &W, Ax, Ay, Bx, By, Cx, Cy);
+  ok = arpr__vbits(arpr__vand(
+      arpr__vor(arpr__vor(arpr__vlt(U, zero), arpr__vlt(V, zero)), arpr__vlt(W, zero)),
+      arpr__vor(arpr__vor(arpr__vlt(zero, U), arpr__vlt(zero, V)), arpr__vlt(zero, W))));
+  det = arpr__vadd(arpr__vadd(U, V), W);
+  ok = lanes & ~ok & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
+  if (!ok) return 0;
+  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, Akz), arpr__vmulx(V, Bkz)), arpr__vmulx(W, Ckz));
+  rcp = arpr__vdiv(arpr__v1(1.0f), det);
+  out->t = arpr__vmulx(arpr__vmulx(T_, rcp), sz);
+  dt = arpr__wt_dtv(arpr__vmax3a(Ax, Bx, Cx), arpr__vmax3a(Ay, By, Cy), arpr__vmax3a(Akz, Bkz, Ckz),
+                    arpr__vmax3a(U, V, W), arpr__vabs(rcp), arpr__vabs(sz));
+  ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(out->t)));
+  out->u = arpr__vmulx(V, rcp);
+  out->v = arpr__vmulx(W, rcp);
+  return ok;
+}
+
+/* The whole block (ref, count) against ray q (watertight); 1 when an
+   occlusion ray is done. */
+static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q) {
+  const float *b = arpr__block(s, ref);
+  uint32_t stride = arpr__block_stride(count), c;
+  for (c = 0; c < count; c += ARPR__W) {
+    arpr__bwt r;
+    float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
+    int n = count - c < ARPR__W ? (int)(count - c) : ARPR__W;
+    int ok = arpr__block_wt(b, stride, c, n, q, &r);
+    if (!ok) continue;
+    arpr__vst(tt, r.t); arpr__vst(uu, r.u); arpr__vst(vv, r.v);
+    while (ok) {
+      int l = arpr__ctz((unsigned)ok);
+      ok &= ok - 1;
+      if (arpr__accept1(q, arpr__block_id(b, stride, c + (uint32_t)l), tt[l], uu[l], vv[l]) && q->occlusion)
+        return 1;
+    }
+  }
+  return 0;
+}
+
+/* The block with the scalar test (Moller-Trumbore scenes), triangle by
+   triangle as arpr__tri1. */
+static int arpr__block1_scalar(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q) {
+  const float *b = arpr__block(s, ref);
+  uint32_t stride = arpr__block_stride(count), j;
+  for (j = 0; j < count; j++) {
+    arpr__tri T;
+    int k;
+    for (k = 0; k < 3; k++) {
+      T.v0[k] = b[k * stride + j];
+      T.v1[k] = b[(3 + k) * stride + j];
+      T.v2[k] = b[(6 + k) * stride + j];
+    }
+    T.id = arpr__block_id(b, stride, j);
+    if (arpr__tri1(q, &T) && q->occlusion) return 1;
+  }
+  return 0;
 }
 
 ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
@@ -2304,7 +2497,7 @@ ARPR__INLINE int arpr__leaf1(const arpr_scene *s, arpr__ray1 *q, uint32_t first,
   return 0;
 }
 
-static void arpr__trace_single(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+ARPR__NOINLINE void arpr__trace_single(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   const arpr__node *nodes = s->nodes, *n = nodes;
   arpr__sentry stack[ARPR_STACK_MAX + 1];
   int sp = 0, depth = 0;
@@ -2422,7 +2615,9 @@ ARPR__INLINE int arpr__wide_test(const float *nd, int S, int c, const arpr__wray
   return arpr__nle_bits(tnear, arpr__nmin(tfar, arpr__n1(q->tcull)));
 }
 
-typedef struct arpr__wentry { uint32_t ref, count; float tnear; } arpr__wentry;
+/* A stack entry names a slot of a node (node * S + slot, 8 bytes with the
+   distance); the slot's reference and size are read when it is popped. */
+typedef struct arpr__wentry { uint32_t slot; float tnear; } arpr__wentry;
 
 /* Sorts stack[0..n) so that the nearest entry is on top (last). */
 ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
@@ -2434,19 +2629,26 @@ ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
   }
 }
 
-/* Pushes the hit children of nd (mask m, distances tn); returns entries. */
-ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arpr__wentry *top) {
+/* Pushes the hit children of node `node` (mask m, distances tn); returns
+   the entries pushed. */
+ARPR__INLINE int arpr__wpush(const float *nd, uint32_t node, int S, int m, const float *tn,
+                             arpr__wentry *top) {
   int n = 0;
   while (m) {
     int j = arpr__ctz((unsigned)m);
-    uint32_t ref = arpr__wchild(nd, j, S);
     m &= m - 1;
-    if (ref == ARPR__EMPTY) continue; /* only with flush-to-zero directions */
-    top[n].ref = ref;
-    top[n].count = arpr__wcount(nd, j, S);
+    if (arpr__wchild(nd, j, S) == ARPR__EMPTY) continue; /* only with flush-to-zero directions */
+    top[n].slot = node * (uint32_t)S + (uint32_t)j;
     top[n++].tnear = tn[j];
   }
   return n;
+}
+
+/* The reference and size of the slot an entry names. */
+ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_t *ref, uint32_t *count) {
+  const float *nd = arpr__wnode(s, slot / (uint32_t)S);
+  *ref = arpr__wchild(nd, (int)(slot % (uint32_t)S), S);
+  *count = arpr__wcount(nd, (int)(slot % (uint32_t)S), S);
 }
 
 ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S) {
@@ -2461,17 +2663,16 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
     if (count) {
       ARPR__STAT(st, primitive_visits, 1);
       ARPR__STAT(st, triangle_tests, count);
-      if (arpr__leaf1(s, q, ref, count)) return;
+      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q)) return;
     } else {
       const float *nd = arpr__wnode(s, ref);
       for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, S, c, &w, q, tn) << c;
       ARPR__STAT(st, box_tests, S / ARPR__NL);
-      n = m ? arpr__wpush(nd, S, m, tn, stack + sp) : 0;
+      n = m ? arpr__wpush(nd, ref, S, m, tn, stack + sp) : 0;
       if (n > 1 && !q->occlusion) arpr__wsort(stack + sp, n);
       if (n) {
         sp += n - 1;
-        ref = stack[sp].ref;
-        count = stack[sp].count;
+        arpr__wslot(s, stack[sp].slot, S, &ref, &count);
         continue;
       }
     }
@@ -2479,17 +2680,17 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       if (!sp) return;
       sp--;
     } while (stack[sp].tnear > q->tcull);
-    ref = stack[sp].ref;
-    count = stack[sp].count;
+    arpr__wslot(s, stack[sp].slot, S, &ref, &count);
   }
 }
 
 /* The wide traversal for the default slot count (a constant: the child
-   loop unrolls) and for any other; each in its own frame. */
-static void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+   loop unrolls) and for any other; each in its own frame (not inlined into
+   arpr__trace1, where a compiler may give both frames room at once). */
+ARPR__NOINLINE void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT);
 }
-static void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   arpr__trace_wide(s, q, st, (int)s->wide_slots);
 }
 

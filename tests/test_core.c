@@ -6,6 +6,8 @@
    - every mode equals the reference with branching 0, 2, 4 and 8;
    - arpr_scene_validate accepts the wide trees of every branching, also of
      a scene built to make a deep tree, and the branching option is checked;
+   - the leaf-block kernel (W triangles per step) gives the scalar test's
+     bits also on edges and vertices, where the double recompute decides;
    - bad rays and NULL pointers are misses of the one-ray API;
    - arpr_intersect1 runs in under 2 KB of stack (measured in a thread). */
 #define _POSIX_C_SOURCE 200809L
@@ -121,6 +123,7 @@ void test_core_modes_branching(void) {
     tm_free(&m);
   }
   CHECK(bad == 0);
+  free(p);
 }
 
 void test_core_wide_validate(void) {
@@ -163,6 +166,51 @@ void test_core_wide_validate(void) {
     CHECKF(arpr_scene_create(&s, pos, 3, idx, 1, &o) == ARPR_ERR_BAD_OPTION && s == NULL, "branching %d",
            bad_branching[i]);
   }
+}
+
+/* The leaf-block kernel on its hardest inputs: rays straight down onto
+   the vertices and edges of a grid of unit squares (two triangles each),
+   where U, V or W come out exactly 0 and the double-precision recompute
+   decides; answers must equal the scalar reference's bits and every ray
+   inside the grid must hit (watertight). */
+void test_core_block_edges(void) {
+  tmesh m = { 0 };
+  arpr_packet *p = pk_new(), *ri = pk_new(), *ro = pk_new();
+  int x, y, b, i, n = 0, bad = 0, edge_hits = 0;
+  long hits = 0;
+  for (y = 0; y < 6; y++)
+    for (x = 0; x < 6; x++) {
+      uint32_t a = tm_vert(&m, (float)x, (float)y, 0), c = tm_vert(&m, (float)x + 1, (float)y, 0);
+      uint32_t d = tm_vert(&m, (float)x + 1, (float)y + 1, 0), e = tm_vert(&m, (float)x, (float)y + 1, 0);
+      tm_tri(&m, a, c, d);
+      tm_tri(&m, a, d, e);
+    }
+  for (y = 1; y < 23 && n < ARPR_PACKET_MAX; y++)
+    for (x = 1; x < 23 && n < ARPR_PACKET_MAX; x++) {
+      float o[3], d[3] = { 0, 0, -1 };
+      o[0] = 0.25f * (float)x; o[1] = 0.25f * (float)y; o[2] = (x + y) % 3 ? 1.0f : 1e-3f;
+      if ((x * 7 + y) % 5 == 0) { d[0] = 0.125f; d[1] = -0.25f; o[0] -= 0.125f; o[1] += 0.25f; } /* slanted */
+      pk_ray(p, n++, o, d, 0, 1e30f);
+    }
+  p->count = n;
+  for (b = 0; b < 4; b++) {
+    arpr_scene *s = c_scene(&m, branchings[b]);
+    CHECK(s != NULL);
+    if (!s) continue;
+    trace_ref(s, p, ri, ro);
+    bad += c_one_ray(s, p, ri, ro, "grid edges", &hits);
+    for (i = 0; i < n; i++) {
+      float u = ri->u[i], v = ri->v[i];
+      CHECKF(ri->tri[i] != ARPR_NO_HIT, "ray %d through the grid missed", i);
+      edge_hits += ri->tri[i] != ARPR_NO_HIT && (u == 0 || v == 0 || u + v == 1);
+    }
+    arpr_scene_destroy(s);
+  }
+  printf("  %d rays x 4 branchings: %d hits on an edge or vertex (a barycentric exactly 0)\n", n, edge_hits);
+  CHECK(bad == 0);
+  CHECKF(edge_hits > n, "%d edge hits: the case did not happen", edge_hits);
+  tm_free(&m);
+  free(p); free(ri); free(ro);
 }
 
 /* A one-triangle scene and rays that must all miss arpr_intersect1 and
