@@ -1,8 +1,9 @@
 /* arpr.h - v0.1 - adaptive ray packet reordering ray tracer, single header, public domain / MIT (end of file)
 
    Traces rays against triangle meshes, coherent and incoherent alike, with a
-   binned-SAH binary BVH and five traversal modes, the fastest of which
-   adaptively reorders large ray packets (Boulos, Wald, Benthin, IEEE RT 2008).
+   binned-SAH binary BVH (collapsed into a 4- or 8-wide one for single rays)
+   and five traversal modes, the fastest of which adaptively reorders large
+   ray packets (Boulos, Wald, Benthin, IEEE RT 2008).
 
    Do this:
       #define ARPR_IMPLEMENTATION
@@ -33,6 +34,11 @@
       p.tmin[0]=0; p.tmax[0]=INFINITY;
       arpr_intersect(scene, &p, ARPR_MODE_ADAPTIVE, NULL);
       if (p.tri[0] != ARPR_NO_HIT) ... p.tmax[0] is the distance, p.u[0], p.v[0]
+
+      arpr_ray r = { { .2f, .2f, -1 }, 0, { 0, 0, 1 }, INFINITY };  (one ray:
+      arpr_hit h;                                 no packet, small stack)
+      if (arpr_intersect1(scene, &r, &h)) ... h.t, h.tri, h.u, h.v
+      if (arpr_occluded1(scene, &r)) ...
       arpr_scene_destroy(scene);
 
    2. BUILD AND CONFIGURATION MACROS (define before including the implementation)
@@ -66,7 +72,13 @@
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
       Traversal allocates nothing: its working set lives on the caller's
       stack (about 80 bytes per ray of ARPR_PACKET_MAX plus 10 KB: some
-      31 KB at 256).
+      31 KB at 256). arpr_intersect1/arpr_occluded1 use under 2 KB (1.1-1.8
+      KB measured with gcc and clang, SSE to AVX-512, ARPR_STACK_MAX 64;
+      tests/test_core.c). A scene holds the binary tree (32-byte nodes, 40
+      bytes per triangle), and unless branching is 2 the wide tree (128 or
+      256 bytes per node) with its leaf blocks (40 bytes per triangle plus
+      padding to 4 per leaf): about 78 bytes per triangle binary only, 100-
+      130 with the wide tree (Conference: 77.5, 102 at 4 wide, 109 at 8).
       The rendering driver allocates one tile buffer per thread.
       There is no global mutable state.
 
@@ -91,7 +103,11 @@
 
       Every mode returns bit-identical results for every ray; a hit at equal t
       goes to the lower triangle index. The mode changes speed, never answers:
-        ARPR_MODE_SINGLE    one ray at a time, scalar code
+        ARPR_MODE_SINGLE    one ray at a time on the wide tree (all children
+                            of a node in one SIMD step, nearest first; a
+                            leaf's triangles W at a time), or with
+                            branching 2 on the binary tree, scalar code (the
+                            paper's SINGLE); the same as arpr_intersect1
         ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE)
         ARPR_MODE_PACKET    Wald/Boulos/Shirley 2007 large packets: speculative
                             first-ray test, interval all-miss, first-hit sweep
@@ -146,11 +162,14 @@
       moves, triangle tests, traversal steps, primitive (leaf) visits, per
       BVH depth activity and interval-skip counts, and box/leaf test counts
       for simulated SIMD widths 4..64. Without ARPR_STATS the argument is
-      ignored and the counters cost nothing.
+      ignored and the counters cost nothing. SINGLE on the wide tree counts
+      a traversal step per node or leaf visited and a box test per SIMD
+      step over a node's children (use branching 2 for the paper's counts).
 
   10. LIMITS
    ----------
-      At most 2^31-1 triangles and vertices. Scenes are static: rebuild to
+      At most 2^31-1 triangles and vertices (ARPR_ERR_TOO_LARGE also when
+      the wide tree would need more than 2^32 slots or leaf-block units). Scenes are static: rebuild to
       change them. The scene is read-only after creation, so any number of
       threads may trace it at once, each with its own packets and stats.
 */
@@ -2593,14 +2612,19 @@ static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q) {
 }
 
 /* Slots c..c+NL-1 of node nd: the hit mask, entry distances into tn[c..]. */
+/* flags of the wide traversal: constants in its common variants */
+#define ARPR__WROBUST 1
+#define ARPR__WCAREFUL 2
+#define ARPR__WOCCLUSION 4
+
 ARPR__INLINE int arpr__wide_test(const float *nd, int S, int c, const arpr__wray *w,
-                                 const arpr__ray1 *q, float *tn) {
+                                 const arpr__ray1 *q, int flags, float *tn) {
   arpr__nf tnear = arpr__n1(q->tlo), tfar = arpr__n1(INFINITY);
   int k;
   for (k = 0; k < 3; k++) {
     arpr__nf t0 = arpr__nmul(arpr__nsub(arpr__nld(nd + w->near[k] * S + c), w->on[k]), w->rcp[k]);
     arpr__nf t1 = arpr__nmul(arpr__nsub(arpr__nld(nd + (w->near[k] ^ 1) * S + c), w->of[k]), w->rcp[k]);
-    if (q->careful) {
+    if (flags & ARPR__WCAREFUL) {
       arpr__nm nan = arpr__nunord(t0, t1);
       t0 = arpr__nsel(nan, arpr__n1(-INFINITY), t0);
       t1 = arpr__nsel(nan, arpr__n1(INFINITY), t1);
@@ -2608,7 +2632,7 @@ ARPR__INLINE int arpr__wide_test(const float *nd, int S, int c, const arpr__wray
     tnear = arpr__nmax(t0, tnear);
     tfar = arpr__nmin(t1, tfar);
   }
-  if (q->robust)
+  if (flags & ARPR__WROBUST)
     tfar = arpr__nmax(arpr__nmul(tfar, arpr__n1(ARPR__ROBUST_SCALE)),
                       arpr__nmul(tfar, arpr__n1(1.0f / ARPR__ROBUST_SCALE)));
   arpr__nst(tn + c, tnear);
@@ -2622,6 +2646,10 @@ typedef struct arpr__wentry { uint32_t slot; float tnear; } arpr__wentry;
 /* Sorts stack[0..n) so that the nearest entry is on top (last). */
 ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
   int i, j;
+  if (n == 2) { /* the common case */
+    if (e[0].tnear < e[1].tnear) { arpr__wentry x = e[0]; e[0] = e[1]; e[1] = x; }
+    return;
+  }
   for (i = 1; i < n; i++) {
     arpr__wentry x = e[i];
     for (j = i; j > 0 && e[j - 1].tnear < x.tnear; j--) e[j] = e[j - 1];
@@ -2644,14 +2672,19 @@ ARPR__INLINE int arpr__wpush(const float *nd, uint32_t node, int S, int m, const
   return n;
 }
 
+/* Wide node i when S is the scene's slot count (a constant or not). */
+ARPR__INLINE const float *arpr__wnode_s(const arpr_scene *s, uint32_t i, int S) {
+  return s->wide + (size_t)i * 8 * (size_t)S;
+}
+
 /* The reference and size of the slot an entry names. */
 ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_t *ref, uint32_t *count) {
-  const float *nd = arpr__wnode(s, slot / (uint32_t)S);
+  const float *nd = arpr__wnode_s(s, slot / (uint32_t)S, S);
   *ref = arpr__wchild(nd, (int)(slot % (uint32_t)S), S);
   *count = arpr__wcount(nd, (int)(slot % (uint32_t)S), S);
 }
 
-ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S) {
+ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags) {
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
   float tn[8];
@@ -2665,11 +2698,11 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       ARPR__STAT(st, triangle_tests, count);
       if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q)) return;
     } else {
-      const float *nd = arpr__wnode(s, ref);
-      for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, S, c, &w, q, tn) << c;
+      const float *nd = arpr__wnode_s(s, ref, S);
+      for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, S, c, &w, q, flags, tn) << c;
       ARPR__STAT(st, box_tests, S / ARPR__NL);
       n = m ? arpr__wpush(nd, ref, S, m, tn, stack + sp) : 0;
-      if (n > 1 && !q->occlusion) arpr__wsort(stack + sp, n);
+      if (n > 1 && !(flags & ARPR__WOCCLUSION)) arpr__wsort(stack + sp, n);
       if (n) {
         sp += n - 1;
         arpr__wslot(s, stack[sp].slot, S, &ref, &count);
@@ -2684,21 +2717,33 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
   }
 }
 
-/* The wide traversal for the default slot count (a constant: the child
-   loop unrolls) and for any other; each in its own frame (not inlined into
-   arpr__trace1, where a compiler may give both frames room at once). */
-ARPR__NOINLINE void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT);
+ARPR__INLINE int arpr__wflags(const arpr__ray1 *q) {
+  return (q->robust ? ARPR__WROBUST : 0) | (q->careful ? ARPR__WCAREFUL : 0) | (q->occlusion ? ARPR__WOCCLUSION : 0);
+}
+
+/* The wide traversal of the common cases (the default slot count, robust
+   box test, no infinite reciprocal: constants, so the child loop unrolls
+   and no flag is tested per node) and of any other; each in its own frame
+   (not inlined into arpr__trace1, where a compiler may give all frames
+   room at once). */
+ARPR__NOINLINE void arpr__trace_wide_hit(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST);
+}
+ARPR__NOINLINE void arpr__trace_wide_occ(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WOCCLUSION);
 }
 ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, (int)s->wide_slots);
+  arpr__trace_wide(s, q, st, (int)s->wide_slots, arpr__wflags(q));
 }
 
 /* One ray, whole: the wide tree when the scene has one, else the binary. */
 static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
+  int f = arpr__wflags(q);
   if (!s->wide) arpr__trace_single(s, q, st);
-  else if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide_default(s, q, st);
-  else arpr__trace_wide_any(s, q, st);
+  else if (s->wide_slots != ARPR__BRANCH_DEFAULT || (f & ~ARPR__WOCCLUSION) != ARPR__WROBUST)
+    arpr__trace_wide_any(s, q, st);
+  else if (f & ARPR__WOCCLUSION) arpr__trace_wide_occ(s, q, st);
+  else arpr__trace_wide_hit(s, q, st);
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
@@ -3796,6 +3841,9 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
 
 /*
    REVISION HISTORY
+      0.2  (2026-12-15) wide BVH (4/8 children, SoA child boxes, collapsed
+           from the binary tree) with triangle leaf blocks for SINGLE and
+           the new arpr_intersect1/arpr_occluded1; scene option branching.
       0.1  (2026-12-13) first release: binned SAH BVH, SINGLE, SIMD, PACKET,
            ADAPTIVE and EXACT traversal, rendering driver, counters.
 
