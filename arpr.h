@@ -72,7 +72,7 @@
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
       Traversal allocates nothing: its working set lives on the caller's
       stack (about 80 bytes per ray of ARPR_PACKET_MAX plus 10 KB: some
-      31 KB at 256). arpr_intersect1/arpr_occluded1 use under 2 KB (1.1-1.8
+      31 KB at 256). arpr_intersect1/arpr_occluded1 use under 2 KB (1.1-1.9
       KB measured with gcc and clang, SSE to AVX-512, ARPR_STACK_MAX 64;
       tests/test_core.c). A scene holds the binary tree (32-byte nodes, 40
       bytes per triangle), and unless branching is 2 the wide tree (128 or
@@ -2689,7 +2689,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
   arpr__wray w;
   float tn[8];
   uint32_t ref = 0, count = 0; /* the root */
-  int sp = 0, c, m, n;
+  int sp = 0, c, m, m2, n;
   arpr__wray_init(&w, q);
   for (;;) {
     ARPR__STAT(st, traversal_steps, 1);
@@ -2701,6 +2701,24 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       const float *nd = arpr__wnode_s(s, ref, S);
       for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, S, c, &w, q, flags, tn) << c;
       ARPR__STAT(st, box_tests, S / ARPR__NL);
+      m2 = m & (m - 1);
+      if (m && !m2) { /* one child hit: straight there */
+        c = arpr__ctz((unsigned)m);
+        ref = arpr__wchild(nd, c, S);
+        count = arpr__wcount(nd, c, S);
+        if (ref != ARPR__EMPTY) continue;
+        m = 0;
+      } else if (m2 && !(m2 & (m2 - 1))) { /* two: the farther pushed, on to the nearer */
+        int a = arpr__ctz((unsigned)m), b = arpr__ctz((unsigned)m2), t;
+        if (arpr__wchild(nd, a, S) != ARPR__EMPTY && arpr__wchild(nd, b, S) != ARPR__EMPTY) {
+          if (!(flags & ARPR__WOCCLUSION) && tn[b] < tn[a]) { t = a; a = b; b = t; }
+          stack[sp].slot = ref * (uint32_t)S + (uint32_t)b;
+          stack[sp++].tnear = tn[b];
+          ref = arpr__wchild(nd, a, S);
+          count = arpr__wcount(nd, a, S);
+          continue;
+        }
+      }
       n = m ? arpr__wpush(nd, ref, S, m, tn, stack + sp) : 0;
       if (n > 1 && !(flags & ARPR__WOCCLUSION)) arpr__wsort(stack + sp, n);
       if (n) {
