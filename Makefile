@@ -3,6 +3,7 @@
 #   make run          render the shipped atrium scene to build/atrium.png
 #   make test         the whole test suite (several builds), prints "N passed, N failed"
 #   make bench        the paper's tables on ../shared/scenes (bench-quick: shipped scene)
+#   make bench-one-ray  SINGLE's one-ray core against Embree's rtcIntersect1/rtcOccluded1
 #   make clean
 # CC, CFLAGS and the SIMD back end are selectable:
 #   make CC=clang SIMD=-DARPR_NO_SIMD CFLAGS="-O3 -g"
@@ -108,6 +109,20 @@ bench-embree:
 	  echo "bench-embree: Embree is not installed (no pkg-config embree3/embree4, no <embree3/rtcore.h>): nothing to do; apt-get install libembree-dev"; \
 	else echo "bench-embree: using $(EMBREE_FOUND)"; $(MAKE) --no-print-directory $(BUILD)/bench_embree && \
 	  $(BUILD)/bench_embree --scenes-dir $(SCENES_DIR) --res 512x512 --repeats 2 --out-md bench/EMBREE.md; fi
+
+# SINGLE's one-ray core against Embree's per-ray calls, side by side per workload
+# (bench_embree --one-ray): the default SSE build against Embree restricted to
+# SSE4.2, then the -march=native build (AVX-512 here) against Embree's default;
+# writes bench/EMBREE-one-ray.md and bench/EMBREE-one-ray-native.md
+ONE_RAY_RUN = --one-ray --scenes-dir $(SCENES_DIR) --scenes conference --res 512x512 --repeats 3
+bench-one-ray:
+	@if [ -z "$(EMBREE_FOUND)" ]; then echo "bench-one-ray: Embree is not installed (apt-get install libembree-dev)"; exit 1; fi
+	$(MAKE) --no-print-directory $(BUILD)/bench_embree
+	$(BUILD)/bench_embree $(ONE_RAY_RUN) --isa sse4.2 --out-md bench/EMBREE-one-ray.md
+	$(MAKE) --no-print-directory BUILD=build-native SIMD=-march=native build-native/bench_embree
+	build-native/bench_embree $(ONE_RAY_RUN) --out-md bench/EMBREE-one-ray-native.md
+
+.PHONY: bench-one-ray
 
 # ---- accuracy ----------------------------------------------------------------
 # make bench-accuracy: speed against accuracy per knob (markdown on stdout,
