@@ -1877,15 +1877,17 @@ static void arpr__ray_shear(arpr__ray1 *q) {
 /* The constants of a valid ray (arpr__ray_valid) against scene s. */
 static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3], const float d[3],
                             float tmin, float tmax, int occlusion) {
-  float m = s->maxabs;
-  int k;
-  m = arpr__maxf(m, arpr__maxf(arpr__absf(o[0]), arpr__maxf(arpr__absf(o[1]), arpr__absf(o[2]))));
-  for (k = 0; k < 3; k++) { q->o[k] = o[k]; q->d[k] = d[k]; q->rcp[k] = 1.0f / d[k]; }
+  float m = s->maxabs, ox = o[0], oy = o[1], oz = o[2], dx = d[0], dy = d[1], dz = d[2]; /* no aliasing of q */
+  float rx = 1.0f / dx, ry = 1.0f / dy, rz = 1.0f / dz;
+  m = arpr__maxf(m, arpr__maxf(arpr__absf(ox), arpr__maxf(arpr__absf(oy), arpr__absf(oz))));
+  q->o[0] = ox; q->o[1] = oy; q->o[2] = oz;
+  q->d[0] = dx; q->d[1] = dy; q->d[2] = dz;
+  q->rcp[0] = rx; q->rcp[1] = ry; q->rcp[2] = rz;
   arpr__ray_shear(q);
   q->occlusion = occlusion;
   q->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
   q->robust = s->box_test == ARPR_BOX_ROBUST;
-  q->careful = !arpr__finitef(q->rcp[0]) || !arpr__finitef(q->rcp[1]) || !arpr__finitef(q->rcp[2]);
+  q->careful = ((rx - rx) + (ry - ry)) + (rz - rz) != 0; /* NaN unless all three are finite */
   /* slack: 2^-16 of the scene's magnitude in units of this ray's t */
   q->slack = arpr__minf(m * ARPR__SLACK_REL * arpr__absf(q->sz), FLT_MAX); /* finite */
   q->pad = q->robust ? m * ARPR__PAD_REL : 0.0f;
