@@ -2262,6 +2262,43 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   return arpr__accept_lanes(r, T, p, ok, t, arpr__vmulx(V, rcp), arpr__vmulx(W, rcp));
 }
 
+ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
+                                 arpr__vf bz) {
+  return arpr__vadd(arpr__vadd(arpr__vmulx(ax, bx), arpr__vmulx(ay, by)), arpr__vmulx(az, bz));
+}
+
+static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  arpr__vf e1x = arpr__v1(T->v1[0] - T->v0[0]), e1y = arpr__v1(T->v1[1] - T->v0[1]), e1z = arpr__v1(T->v1[2] - T->v0[2]);
+  arpr__vf e2x = arpr__v1(T->v2[0] - T->v0[0]), e2y = arpr__v1(T->v2[1] - T->v0[1]), e2z = arpr__v1(T->v2[2] - T->v0[2]);
+  arpr__vf dx = arpr__vld(r->dx + p), dy = arpr__vld(r->dy + p), dz = arpr__vld(r->dz + p);
+  arpr__vf px = arpr__vsub(arpr__vmulx(dy, e2z), arpr__vmulx(dz, e2y));
+  arpr__vf py = arpr__vsub(arpr__vmulx(dz, e2x), arpr__vmulx(dx, e2z));
+  arpr__vf pz = arpr__vsub(arpr__vmulx(dx, e2y), arpr__vmulx(dy, e2x));
+  arpr__vf det = arpr__vdot(e1x, e1y, e1z, px, py, pz), inv, tx, ty, tz, qx, qy, qz, u, v, zero = arpr__v1(0), one = arpr__v1(1);
+  int ok = mask & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
+  if (!ok) return 0;
+  inv = arpr__vdiv(one, det);
+  tx = arpr__vsub(arpr__vld(r->ox + p), arpr__v1(T->v0[0]));
+  ty = arpr__vsub(arpr__vld(r->oy + p), arpr__v1(T->v0[1]));
+  tz = arpr__vsub(arpr__vld(r->oz + p), arpr__v1(T->v0[2]));
+  u = arpr__vmulx(arpr__vdot(tx, ty, tz, px, py, pz), inv);
+  ok &= arpr__vbits(arpr__vand(arpr__vle(zero, u), arpr__vle(u, one)));
+  if (!ok) return 0;
+  qx = arpr__vsub(arpr__vmulx(ty, e1z), arpr__vmulx(tz, e1y));
+  qy = arpr__vsub(arpr__vmulx(tz, e1x), arpr__vmulx(tx, e1z));
+  qz = arpr__vsub(arpr__vmulx(tx, e1y), arpr__vmulx(ty, e1x));
+  v = arpr__vmulx(arpr__vdot(dx, dy, dz, qx, qy, qz), inv);
+  ok &= arpr__vbits(arpr__vand(arpr__vle(zero, v), arpr__vle(arpr__vadd(u, v), one)));
+  if (!ok) return 0;
+  tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
+  ok &= ~arpr__vbits(arpr__veq(tx, zero));
+  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v) : 0;
+}
+
+ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  return r->moller ? arpr__tri_mtv(r, T, p, mask) : arpr__tri_wtv(r, T, p, mask);
+}
+
 /* >>leaf_block: one ray against W triangles of a leaf block at once ------ */
 /* Lane by lane the operations of arpr__tri_wt1 in its order (the vertex
    planes per lane, the ray's constants broadcast), products through
@@ -2348,43 +2385,6 @@ static int arpr__block1_scalar(const arpr_scene *s, uint32_t ref, uint32_t count
     if (arpr__tri1(q, &T) && q->occlusion) return 1;
   }
   return 0;
-}
-
-ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
-                                 arpr__vf bz) {
-  return arpr__vadd(arpr__vadd(arpr__vmulx(ax, bx), arpr__vmulx(ay, by)), arpr__vmulx(az, bz));
-}
-
-static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
-  arpr__vf e1x = arpr__v1(T->v1[0] - T->v0[0]), e1y = arpr__v1(T->v1[1] - T->v0[1]), e1z = arpr__v1(T->v1[2] - T->v0[2]);
-  arpr__vf e2x = arpr__v1(T->v2[0] - T->v0[0]), e2y = arpr__v1(T->v2[1] - T->v0[1]), e2z = arpr__v1(T->v2[2] - T->v0[2]);
-  arpr__vf dx = arpr__vld(r->dx + p), dy = arpr__vld(r->dy + p), dz = arpr__vld(r->dz + p);
-  arpr__vf px = arpr__vsub(arpr__vmulx(dy, e2z), arpr__vmulx(dz, e2y));
-  arpr__vf py = arpr__vsub(arpr__vmulx(dz, e2x), arpr__vmulx(dx, e2z));
-  arpr__vf pz = arpr__vsub(arpr__vmulx(dx, e2y), arpr__vmulx(dy, e2x));
-  arpr__vf det = arpr__vdot(e1x, e1y, e1z, px, py, pz), inv, tx, ty, tz, qx, qy, qz, u, v, zero = arpr__v1(0), one = arpr__v1(1);
-  int ok = mask & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
-  if (!ok) return 0;
-  inv = arpr__vdiv(one, det);
-  tx = arpr__vsub(arpr__vld(r->ox + p), arpr__v1(T->v0[0]));
-  ty = arpr__vsub(arpr__vld(r->oy + p), arpr__v1(T->v0[1]));
-  tz = arpr__vsub(arpr__vld(r->oz + p), arpr__v1(T->v0[2]));
-  u = arpr__vmulx(arpr__vdot(tx, ty, tz, px, py, pz), inv);
-  ok &= arpr__vbits(arpr__vand(arpr__vle(zero, u), arpr__vle(u, one)));
-  if (!ok) return 0;
-  qx = arpr__vsub(arpr__vmulx(ty, e1z), arpr__vmulx(tz, e1y));
-  qy = arpr__vsub(arpr__vmulx(tz, e1x), arpr__vmulx(tx, e1z));
-  qz = arpr__vsub(arpr__vmulx(tx, e1y), arpr__vmulx(ty, e1x));
-  v = arpr__vmulx(arpr__vdot(dx, dy, dz, qx, qy, qz), inv);
-  ok &= arpr__vbits(arpr__vand(arpr__vle(zero, v), arpr__vle(arpr__vadd(u, v), one)));
-  if (!ok) return 0;
-  tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
-  ok &= ~arpr__vbits(arpr__veq(tx, zero));
-  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v) : 0;
-}
-
-ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
-  return r->moller ? arpr__tri_mtv(r, T, p, mask) : arpr__tri_wtv(r, T, p, mask);
 }
 
 /* >>box: slab test of one ray and of W rays --------------------------------- */
@@ -2503,7 +2503,7 @@ ARPR__INLINE float arpr__dir(const arpr__rays *r, int axis, int i) {
 ARPR__INLINE int arpr__tail(int n) { return n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1; }
 ARPR__INLINE int arpr__depth_bucket(int d) { return d < ARPR_STATS_DEPTHS ? d : ARPR_STATS_DEPTHS - 1; }
 
-/* >>trav_single: one ray at a time, scalar ------------------------------- */
+/* >>trav_single: one ray on the binary tree, scalar (SINGLE, branching 2) */
 /* Both children are tested at their parent; the nearer is visited first and
    the farther pushed with its entry distance, so that a popped node that now
    lies beyond the (shortened) ray is dropped without a test. */
