@@ -36,13 +36,20 @@ static arpr_scene *wb_scene(float m, int plain) {
   return s;
 }
 
+/* the scalar box test of record i (the one-ray state of that record) */
+static int wb_box1(const arpr__node *n, const arpr__rays *r, int i, float *tn) {
+  arpr__ray1 q;
+  arpr__ray1_get(r, i, &q);
+  return arpr__box1(n, &q, tn);
+}
+
 /* the three box tests of arpr.h on ray i of r (i < W: group 0) */
 static void box3(const arpr__rays *r, int i, const arpr__node *n, int got[3]) {
   float tn;
   arpr__vray v;
   arpr__vbox vb;
   arpr__vf t;
-  got[0] = arpr__box1(n, r, i, &tn);
+  got[0] = wb_box1(n, r, i, &tn);
   arpr__vray_load(&v, r, 0);
   got[1] = (arpr__vbits(arpr__boxvr(n, &v, arpr__vld(r->tcull), &t)) >> i) & 1;
   arpr__vbox_load(&vb, n, r);
@@ -236,7 +243,7 @@ void test_whitebox_interval_ulps(void) {
       for (k = 0; k < 3; k++) { parent.lo[k] = box.lo[k] - 100; parent.hi[k] = box.hi[k] + 100; }
       for (i = 0; i < n; i++) {
         float t;
-        if (!arpr__box1(&parent, &wb_rays, i, &t)) t = 0;
+        if (!wb_box1(&parent, &wb_rays, i, &t)) t = 0;
         tn[i] = t;
       }
       arpr__ia_compute(&I, &wb_rays, tn, 0, n);
