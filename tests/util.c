@@ -370,13 +370,14 @@ int check_modes(const arpr_scene *s, const arpr_packet *in, const char *what,
    (tests/test_counters.c, tests/test_quality.c): the options the counts
    were derived for. What those tests assert are the counts of the BINARY
    tree (two children per inner node, 16 bins, at most 4 triangles per
-   leaf); when the core grows a wide BVH, set the binary tree here (e.g.
-   o->branching = 2) and the counts stay what they were derived for.
-   Fields the caller set (non-zero) are kept. */
+   leaf): the core's default is now the wide BVH, so the binary tree is
+   set here (branching = 2) and the counts stay what they were derived
+   for. Fields the caller set (non-zero) are kept. */
 arpr_scene *counter_scene(const tmesh *m, arpr_scene_options *o) {
   arpr_scene_options local;
   if (!o) { memset(&local, 0, sizeof local); o = &local; }
   if (!o->bins) o->bins = 16;
   if (!o->leaf_max) o->leaf_max = 4;
+  if (!o->branching) o->branching = 2;
   return tm_scene(m, o);
 }
