@@ -326,10 +326,11 @@ typedef enum arpr_mode {
   ARPR_MODE_SIMD = 2,
   ARPR_MODE_PACKET = 3,
   ARPR_MODE_EXACT = 4,
-  ARPR_MODE_COUNT = 5
+  ARPR_MODE_AUTO = 5, /* per packet, from its size and coherence (section 5) */
+  ARPR_MODE_COUNT = 6
 } arpr_mode;
 
-/* Name of a mode ("single", "simd", "packet", "adaptive", "exact"). */
+/* Name of a mode ("adaptive", "single", "simd", "packet", "exact", "auto"). */
 ARPR_API const char *arpr_mode_name(arpr_mode mode);
 /* Parses a mode name; returns ARPR_ERR_BAD_MODE when unknown. */
 ARPR_API arpr_status arpr_mode_parse(const char *name, arpr_mode *mode);
@@ -365,8 +366,14 @@ typedef struct arpr_trace_options {
   int all_miss;            /* interval all-miss test on/off */
   arpr_recompute recompute;
   int switch_to_simd; /* 0: never; n: a range of at most max(n, lanes) rays
-                          continues as SIMD traversal of each of its groups
-                          (1: the paper's "one SIMD group"; default 32) */
+                          continues on its own (1: the paper's "one SIMD
+                          group"; default 32) ... */
+  int hybrid;         /* ... 1: ray by ray on the wide tree (the one-ray
+                          kernel; default); 0, or a scene of branching 2:
+                          as SIMD traversal of each group on the binary tree
+                          (the paper) */
+  int stream_sort;    /* streams: 1 sorts the rays into packets (direction
+                          octant, origin cell, direction); 0 caller order */
 } arpr_trace_options;
 
 ARPR_API arpr_trace_options arpr_trace_options_default(void);
@@ -438,6 +445,29 @@ ARPR_API int arpr_intersect1(const arpr_scene *scene, const arpr_ray *ray, arpr_
 /* 1 when any triangle lies within [tmin, tmax] of the ray (as
    arpr_occluded), else 0 (also for a bad ray or NULL pointers). */
 ARPR_API int arpr_occluded1(const arpr_scene *scene, const arpr_ray *ray);
+
+/* ---- ray streams -------------------------------------------------------- */
+
+/* Any number of rays: the library forms the packets (ARPR_PACKET_MAX rays
+   each; with options->stream_sort, after sorting the rays by direction
+   octant, origin cell and direction, in windows of 2^18 rays) and traces
+   each in `mode` (ARPR_MODE_AUTO: chosen per packet). hits[i] is ray i's
+   answer, as arpr_intersect1 gives it, bit for bit, whatever the mode and
+   the sorting; occluded[i] = 1 or 0 as arpr_occluded1. options NULL: the
+   defaults. Returns ARPR_OK, ARPR_ERR_NULL (scene NULL, or rays or the
+   output NULL with count > 0), ARPR_ERR_BAD_MODE, ARPR_ERR_BAD_OPTION or
+   ARPR_ERR_OUT_OF_MEMORY (nothing written then); count 0 does nothing. A
+   bad ray (NaN or Inf, zero direction, tmin > tmax) is a miss.
+   Memory: each call allocates through the scene's allocator one block of
+   about 40 KB (one packet and its working copy) plus, when sorting, 16
+   bytes per ray of a window (at most 4 MB), and frees it before it
+   returns; the stack holds only the traversal's own state (section 3). */
+ARPR_API arpr_status arpr_intersect_stream(const arpr_scene *scene, const arpr_ray *rays, arpr_hit *hits,
+                                           size_t count, arpr_mode mode, const arpr_trace_options *options,
+                                           arpr_stats *stats);
+ARPR_API arpr_status arpr_occluded_stream(const arpr_scene *scene, const arpr_ray *rays, uint8_t *occluded,
+                                          size_t count, arpr_mode mode, const arpr_trace_options *options,
+                                          arpr_stats *stats);
 
 /* Brute-force reference: every ray against every triangle with the same
    triangle test as the traversal modes, no BVH. O(rays * triangles); for
@@ -897,6 +927,8 @@ struct arpr_scene {
   arpr__node *nodes;
   float *wide;             /* wide nodes (NULL when branching is 2) */
   uint32_t wide_count, wide_slots; /* nodes, slots S per node */
+  uint32_t *wide_of;       /* per binary node: the wide node whose subtree
+                              holds its subtree (hybrid continuation) */
   arpr__tri *tris;         /* non-degenerate triangles in leaf order */
   uint32_t tri_count;      /* entries of tris */
   float *positions;        /* copy of the caller's vertices */
@@ -1221,6 +1253,7 @@ typedef struct arpr__collapse {
   const arpr__node *nodes;
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
+  uint32_t *wof;        /* per binary node: the wide node holding it */
   uint32_t count, slots, branching;
 } arpr__collapse;
 
@@ -1274,6 +1307,7 @@ static int arpr__expand_pick(const arpr__collapse *c, const uint32_t *kid, int n
 static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc) {
   uint32_t w = c->count++, kid[8], *slot = c->kid + (size_t)w * c->slots;
   int nk = 2, j;
+  c->wof[bn] = w;
   kid[0] = arpr__node_child(&c->nodes[bn], 0);
   kid[1] = arpr__node_child(&c->nodes[bn], 1);
   while ((uint32_t)nk < c->branching) {
@@ -1281,6 +1315,7 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
     uint32_t n;
     if (e < 0) break;
     n = kid[e];
+    c->wof[n] = w;
     kid[e] = arpr__node_child(&c->nodes[n], 0);
     kid[nk++] = arpr__node_child(&c->nodes[n], 1);
   }
@@ -1288,6 +1323,7 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
   for (j = 0; j < nk; j++)
     if (!arpr__node_count(&c->nodes[kid[j]]))
       c->wid[(size_t)w * c->slots + j] = arpr__collapse_node(c, kid[j], acc + (uint32_t)nk - 1);
+    else c->wof[kid[j]] = w;
   return w;
 }
 
@@ -1372,14 +1408,16 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   c->height = (uint8_t *)arpr__alloc(al, b->node_count);
   c->kid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
   c->wid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
-  if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
+  c->wof = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * b->node_count);
+  if (!c->height || !c->kid || !c->wid || !c->wof) return ARPR_ERR_OUT_OF_MEMORY;
+  memset(c->wof, 0, sizeof(uint32_t) * b->node_count);
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
   return ARPR_OK;
 }
 
 static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
-  arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
+  arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid); arpr__free(al, c->wof);
 }
 
 /* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
@@ -1468,7 +1506,9 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
   size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
-  size_t o_tris = o_wide + arpr__round64(wide_bytes);
+  size_t wof_bytes = c ? sizeof(uint32_t) * b->node_count : 0;
+  size_t o_wof = o_wide + arpr__round64(wide_bytes);
+  size_t o_tris = o_wof + arpr__round64(wof_bytes);
   size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
   size_t o_idx = o_pos + arpr__round64(sizeof(float) * 3 * (size_t)nv);
   size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
@@ -1486,12 +1526,14 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->positions = (float *)(void *)(base + o_pos);
   s->indices = (uint32_t *)(void *)(base + o_idx);
   s->tri_count = m;
-  s->info.wide_bytes = wide_bytes;
+  s->info.wide_bytes = wide_bytes + wof_bytes;
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
   if (c) {
     s->wide = (float *)(void *)(base + o_wide);
     s->wide_count = c->count;
     s->wide_slots = c->slots;
+    s->wide_of = (uint32_t *)(void *)(base + o_wof);
+    memcpy(s->wide_of, c->wof, wof_bytes);
     for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s->wide + (size_t)i * 8 * c->slots);
   }
   memcpy(s->positions, pos, sizeof(float) * 3 * (size_t)nv);
@@ -2517,11 +2559,12 @@ ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arp
   return n;
 }
 
-ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S) {
+/* From wide node `root` (0: the root of the tree) down. */
+ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, uint32_t root) {
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
   float tn[8];
-  uint32_t ref = 0, count = 0; /* the root */
+  uint32_t ref = root, count = 0;
   int sp = 0, c, m, n;
   arpr__wray_init(&w, q);
   for (;;) {
@@ -2554,18 +2597,23 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
 
 /* The wide traversal for the default slot count (a constant: the child
    loop unrolls) and for any other; each in its own frame. */
-static void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT);
+static void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, root);
 }
-static void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, (int)s->wide_slots);
+static void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root) {
+  arpr__trace_wide(s, q, st, (int)s->wide_slots, root);
+}
+
+/* One ray on the wide tree from wide node root (the scene has one). */
+static void arpr__trace1_from(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root) {
+  if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide_default(s, q, st, root);
+  else arpr__trace_wide_any(s, q, st, root);
 }
 
 /* One ray, whole: the wide tree when the scene has one, else the binary. */
 static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   if (!s->wide) arpr__trace_single(s, q, st);
-  else if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide_default(s, q, st);
-  else arpr__trace_wide_any(s, q, st);
+  else arpr__trace1_from(s, q, st, 0);
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
@@ -2977,8 +3025,12 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
    (3) otherwise a SIMD test of the range; (4) trim to the first and last
    active ray; (5) compact when SIMD utilisation is under the threshold,
    then recompute the intervals when still useful. A range of at most
-   switch_to_simd rays (32; the paper: one SIMD group) continues as SIMD
-   traversal, group by group. EXACT compacts after every box test. */
+   switch_to_simd rays (32; the paper: one SIMD group) continues on its
+   own: ray by ray on the wide tree (hybrid, Benthin et al. 2012), from the
+   wide node whose subtree holds the range's node (a superset of its
+   subtree: the answer is the same, every box test being conservative and
+   every triangle test the same), else group by group as SIMD traversal of
+   the binary tree. EXACT compacts after every box test. */
 typedef struct arpr__aentry {
   uint32_t node;
   int first, last, active, exact, depth, slot;
@@ -2994,7 +3046,7 @@ typedef struct arpr__awork {
   uint8_t act[ARPR__N + ARPR__W];
 #endif
   float threshold;
-  int useful, to_simd, recompute, all_hit, all_miss;
+  int useful, to_simd, recompute, all_hit, all_miss, hybrid;
 } arpr__awork;
 
 ARPR__INLINE int arpr__hit_bit(const arpr__awork *w, int i) {
@@ -3157,11 +3209,32 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
   w->all_miss = o->all_miss;
 }
 
+/* The range of e continues without the packet: ray by ray on the wide tree
+   (hybrid) or as SIMD traversal of each group of the binary tree. */
+static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e) {
+  uint32_t root;
+  int i;
+  if (!w->hybrid) {
+    for (i = e->first; i < e->last; i += ARPR__W)
+      arpr__trace_simd(r, i, arpr__tail(e->last - i), e->node, e->depth, 1);
+    return;
+  }
+  root = r->scene->wide_of[e->node];
+  for (i = e->first; i < e->last; i++) {
+    arpr__ray1 q;
+    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
+    arpr__ray1_get(r, i, &q);
+    arpr__trace1_from(r->scene, &q, r->stats, root);
+    arpr__ray1_put(r, i, &q);
+  }
+}
+
 static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
   arpr__awork w;
   arpr__aentry *stack = w.stack;
   int sp = 0;
   arpr__awork_init(&w, o, exact);
+  w.hybrid = o->hybrid && r->scene->wide != NULL;
   arpr__ia_compute(&w.pool[0], r, NULL, 0, r->n);
   stack[0].node = 0; stack[0].first = 0; stack[0].last = r->n; stack[0].active = r->n;
   stack[0].exact = 1; stack[0].depth = 0; stack[0].slot = 0;
@@ -3171,9 +3244,7 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
     const arpr__node *n = &r->scene->nodes[e.node];
     int ia, full = 1;
     if (e.last - e.first <= w.to_simd) {
-      int p;
-      for (p = e.first; p < e.last; p += ARPR__W)
-        arpr__trace_simd(r, p, arpr__tail(e.last - p), e.node, e.depth, 1);
+      arpr__adaptive_continue(r, &w, &e);
       continue;
     }
     ARPR__STAT(r->stats, traversal_steps, 1);
@@ -3194,6 +3265,41 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
       stack[sp++] = next;
     }
   }
+}
+
+/* >>auto: the traversal ARPR_MODE_AUTO picks for a packet ------------------- */
+/* A packet of fewer than ARPR__AUTO_MIN rays goes to the one-ray kernel
+   (SINGLE: the wide tree). A larger one goes to ADAPTIVE when its
+   directions are coherent: all in one octant and, scaled to a largest
+   component of 1, within ARPR__AUTO_SPREAD of each other on every axis;
+   else to SINGLE. A scene without a wide tree (branching 2) sends every
+   packet of ARPR__AUTO_MIN rays or more to ADAPTIVE. Measured on conference
+   (SSE, bench_embree): see the constants. */
+#define ARPR__AUTO_MIN 64
+#define ARPR__AUTO_SPREAD 0.25f
+
+static arpr_mode arpr__auto_mode(const arpr__rays *r) {
+  float lo[3] = { 2, 2, 2 }, hi[3] = { -2, -2, -2 };
+  int i, k, oct = -1;
+  if (r->n < ARPR__AUTO_MIN) return ARPR_MODE_SINGLE;
+  if (!r->scene->wide) return ARPR_MODE_ADAPTIVE;
+  for (i = 0; i < r->n; i++) {
+    float d[3], m;
+    int o;
+    d[0] = r->dx[i]; d[1] = r->dy[i]; d[2] = r->dz[i];
+    o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
+    if (oct >= 0 && o != oct) return ARPR_MODE_SINGLE;
+    oct = o;
+    m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
+    for (k = 0; k < 3; k++) {
+      float u = d[k] / m;
+      lo[k] = arpr__minf(lo[k], u);
+      hi[k] = arpr__maxf(hi[k], u);
+    }
+  }
+  for (k = 0; k < 3; k++)
+    if (!(hi[k] - lo[k] <= ARPR__AUTO_SPREAD)) return ARPR_MODE_SINGLE;
+  return ARPR_MODE_ADAPTIVE;
 }
 
 /* >>api_trace: public entry points of traversal ------------------------------ */
@@ -3223,6 +3329,8 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   o.all_miss = 1;
   o.recompute = ARPR_RECOMPUTE_TIGHT;
   o.switch_to_simd = 32;
+  o.hybrid = 1;
+  o.stream_sort = 1;
   return o;
 }
 
@@ -3233,6 +3341,7 @@ static arpr_status arpr__check_trace_options(const arpr_trace_options *o) {
   if ((int)o->recompute < 0 || (int)o->recompute > 2) return ARPR_ERR_BAD_OPTION;
   if (o->switch_to_simd < 0 || o->switch_to_simd > ARPR_PACKET_MAX) return ARPR_ERR_BAD_OPTION;
   if (o->all_hit < 0 || o->all_hit > 1 || o->all_miss < 0 || o->all_miss > 1) return ARPR_ERR_BAD_OPTION;
+  if (o->hybrid < 0 || o->hybrid > 1 || o->stream_sort < 0 || o->stream_sort > 1) return ARPR_ERR_BAD_OPTION;
   return ARPR_OK;
 }
 
@@ -3244,12 +3353,34 @@ static arpr_status arpr__check_trace(const arpr_scene *s, const arpr_packet *p, 
   return arpr__check_trace_options(o);
 }
 
+/* The loaded rays of r (a packet's working copy) traced in `mode`. */
+static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o) {
+  int i;
+  if (!r->n) return;
+  if (mode == ARPR_MODE_AUTO) mode = arpr__auto_mode(r);
+  switch (mode) {
+  case ARPR_MODE_SINGLE:
+    for (i = 0; i < r->n; i++) {
+      arpr__ray1 q;
+      arpr__ray1_get(r, i, &q);
+      arpr__trace1(r->scene, &q, r->stats);
+      arpr__ray1_put(r, i, &q);
+    }
+    break;
+  case ARPR_MODE_SIMD:
+    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd(r, i, arpr__tail(r->n - i), 0, 0, 0);
+    break;
+  case ARPR_MODE_PACKET: arpr__trace_packet(r, o); break;
+  case ARPR_MODE_EXACT: arpr__trace_adaptive(r, o, 1); break;
+  default: arpr__trace_adaptive(r, o, 0); break;
+  }
+}
+
 static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
                                const arpr_trace_options *o, arpr_stats *st, int occlusion) {
   arpr__rays r;
   arpr_trace_options def;
   arpr_status status = arpr__check_trace(s, p, mode, o);
-  int i;
   if (status != ARPR_OK) return status;
   if (!o) { def = arpr_trace_options_default(); o = &def; }
 #ifndef ARPR_STATS
@@ -3259,24 +3390,7 @@ static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mo
   mode = ARPR_MODE_SINGLE;
 #endif
   arpr__rays_load(&r, s, p, occlusion, st);
-  if (r.n) {
-    switch (mode) {
-    case ARPR_MODE_SINGLE:
-      for (i = 0; i < r.n; i++) {
-        arpr__ray1 q;
-        arpr__ray1_get(&r, i, &q);
-        arpr__trace1(s, &q, st);
-        arpr__ray1_put(&r, i, &q);
-      }
-      break;
-    case ARPR_MODE_SIMD:
-      for (i = 0; i < r.n; i += ARPR__W) arpr__trace_simd(&r, i, arpr__tail(r.n - i), 0, 0, 0);
-      break;
-    case ARPR_MODE_PACKET: arpr__trace_packet(&r, o); break;
-    case ARPR_MODE_EXACT: arpr__trace_adaptive(&r, o, 1); break;
-    default: arpr__trace_adaptive(&r, o, 0); break;
-    }
-  }
+  arpr__run(&r, mode, o);
   arpr__rays_store(&r);
   return ARPR_OK;
 }
@@ -3359,6 +3473,191 @@ ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3
   p->tmin[i] = tmin;
   p->tmax[i] = tmax;
   return ARPR_OK;
+}
+
+/* >>stream: any number of rays; the library forms the packets ------------- */
+/* The rays are cut into packets of ARPR_PACKET_MAX, in the caller's order
+   or (stream_sort) in the order of a 30-bit key per valid ray: direction
+   octant (3 bits), the Morton code of the origin's cell in a 128^3 grid
+   over the scene's bounds (21 bits), the direction (2 bits per axis of its
+   components scaled to a largest of 1); stable LSD radix sort, 3 passes of
+   10 bits, in windows of ARPR__SWIN rays. With sorting, bad rays get their
+   miss at once; without, the packet load skips them as always. Each
+   packet's answers go back to the caller's slots. The working set is one
+   allocation per call (arpr__stream, then the window's keys). */
+#define ARPR__SWIN ((size_t)1 << 18)
+
+typedef struct arpr__stream {
+  arpr__rays r;                 /* the working copy of one packet */
+  arpr_packet p;                /* the packet */
+  size_t slot[ARPR_PACKET_MAX]; /* caller index of packet ray i */
+  uint32_t hist[1024];          /* radix counts */
+  uint64_t *keys, *tmp;         /* key << 32 | ray index, per valid ray */
+  const arpr_ray *rays;
+  arpr_hit *hits;               /* the outputs: hits, or ... */
+  uint8_t *occ;                 /* ... occlusion flags */
+  arpr_mode mode;
+  const arpr_trace_options *opt;
+  arpr_stats *stats;
+} arpr__stream;
+
+static arpr_status arpr__check_stream(const arpr_scene *s, const arpr_ray *rays, const void *out, size_t count,
+                                      arpr_mode mode, const arpr_trace_options *o) {
+  if (!s || (count && (!rays || !out))) return ARPR_ERR_NULL;
+  if ((int)mode < 0 || (int)mode >= ARPR_MODE_COUNT) return ARPR_ERR_BAD_MODE;
+  return arpr__check_trace_options(o);
+}
+
+/* The answer of a ray no packet traces (a bad ray): a miss. */
+static void arpr__stream_miss(arpr__stream *S, size_t j) {
+  if (S->occ) { S->occ[j] = 0; return; }
+  S->hits[j].t = S->rays[j].tmax;
+  S->hits[j].u = S->hits[j].v = 0;
+  S->hits[j].tri = ARPR_NO_HIT;
+}
+
+/* Caller ray j into slot i of the packet. */
+static void arpr__stream_get(arpr__stream *S, int i, size_t j) {
+  const arpr_ray *q = &S->rays[j];
+  arpr_packet *p = &S->p;
+  p->ox[i] = q->org[0]; p->oy[i] = q->org[1]; p->oz[i] = q->org[2];
+  p->dx[i] = q->dir[0]; p->dy[i] = q->dir[1]; p->dz[i] = q->dir[2];
+  p->tmin[i] = q->tmin; p->tmax[i] = q->tmax;
+  S->slot[i] = j;
+}
+
+/* Traces the n rays of the packet; their answers into the caller's slots. */
+static void arpr__stream_trace(arpr__stream *S, const arpr_scene *s, int n) {
+  arpr_packet *p = &S->p;
+  int i;
+  p->count = n;
+  arpr__rays_load(&S->r, s, p, S->occ != NULL, S->stats);
+  arpr__run(&S->r, S->mode, S->opt);
+  arpr__rays_store(&S->r);
+  for (i = 0; i < n; i++) {
+    size_t j = S->slot[i];
+    if (S->occ) { S->occ[j] = p->occluded[i]; continue; }
+    S->hits[j].t = p->tmax[i]; S->hits[j].u = p->u[i]; S->hits[j].v = p->v[i];
+    S->hits[j].tri = p->tri[i];
+  }
+}
+
+/* Rays first..first+n-1 in the caller's order. */
+static void arpr__stream_plain(arpr__stream *S, const arpr_scene *s, size_t first, size_t n) {
+  size_t a;
+  int i;
+  for (a = 0; a < n; a += (size_t)i) {
+    for (i = 0; i < ARPR_PACKET_MAX && a + (size_t)i < n; i++) arpr__stream_get(S, i, first + a + (size_t)i);
+    arpr__stream_trace(S, s, i);
+  }
+}
+
+/* The bits of x (7 of them) at every third position. */
+static uint32_t arpr__spread7(uint32_t x) {
+  uint32_t r = 0;
+  int b;
+  for (b = 0; b < 7; b++) r |= ((x >> b) & 1u) << (3 * b);
+  return r;
+}
+
+ARPR__INLINE uint32_t arpr__cell(float o, float lo, float scale) {
+  float f = (o - lo) * scale;
+  if (!(f >= 0)) return 0;
+  return f >= 127.0f ? 127u : (uint32_t)f;
+}
+
+/* The sort key of a valid ray (above); lo, scale: the grid. */
+static uint32_t arpr__stream_key(const arpr_ray *q, const float *lo, const float *scale) {
+  const float *d = q->dir;
+  float m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
+  uint32_t oct = 0, org = 0, dir = 0;
+  int k;
+  for (k = 0; k < 3; k++) {
+    float c = arpr__absf(d[k]) / m * 3.99f;
+    oct |= (uint32_t)(d[k] < 0) << k;
+    org |= arpr__spread7(arpr__cell(q->org[k], lo[k], scale[k])) << k;
+    dir |= (c >= 3.0f ? 3u : (uint32_t)c) << (2 * k);
+  }
+  return oct << 27 | org << 6 | dir;
+}
+
+/* Stable radix sort of keys[0..n) by bits 32..61 (10 per pass, into tmp
+   and back: the result ends in S->keys, whose pointer may swap). */
+static void arpr__stream_sort(arpr__stream *S, size_t n) {
+  int pass;
+  for (pass = 0; pass < 3; pass++) {
+    int shift = 32 + 10 * pass;
+    uint32_t sum = 0, c;
+    uint64_t *t;
+    size_t i;
+    memset(S->hist, 0, sizeof S->hist);
+    for (i = 0; i < n; i++) S->hist[(S->keys[i] >> shift) & 1023u]++;
+    for (i = 0; i < 1024; i++) { c = S->hist[i]; S->hist[i] = sum; sum += c; }
+    for (i = 0; i < n; i++) S->tmp[S->hist[(S->keys[i] >> shift) & 1023u]++] = S->keys[i];
+    t = S->keys; S->keys = S->tmp; S->tmp = t;
+  }
+}
+
+/* Rays first..first+n-1 (n <= ARPR__SWIN), sorted into packets. */
+static void arpr__stream_sorted(arpr__stream *S, const arpr_scene *s, size_t first, size_t n) {
+  const float *lo = s->nodes[0].lo, *hi = s->nodes[0].hi;
+  float scale[3];
+  size_t a, m = 0;
+  int i, k;
+  for (k = 0; k < 3; k++) scale[k] = hi[k] > lo[k] ? 128.0f / (hi[k] - lo[k]) : 0.0f;
+  for (a = 0; a < n; a++) {
+    const arpr_ray *q = &S->rays[first + a];
+    if (!arpr__ray_valid(q->org, q->dir, q->tmin, q->tmax)) { arpr__stream_miss(S, first + a); continue; }
+    S->keys[m++] = (uint64_t)arpr__stream_key(q, lo, scale) << 32 | (uint64_t)a;
+  }
+  arpr__stream_sort(S, m);
+  for (a = 0; a < m; a += (size_t)i) {
+    for (i = 0; i < ARPR_PACKET_MAX && a + (size_t)i < m; i++)
+      arpr__stream_get(S, i, first + (size_t)(S->keys[a + (size_t)i] & 0xFFFFFFFFu));
+    arpr__stream_trace(S, s, i);
+  }
+}
+
+static arpr_status arpr__stream_run(const arpr_scene *s, const arpr_ray *rays, arpr_hit *hits, uint8_t *occ,
+                                    size_t count, arpr_mode mode, const arpr_trace_options *o, arpr_stats *st) {
+  arpr_trace_options def;
+  arpr__stream *S;
+  size_t first, win;
+  arpr_status status = arpr__check_stream(s, rays, hits ? (const void *)hits : (const void *)occ, count, mode, o);
+  if (status != ARPR_OK || count == 0) return status;
+  if (!o) { def = arpr_trace_options_default(); o = &def; }
+  win = o->stream_sort ? (count < ARPR__SWIN ? count : ARPR__SWIN) : 0;
+  S = (arpr__stream *)arpr__alloc(&s->alloc, sizeof(arpr__stream) + 2 * sizeof(uint64_t) * win);
+  if (!S) return ARPR_ERR_OUT_OF_MEMORY;
+  S->keys = (uint64_t *)(void *)(S + 1);
+  S->tmp = S->keys + win;
+  S->rays = rays; S->hits = hits; S->occ = occ; S->opt = o;
+#ifdef ARPR_STATS
+  S->stats = st;
+#else
+  S->stats = NULL;
+  (void)st;
+#endif
+#ifdef ARPR_USE_REFERENCE
+  mode = ARPR_MODE_SINGLE;
+#endif
+  S->mode = mode;
+  if (!win) arpr__stream_plain(S, s, 0, count);
+  for (first = 0; win && first < count; first += ARPR__SWIN)
+    arpr__stream_sorted(S, s, first, count - first < ARPR__SWIN ? count - first : ARPR__SWIN);
+  arpr__free(&s->alloc, S);
+  return ARPR_OK;
+}
+
+ARPR__DEF arpr_status arpr_intersect_stream(const arpr_scene *s, const arpr_ray *rays, arpr_hit *hits,
+                                            size_t count, arpr_mode mode, const arpr_trace_options *o,
+                                            arpr_stats *st) {
+  return arpr__stream_run(s, rays, hits, NULL, count, mode, o, st);
+}
+ARPR__DEF arpr_status arpr_occluded_stream(const arpr_scene *s, const arpr_ray *rays, uint8_t *occluded,
+                                           size_t count, arpr_mode mode, const arpr_trace_options *o,
+                                           arpr_stats *st) {
+  return arpr__stream_run(s, rays, NULL, occluded, count, mode, o, st);
 }
 
 /* >>offset: secondary-ray origins off a surface ------------------------------ */
@@ -3460,7 +3759,8 @@ ARPR__DEF const char *arpr_status_string(arpr_status status) {
   }
 }
 
-static const char *const arpr__mode_names[ARPR_MODE_COUNT] = { "adaptive", "single", "simd", "packet", "exact" };
+static const char *const arpr__mode_names[ARPR_MODE_COUNT] = { "adaptive", "single", "simd", "packet", "exact",
+                                                               "auto" };
 ARPR__DEF const char *arpr_mode_name(arpr_mode mode) {
   if ((int)mode < 0 || (int)mode >= ARPR_MODE_COUNT) return "unknown";
   return arpr__mode_names[mode];

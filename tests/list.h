@@ -25,4 +25,6 @@
   X(test_holes_big_floor_self_hits) X(test_holes_t_underflow) X(test_holes_coordinate_range) \
   X(test_holes_render_checks) X(test_holes_stack_64k) X(test_holes_scale_invariance) \
   X(test_core_one_ray_api) X(test_core_modes_branching) X(test_core_wide_validate) \
-  X(test_core_bad_rays) X(test_core_stack)
+  X(test_core_bad_rays) X(test_core_stack)                                     \
+  X(test_stream_counts_modes) X(test_stream_caller_order) X(test_stream_bad_input_and_memory) \
+  X(test_stream_auto_hybrid) X(test_stream_auto_rule)

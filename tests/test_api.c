@@ -136,7 +136,7 @@ void test_api_bad_trace_input(void) {
 
 void test_api_status_and_mode_names(void) {
   int a, b;
-  static const char *names[5] = { "adaptive", "single", "simd", "packet", "exact" };
+  static const char *names[6] = { "adaptive", "single", "simd", "packet", "exact", "auto" };
   for (a = ARPR__STATUS_END + 1; a <= 0; a++) {
     const char *sa = arpr_status_string((arpr_status)a);
     CHECKF(sa != NULL && sa[0] != 0, "status %d has no name", a);
@@ -150,6 +150,7 @@ void test_api_status_and_mode_names(void) {
   CHECK(arpr_status_string((arpr_status)1) != NULL);
   CHECK(arpr_status_string((arpr_status)-1000) != NULL);
   CHECK(arpr_status_string((arpr_status)INT_MIN) != NULL);
+  CHECK(ARPR_MODE_COUNT == 6 && ARPR_MODE_AUTO == 5);
   for (a = 0; a < ARPR_MODE_COUNT; a++) {
     arpr_mode m = (arpr_mode)77;
     const char *n = arpr_mode_name((arpr_mode)a);

@@ -334,8 +334,8 @@ int check_modes(const arpr_scene *s, const arpr_packet *in, const char *what,
     if (!hit) CHECKF(same_f(ri->tmax[i], in->tmax[i]), "%s: reference miss changed tmax", what);
     if (ro->occluded[i] != (uint8_t)hit && shown++ < 3) print_ray(in, i);
   }
-  for (mi = 0; mi < 5; mi++) {
-    arpr_mode m = all_modes[mi];
+  for (mi = 0; mi < 6; mi++) { /* the five of all_modes, then AUTO */
+    arpr_mode m = mi < 5 ? all_modes[mi] : ARPR_MODE_AUTO;
     arpr_status st;
     *g = *in;
     st = opt ? arpr_intersect_ex(s, g, m, opt, NULL) : arpr_intersect(s, g, m, NULL);

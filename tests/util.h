@@ -50,7 +50,7 @@ void pk_ray(arpr_packet *p, int i, const float o[3], const float d[3], float tmi
 void pk_fill(arpr_packet *p, rng *r, int n, int kind, const tmesh *m, int tflags);
 extern const arpr_mode all_modes[5];
 
-/* Traces packet `in` with the reference and every mode (intersect and
+/* Traces packet `in` with the reference and every mode, AUTO too (intersect and
    occluded, arpr_*_ex when opt != NULL) and CHECKs bit-identity. Returns
    the number of mismatching rays. */
 int check_modes(const arpr_scene *s, const arpr_packet *in, const char *what,

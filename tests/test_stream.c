@@ -1,0 +1,335 @@
+/* tests/test_stream.c - the ray-stream API, ARPR_MODE_AUTO and the hybrid
+   continuation of ADAPTIVE (issue 11).
+   - arpr_intersect_stream / arpr_occluded_stream equal arpr_intersect1 /
+     arpr_occluded1 and the reference bit for bit, in every mode (AUTO
+     included), sorted and unsorted, for counts 0, 1, 255, 256, 257 and
+     10000, random scenes and rays with bad rays among them, branching 0,
+     2, 4 and 8; the answers land in the caller's order;
+   - bad input is a status (NULL, bad mode, bad options), count 0 writes
+     nothing;
+   - the stream allocates through the scene's allocator and frees it all;
+   - AUTO equals the reference on packets of every size and coherence, and
+     picks both kernels (counted with the statistics build);
+   - hybrid on and off and switch points from 1 to ARPR_PACKET_MAX give the
+     reference's bits (the one-ray continuation starts in the wide tree). */
+#define _POSIX_C_SOURCE 200809L
+#include "util.h"
+#include <stdio.h>
+
+static const int s_branchings[4] = { 0, 2, 4, 8 };
+
+static arpr_scene *s_scene(const tmesh *m, int branching) {
+  arpr_scene_options o;
+  memset(&o, 0, sizeof o);
+  o.branching = branching;
+  return tm_scene(m, &o);
+}
+
+static void s_mesh(tmesh *m, rng *r, int which) {
+  switch (which % 4) {
+  case 0: gen_soup(m, r, 1 + rng_int(r, 60), -2, 2, 1.5f); break;
+  case 1: gen_soup(m, r, 1500, -10, 10, 0.6f); break;
+  case 2: gen_sphere(m, 0.1f, -0.2f, 0.3f, 1.0f, 24, 12); gen_grid(m, 8, 8, 0.25f, r); break;
+  default: gen_dups(m, r, 10, 4); gen_soup(m, r, 300, -3, 3, 0.5f); break;
+  }
+}
+
+/* n rays: random kinds in runs (coherent stretches), a few bad ones. */
+static void s_rays(arpr_ray *rays, size_t n, rng *r, const tmesh *m, arpr_packet *tmp) {
+  size_t i = 0;
+  while (i < n) {
+    int run = 1 + rng_int(r, ARPR_PACKET_MAX), k;
+    pk_fill(tmp, r, run, rng_int(r, RK_COUNT), m, rng_int(r, 4));
+    for (k = 0; k < run && i < n; k++, i++) {
+      arpr_ray *q = &rays[i];
+      q->org[0] = tmp->ox[k]; q->org[1] = tmp->oy[k]; q->org[2] = tmp->oz[k];
+      q->dir[0] = tmp->dx[k]; q->dir[1] = tmp->dy[k]; q->dir[2] = tmp->dz[k];
+      q->tmin = tmp->tmin[k]; q->tmax = tmp->tmax[k];
+      switch (rng_int(r, 40)) {
+      case 0: q->org[rng_int(r, 3)] = NAN; break;
+      case 1: q->dir[0] = q->dir[1] = q->dir[2] = 0; break;
+      case 2: q->tmin = 2; q->tmax = 1; break;
+      case 3: q->dir[rng_int(r, 3)] = INFINITY; break;
+      case 4: q->tmax = NAN; break;
+      default: break;
+      }
+    }
+  }
+}
+
+/* The reference answers of rays[0..n), through packets. */
+static void s_reference(const arpr_scene *s, const arpr_ray *rays, size_t n, arpr_hit *hit, uint8_t *occ,
+                        arpr_packet *p) {
+  size_t a;
+  int i;
+  for (a = 0; a < n; a += (size_t)i) {
+    for (i = 0; i < ARPR_PACKET_MAX && a + (size_t)i < n; i++)
+      pk_ray(p, i, rays[a + i].org, rays[a + i].dir, rays[a + i].tmin, rays[a + i].tmax);
+    p->count = i;
+    CHECK(arpr_intersect_reference(s, p) == ARPR_OK);
+    for (i = 0; i < p->count; i++) {
+      hit[a + i].t = p->tmax[i]; hit[a + i].u = p->u[i]; hit[a + i].v = p->v[i]; hit[a + i].tri = p->tri[i];
+    }
+    CHECK(arpr_occluded_reference(s, p) == ARPR_OK);
+    for (i = 0; i < p->count; i++) occ[a + i] = p->occluded[i];
+  }
+}
+
+static int same_hit(const arpr_hit *a, const arpr_hit *b) {
+  return a->tri == b->tri && same_f(a->t, b->t) && same_f(a->u, b->u) && same_f(a->v, b->v);
+}
+
+/* Stream answers of every mode, sorted and not, against ref; mismatches. */
+static int s_compare(const arpr_scene *s, const arpr_ray *rays, size_t n, const arpr_hit *ref,
+                     const uint8_t *rocc, const char *what) {
+  arpr_hit *h = (arpr_hit *)malloc((n + 1) * sizeof *h);
+  uint8_t *o = (uint8_t *)malloc(n + 1);
+  int mode, sort, bad = 0;
+  size_t i;
+  for (mode = 0; mode < ARPR_MODE_COUNT; mode++)
+    for (sort = 0; sort < 2; sort++) {
+      arpr_trace_options opt = arpr_trace_options_default();
+      opt.stream_sort = sort;
+      memset(h, 0xAB, (n + 1) * sizeof *h);
+      memset(o, 0xAB, n + 1);
+      CHECK(arpr_intersect_stream(s, rays, h, n, (arpr_mode)mode, &opt, NULL) == ARPR_OK);
+      CHECK(arpr_occluded_stream(s, rays, o, n, (arpr_mode)mode, &opt, NULL) == ARPR_OK);
+      for (i = 0; i < n; i++) {
+        int ok = same_hit(&h[i], &ref[i]) && o[i] == rocc[i];
+        CHECKF(ok, "%s %s sort %d ray %zu of %zu: ref tri %u t %a occ %d, got tri %u t %a occ %d", what,
+               arpr_mode_name((arpr_mode)mode), sort, i, n, ref[i].tri, ref[i].t, rocc[i], h[i].tri, h[i].t, o[i]);
+        bad += !ok;
+      }
+      CHECKF(o[n] == 0xAB, "%s: occluded_stream wrote past the end", what);
+    }
+  free(h);
+  free(o);
+  return bad;
+}
+
+void test_stream_counts_modes(void) {
+  static const size_t counts[] = { 0, 1, 255, 256, 257, 10000 };
+  arpr_packet *p = pk_new();
+  rng r = { 1101 };
+  long rays = 0, hits = 0, bad_rays = 0, one_bad = 0;
+  int sc, b, bad = 0, scenes = scaled(8, 4);
+  unsigned c;
+  char what[96];
+  for (sc = 0; sc < scenes; sc++) {
+    tmesh m = { 0 };
+    s_mesh(&m, &r, sc);
+    for (b = 0; b < 4; b++) {
+      arpr_scene *s = s_scene(&m, s_branchings[(b + sc) % 4]);
+      CHECK(s != NULL);
+      if (!s) continue;
+      for (c = 0; c < sizeof counts / sizeof counts[0]; c++) {
+        size_t n = counts[c], i;
+        arpr_ray *q;
+        arpr_hit *ref;
+        uint8_t *rocc;
+        if (n == 10000 && (b % 2 || sc >= 4)) continue; /* time: a few of the big ones */
+        q = (arpr_ray *)malloc((n + 1) * sizeof *q);
+        ref = (arpr_hit *)malloc((n + 1) * sizeof *ref);
+        rocc = (uint8_t *)malloc(n + 1);
+        s_rays(q, n, &r, &m, p);
+        s_reference(s, q, n, ref, rocc, p);
+        for (i = 0; i < n; i++) { /* the one-ray API agrees with the reference */
+          arpr_hit h1;
+          int got = arpr_intersect1(s, &q[i], &h1), ok = same_hit(&h1, &ref[i]) && got == (ref[i].tri != ARPR_NO_HIT) &&
+                                                         arpr_occluded1(s, &q[i]) == rocc[i];
+          one_bad += !ok;
+          hits += got;
+          bad_rays += !(q[i].tmin <= q[i].tmax) || q[i].org[0] != q[i].org[0] || q[i].org[1] != q[i].org[1] ||
+                      q[i].org[2] != q[i].org[2] || (q[i].dir[0] == 0 && q[i].dir[1] == 0 && q[i].dir[2] == 0);
+        }
+        snprintf(what, sizeof what, "scene %d branching %d count %zu", sc, s_branchings[(b + sc) % 4], n);
+        bad += s_compare(s, q, n, ref, rocc, what);
+        rays += (long)n;
+        free(q); free(ref); free(rocc);
+      }
+      arpr_scene_destroy(s);
+    }
+    tm_free(&m);
+  }
+  printf("  %ld rays (%ld bad, %ld hits): streams of every mode, sorted and not, equal the one-ray API and the "
+         "reference\n", rays, bad_rays, hits);
+  CHECK(bad == 0 && one_bad == 0);
+  CHECKF(hits > rays / 10 && hits < rays && bad_rays > rays / 100, "%ld hits, %ld bad of %ld rays: the cases did not happen",
+         hits, bad_rays, rays);
+  free(p);
+}
+
+/* The sorted stream reorders: a stream of interleaved octants still lands
+   every answer in its slot (distinct per ray: tri ids of a row of quads). */
+void test_stream_caller_order(void) {
+  tmesh m = { 0 };
+  arpr_scene *s;
+  arpr_ray *q;
+  arpr_hit *h;
+  int i, n = 3000, bad = 0, k;
+  for (i = 0; i < n; i++) { /* triangle i at x = i, facing +-z */
+    uint32_t a = tm_vert(&m, (float)i, 0, 0), b = tm_vert(&m, (float)i + 0.9f, 0, 0), c = tm_vert(&m, (float)i, 1, 0);
+    tm_tri(&m, a, b, c);
+  }
+  s = tm_scene(&m, NULL);
+  q = (arpr_ray *)calloc((size_t)n, sizeof *q);
+  h = (arpr_hit *)calloc((size_t)n, sizeof *h);
+  CHECK(s && q && h);
+  if (!s || !q || !h) { free(q); free(h); arpr_scene_destroy(s); tm_free(&m); return; }
+  for (i = 0; i < n; i++) { /* ray i hits triangle (i * 7) % n from a side that alternates */
+    int t = (i * 7) % n;
+    float z = (i & 1) ? 5.0f : -5.0f;
+    q[i].org[0] = (float)t + 0.2f; q[i].org[1] = 0.2f; q[i].org[2] = z;
+    q[i].dir[0] = (i & 2) ? 1e-3f : -1e-3f; q[i].dir[1] = (i & 4) ? 1e-3f : -1e-3f; q[i].dir[2] = -z;
+    q[i].tmin = 0; q[i].tmax = INFINITY;
+  }
+  for (k = 0; k < 2; k++) {
+    arpr_trace_options o = arpr_trace_options_default();
+    o.stream_sort = k;
+    CHECK(arpr_intersect_stream(s, q, h, (size_t)n, ARPR_MODE_ADAPTIVE, &o, NULL) == ARPR_OK);
+    for (i = 0; i < n; i++) bad += h[i].tri != (uint32_t)((i * 7) % n) || !(h[i].t > 0.9f && h[i].t < 1.1f);
+  }
+  CHECKF(bad == 0, "%d answers out of place", bad);
+  free(q); free(h);
+  arpr_scene_destroy(s);
+  tm_free(&m);
+}
+
+typedef struct s_counting { long live, calls; size_t bytes; } s_counting;
+static void *s_alloc(size_t size, void *user) {
+  s_counting *c = (s_counting *)user;
+  c->live++; c->calls++;
+  if (size > c->bytes) c->bytes = size;
+  return malloc(size);
+}
+static void s_free(void *ptr, void *user) {
+  ((s_counting *)user)->live--;
+  free(ptr);
+}
+
+void test_stream_bad_input_and_memory(void) {
+  static const float pos[] = { 0, 0, 0, 1, 0, 0, 0, 1, 0 };
+  static const uint32_t idx[] = { 0, 1, 2 };
+  s_counting cnt = { 0, 0, 0 };
+  arpr_scene_options so;
+  arpr_scene *s = NULL;
+  arpr_ray q[3];
+  arpr_hit h[3];
+  uint8_t o[3];
+  arpr_trace_options bad = arpr_trace_options_default();
+  long calls;
+  int i;
+  memset(&so, 0, sizeof so);
+  so.allocator.alloc = s_alloc; so.allocator.free = s_free; so.allocator.user = &cnt;
+  CHECK(arpr_scene_create(&s, pos, 3, idx, 1, &so) == ARPR_OK);
+  if (!s) return;
+  for (i = 0; i < 3; i++) {
+    q[i].org[0] = 0.25f; q[i].org[1] = 0.125f; q[i].org[2] = -1;
+    q[i].dir[0] = 0; q[i].dir[1] = 0; q[i].dir[2] = 1; q[i].tmin = 0; q[i].tmax = INFINITY;
+  }
+  q[1].dir[2] = 0; /* a bad ray */
+  CHECK(arpr_intersect_stream(NULL, q, h, 3, ARPR_MODE_ADAPTIVE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_intersect_stream(s, NULL, h, 3, ARPR_MODE_ADAPTIVE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_intersect_stream(s, q, NULL, 3, ARPR_MODE_ADAPTIVE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_occluded_stream(s, q, NULL, 3, ARPR_MODE_ADAPTIVE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_occluded_stream(NULL, q, o, 3, ARPR_MODE_ADAPTIVE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_intersect_stream(s, q, h, 3, ARPR_MODE_COUNT, NULL, NULL) == ARPR_ERR_BAD_MODE);
+  CHECK(arpr_occluded_stream(s, q, o, 3, (arpr_mode)-1, NULL, NULL) == ARPR_ERR_BAD_MODE);
+  bad.stream_sort = 2;
+  CHECK(arpr_intersect_stream(s, q, h, 3, ARPR_MODE_AUTO, &bad, NULL) == ARPR_ERR_BAD_OPTION);
+  bad = arpr_trace_options_default(); bad.hybrid = -1;
+  CHECK(arpr_occluded_stream(s, q, o, 3, ARPR_MODE_AUTO, &bad, NULL) == ARPR_ERR_BAD_OPTION);
+  bad = arpr_trace_options_default(); bad.reorder_threshold = 2;
+  CHECK(arpr_intersect_stream(s, q, h, 3, ARPR_MODE_AUTO, &bad, NULL) == ARPR_ERR_BAD_OPTION);
+  /* count 0: nothing to do, NULL arrays fine, nothing written or allocated */
+  calls = cnt.calls;
+  CHECK(arpr_intersect_stream(s, NULL, NULL, 0, ARPR_MODE_ADAPTIVE, NULL, NULL) == ARPR_OK);
+  CHECK(arpr_occluded_stream(s, NULL, NULL, 0, ARPR_MODE_AUTO, NULL, NULL) == ARPR_OK);
+  CHECK(cnt.calls == calls);
+  /* the working set comes from the scene's allocator and goes back */
+  memset(h, 0, sizeof h);
+  CHECK(arpr_intersect_stream(s, q, h, 3, ARPR_MODE_ADAPTIVE, NULL, NULL) == ARPR_OK);
+  CHECK(cnt.calls == calls + 1 && cnt.live == 1); /* the scene's block only */
+  CHECK(h[0].tri == 0 && h[0].t == 1 && h[2].tri == 0 && h[1].tri == ARPR_NO_HIT && h[1].t == INFINITY);
+  CHECK(arpr_occluded_stream(s, q, o, 3, ARPR_MODE_SINGLE, NULL, NULL) == ARPR_OK);
+  CHECK(o[0] == 1 && o[1] == 0 && o[2] == 1 && cnt.live == 1);
+  printf("  stream working set: %zu bytes at most per call\n", cnt.bytes);
+  arpr_scene_destroy(s);
+  CHECK(cnt.live == 0);
+}
+
+/* AUTO and the hybrid continuation on packets against the reference;
+   with the counters compiled in, both of AUTO's choices are seen. */
+void test_stream_auto_hybrid(void) {
+  static const int switches[] = { 1, 4, 16, 32, 64, ARPR_PACKET_MAX };
+  arpr_packet *p = pk_new();
+  rng r = { 1102 };
+  int sc, b, it, k, bad = 0, scenes = scaled(6, 4), cases = 0;
+  char what[96];
+  for (sc = 0; sc < scenes; sc++) {
+    tmesh m = { 0 };
+    s_mesh(&m, &r, sc);
+    for (b = 0; b < 4; b++) {
+      arpr_scene *s = s_scene(&m, s_branchings[b]);
+      CHECK(s != NULL);
+      if (!s) continue;
+      for (it = 0; it < 4; it++) {
+        int n = it == 0 ? 1 + rng_int(&r, 80) : ARPR_PACKET_MAX, kind = (sc + it) % RK_COUNT;
+        pk_fill(p, &r, n, kind, &m, it);
+        for (k = 0; k < 2 * (int)(sizeof switches / sizeof switches[0]); k++) {
+          arpr_trace_options o = arpr_trace_options_default();
+          o.switch_to_simd = switches[k / 2];
+          o.hybrid = k % 2;
+          snprintf(what, sizeof what, "scene %d branching %d kind %d switch %d hybrid %d", sc, s_branchings[b],
+                   kind, o.switch_to_simd, o.hybrid);
+          bad += check_modes(s, p, what, &o);
+          cases++;
+        }
+      }
+      arpr_scene_destroy(s);
+    }
+    tm_free(&m);
+  }
+  CHECK(bad == 0 && cases > 0);
+  free(p);
+}
+
+/* AUTO's rule: a small packet and an incoherent one go to the one-ray
+   kernel, a coherent large one to ADAPTIVE (seen in the counters: ADAPTIVE
+   makes interval tests, SINGLE none). */
+void test_stream_auto_rule(void) {
+  tmesh m = { 0 };
+  rng r = { 1103 };
+  arpr_packet *p = pk_new(), *g = pk_new();
+  arpr_scene *s;
+  arpr_stats st;
+  int i;
+  gen_soup(&m, &r, 2000, -10, 10, 0.6f);
+  s = tm_scene(&m, NULL);
+  CHECK(s != NULL);
+  if (!s) { free(p); free(g); tm_free(&m); return; }
+  for (i = 0; i < ARPR_PACKET_MAX; i++) { /* a pinhole tile: coherent */
+    float o[3] = { 0, 0, -30 }, d[3];
+    d[0] = 0.05f * (float)(i % 16) / 16.0f; d[1] = 0.05f * (float)(i / 16) / 16.0f; d[2] = 1;
+    pk_ray(p, i, o, d, 0, INFINITY);
+  }
+  p->count = ARPR_PACKET_MAX;
+  CHECK(check_modes(s, p, "auto rule: coherent", NULL) == 0);
+  if (arpr_stats_enabled()) {
+    *g = *p; arpr_stats_reset(&st);
+    CHECK(arpr_intersect(s, g, ARPR_MODE_AUTO, &st) == ARPR_OK);
+    CHECKF(st.interval_tests > 0, "coherent 256-ray packet: AUTO made no interval test (not ADAPTIVE)");
+    *g = *p; g->count = 20; arpr_stats_reset(&st);
+    CHECK(arpr_intersect(s, g, ARPR_MODE_AUTO, &st) == ARPR_OK);
+    CHECKF(st.interval_tests == 0 && st.rays == 20, "20 rays: AUTO made %llu interval tests (not SINGLE)",
+           (unsigned long long)st.interval_tests);
+    pk_fill(g, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
+    arpr_stats_reset(&st);
+    CHECK(arpr_intersect(s, g, ARPR_MODE_AUTO, &st) == ARPR_OK);
+    CHECKF(st.interval_tests == 0 && st.rays > 0, "incoherent packet: AUTO made %llu interval tests (not SINGLE)",
+           (unsigned long long)st.interval_tests);
+  }
+  arpr_scene_destroy(s);
+  free(p); free(g);
+  tm_free(&m);
+}
