@@ -2649,6 +2649,18 @@ static void arpr__sim_group(arpr_stats *st, int hits, uint32_t tris) {
   else st->sim_box_scalar += (uint64_t)hits;
 }
 #define ARPR__SIM_GROUP(on, st, hits, tris) do { if (on) arpr__sim_group(st, hits, tris); } while (0)
+/* A ray continuing alone (the hybrid continuation), in the same counters:
+   every node it visited since (steps, tris) is a box it hit, tested once at
+   every width, and every triangle test one leaf test. */
+static void arpr__sim_ray(arpr_stats *st, uint64_t steps, uint64_t tris) {
+  int w;
+  if (!st) return;
+  steps = st->traversal_steps - steps;
+  tris = st->triangle_tests - tris;
+  for (w = 0; w < ARPR_STATS_WIDTHS; w++) { st->sim_box_tests[w] += steps; st->sim_leaf_tests[w] += tris; }
+  st->sim_box_scalar += steps;
+  st->sim_leaf_scalar += tris;
+}
 #else
 #define ARPR__SIM_GROUP(on, st, hits, tris) ((void)(on))
 #endif
@@ -3222,10 +3234,16 @@ static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const a
   root = r->scene->wide_of[e->node];
   for (i = e->first; i < e->last; i++) {
     arpr__ray1 q;
+#ifdef ARPR_STATS
+    uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
+#endif
     if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
     arpr__ray1_get(r, i, &q);
     arpr__trace1_from(r->scene, &q, r->stats, root);
     arpr__ray1_put(r, i, &q);
+#ifdef ARPR_STATS
+    arpr__sim_ray(r->stats, steps, tris);
+#endif
   }
 }
 

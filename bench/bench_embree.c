@@ -63,10 +63,13 @@ typedef struct RTCRayHit16 RTCRayHit16;
 #define HAVE_STREAM 1
 #endif
 
-#define NMETH 8 /* E1, E16, EM, SINGLE, SIMD, PACKET, ADAPTIVE, EXACT */
+#define NMETH 13 /* E1, E16, EM, SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO, ADAPTIVE paper continuation,
+                    stream sorted (AUTO), stream unsorted (AUTO), stream sorted ADAPTIVE */
 #define MAXREP 16
 static const char *const meth_label[NMETH] = {"Embree 1", "Embree 16", "Embree stream", "SINGLE",
-                                              "SIMD",     "PACKET",    "ADAPTIVE",      "EXACT"};
+                                              "SIMD",     "PACKET",    "ADAPTIVE",      "EXACT",
+                                              "AUTO",     "ADAPTIVE simd-cont", "stream sorted AUTO",
+                                              "stream unsorted AUTO", "stream sorted ADAPTIVE"};
 static const arpr_mode amode[5] = {ARPR_MODE_SINGLE, ARPR_MODE_SIMD, ARPR_MODE_PACKET, ARPR_MODE_ADAPTIVE,
                                    ARPR_MODE_EXACT};
 
@@ -87,7 +90,7 @@ static const scene_def defs[] = {
 static struct {
   const char *dir, *out_md, *isa;
   char scenes[256];
-  int width, height, repeats, json, one_ray;
+  int width, height, repeats, json, one_ray, switch_n; /* switch_n: switch_to_simd of arpr's options (0: default) */
 } O;
 
 static char *md;
@@ -238,6 +241,112 @@ static double e_pass(RTCScene sc, const bench_rays *r, const cap_kind_index *ki,
 
 static arpr_packet PK;
 
+/* ---- arpr's stream calls: each class of packets (a kind; shadow rays per
+   bounce depth) of the capture as one stream, in capture order ---- */
+typedef struct sbatch { size_t a0, a1, n; int kind, occl; } sbatch;
+static size_t *S_pk;     /* packet indices, by class */
+static sbatch S_b[128];
+static int S_nb;
+static arpr_ray *S_ray;
+static arpr_hit *S_hit;
+static uint8_t *S_occ;
+
+static void s_build(const bench_rays *r) {
+  size_t k, a = 0, maxn = 0;
+  int c;
+  free(S_pk);
+  S_pk = (size_t *)malloc((r->npk + 1) * sizeof(size_t));
+  S_nb = 0;
+  for (c = 0; c < 128; c++) {
+    sbatch b;
+    b.a0 = a; b.n = 0; b.kind = 0; b.occl = 0;
+    for (k = 0; k < r->npk; k++)
+      if (r->pk_class[k] == c) { S_pk[a++] = k; b.n += r->pk_count[k]; b.kind = r->pk_kind[k]; b.occl = r->pk_occl[k]; }
+    b.a1 = a;
+    if (b.n) { S_b[S_nb++] = b; if (b.n > maxn) maxn = b.n; }
+  }
+  free(S_ray); free(S_hit); free(S_occ);
+  S_ray = (arpr_ray *)malloc((maxn + 1) * sizeof(arpr_ray));
+  S_hit = (arpr_hit *)malloc((maxn + 1) * sizeof(arpr_hit));
+  S_occ = (uint8_t *)malloc(maxn + 1);
+}
+
+/* batch b's rays into S_ray (capture order) */
+static void s_load(const bench_rays *r, const sbatch *b) {
+  size_t a, i, n = 0;
+  for (a = b->a0; a < b->a1; a++) {
+    size_t k = S_pk[a], f = r->pk_first[k];
+    for (i = 0; i < r->pk_count[k]; i++, n++) {
+      arpr_ray *q = &S_ray[n];
+      size_t j = f + i;
+      q->org[0] = r->ox[j]; q->org[1] = r->oy[j]; q->org[2] = r->oz[j]; q->tmin = r->tmin[j];
+      q->dir[0] = r->dx[j]; q->dir[1] = r->dy[j]; q->dir[2] = r->dz[j]; q->tmax = r->tmax[j];
+    }
+  }
+}
+
+/* arpr options of the run (--switch) */
+static arpr_trace_options a_opt(int hybrid, int sort) {
+  arpr_trace_options o = arpr_trace_options_default();
+  if (O.switch_n) o.switch_to_simd = O.switch_n;
+  o.hybrid = hybrid;
+  o.stream_sort = sort;
+  return o;
+}
+
+/* stream method m (10 sorted AUTO, 11 unsorted AUTO, 12 sorted ADAPTIVE) on batch b */
+static void s_trace(const arpr_scene *sc, const bench_rays *r, const sbatch *b, int m) {
+  arpr_trace_options o = a_opt(1, m != 11);
+  arpr_mode mode = m == 12 ? ARPR_MODE_ADAPTIVE : ARPR_MODE_AUTO;
+  arpr_status e;
+  s_load(r, b);
+  e = b->occl ? arpr_occluded_stream(sc, S_ray, S_occ, b->n, mode, &o, NULL)
+              : arpr_intersect_stream(sc, S_ray, S_hit, b->n, mode, &o, NULL);
+  if (e != ARPR_OK) { fprintf(stderr, "bench_embree: stream: %s\n", arpr_status_string(e)); exit(1); }
+}
+
+/* answers of stream method m differing from the capture's reference */
+static uint64_t s_check(const arpr_scene *sc, const bench_rays *r, int m) {
+  uint64_t bad = 0;
+  int bi;
+  for (bi = 0; bi < S_nb; bi++) {
+    size_t a, i, n = 0;
+    s_trace(sc, r, &S_b[bi], m);
+    for (a = S_b[bi].a0; a < S_b[bi].a1; a++) {
+      size_t k = S_pk[a], f = r->pk_first[k];
+      for (i = 0; i < r->pk_count[k]; i++, n++) {
+        uint32_t tb;
+        memcpy(&tb, &S_hit[n].t, 4);
+        bad += S_b[bi].occl ? S_occ[n] != r->ref_occ[f + i] : (S_hit[n].tri != r->ref_tri[f + i] || tb != r->ref_t[f + i]);
+      }
+    }
+  }
+  return bad;
+}
+
+static double s_pass(const arpr_scene *sc, const bench_rays *r, int m, double ks[BENCH_KINDS]) {
+  double tot = 0.0;
+  int bi, j;
+  for (j = 0; j < BENCH_KINDS; j++) ks[j] = 0.0;
+  for (bi = 0; bi < S_nb; bi++) {
+    double t0 = cap_now(), t;
+    s_trace(sc, r, &S_b[bi], m);
+    t = cap_now() - t0;
+    if (S_b[bi].kind < BENCH_KINDS) ks[S_b[bi].kind] += t;
+    tot += t;
+  }
+  return tot;
+}
+
+/* one timed pass of arpr method m (3..12) */
+static double a_pass(const arpr_scene *sc, const bench_rays *r, const cap_kind_index *ki, int m, double ks[BENCH_KINDS]) {
+  arpr_trace_options o = a_opt(m != 9, 1);
+  if (m >= 10) return s_pass(sc, r, m, ks);
+  if (m == 8) return cap_time_pass(sc, r, ki, ARPR_MODE_AUTO, &o, ks, &PK);
+  if (m == 9) return cap_time_pass(sc, r, ki, ARPR_MODE_ADAPTIVE, &o, ks, &PK);
+  return cap_time_pass(sc, r, ki, amode[m - 3], &o, ks, &PK);
+}
+
 static void run_scene(RTCDevice dev, const scene_def *d) {
   char path[1024], err[2048];
   wl_scene ws;
@@ -250,6 +359,7 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
   static meas T[9][NMETH], K[9][NMETH][BENCH_KINDS];
   static double agree[9][3], agree_occ[9][3];
   static uint64_t nrays[9], kr[9][BENCH_KINDS];
+  double gm[NMETH][2];
   struct stat sb;
   memset(T, 0, sizeof T); memset(K, 0, sizeof K);
   if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
@@ -286,6 +396,12 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
     nrays[w] = r.n;
     memcpy(kr[w], r.kind_rays, sizeof r.kind_rays);
     cap_kind_index_build(&ki, &r);
+    s_build(&r);
+    for (m = 10; m < NMETH; m++) {
+      uint64_t bad = s_check(ws.scene, &r, m);
+      if (bad) { fprintf(stderr, "bench_embree: %s: %llu answers differ from the reference\n", meth_label[m],
+                         (unsigned long long)bad); exit(1); }
+    }
     for (m = 0; m < 3; m++) { /* hit agreement */
       uint64_t same = 0, n_int = 0, same_o = 0, n_occ = 0;
       if (m == 2 && !HAVE_STREAM) { agree[w][m] = agree_occ[w][m] = NAN; continue; }
@@ -306,7 +422,7 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
         double t;
         if (mm == 2 && !HAVE_STREAM) continue;
         if (mm == 3 && rep >= 2) continue; /* SINGLE: two repeats */
-        t = mm < 3 ? e_pass(sc, &r, &ki, mm, ks) : cap_time_pass(ws.scene, &r, &ki, amode[mm - 3], NULL, ks, &PK);
+        t = mm < 3 ? e_pass(sc, &r, &ki, mm, ks) : a_pass(ws.scene, &r, &ki, mm, ks);
         if (T[w][mm].n < MAXREP) T[w][mm].v[T[w][mm].n++] = t;
         for (j = 0; j < BENCH_KINDS; j++)
           if (K[w][mm][j].n < MAXREP) K[w][mm][j].v[K[w][mm][j].n++] = ks[j];
@@ -330,6 +446,7 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
   out(" best Embree / ADAPTIVE | best Embree / best arpr | agreement tri (1/16/stream) | agreement occl |\n|---|--:|");
   for (m = 0; m < NMETH + 4; m++) out("--:|");
   out("\n");
+  memset(gm, 0, sizeof gm);
   for (w = 0; w < 9; w++) {
     double be = INFINITY, ba = INFINITY;
     out("| %s-%d | %.2fM |", wl_workload_name(wls[w].w), wls[w].bounces, 1e-6 * (double)nrays[w]);
@@ -341,7 +458,11 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
     }
     out(" %.2f | %.2f | %.2f%% / %.2f%% / %.2f%% | %.2f%% / %.2f%% / %.2f%% |\n", be / med(&T[w][6]), be / ba,
         agree[w][0], agree[w][1], agree[w][2], agree_occ[w][0], agree_occ[w][1], agree_occ[w][2]);
+    for (m = 0; m < NMETH; m++) if (T[w][m].n) { gm[m][0] += log(be / med(&T[w][m])); gm[m][1] += 1; }
   }
+  out("| geometric mean of best Embree / method (above 1: faster than Embree's best) | |");
+  for (m = 0; m < NMETH; m++) if (gm[m][1] > 0) out(" %.3f |", exp(gm[m][0] / gm[m][1])); else out(" n/a |");
+  out(" | | | |\n");
   out("\nRatios below 1: Embree is faster. Mrays/s per ray kind (compare DESIGN.md's bar):\n\n");
   out("| rays |");
   for (m = 0; m < NMETH; m++) out(" %s |", meth_label[m]);
@@ -569,6 +690,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(a, "--scenes")) snprintf(O.scenes, sizeof O.scenes, "%s", v);
     else if (!strcmp(a, "--out-md")) O.out_md = v;
     else if (!strcmp(a, "--isa")) O.isa = v;
+    else if (!strcmp(a, "--switch")) O.switch_n = atoi(v);
     else if (!strcmp(a, "--res")) { if (sscanf(v, "%dx%d", &O.width, &O.height) != 2) return 2; }
     else if (!strcmp(a, "--repeats")) { O.repeats = atoi(v); if (O.repeats < 1 || O.repeats > MAXREP) return 2; }
     else { fprintf(stderr, "bench_embree: unknown option %s\n", a); return 2; }

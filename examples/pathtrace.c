@@ -3,7 +3,7 @@
    with one JSON line of timings (and traversal counters) on stdout.
 
    build/pathtrace SCENE.obj [--out FILE.png] [--res WxH] [--spp N]
-       [--mode single|simd|packet|adaptive|exact] [--threads N]
+       [--mode single|simd|packet|adaptive|exact|auto] [--threads N]
        [--workload material|diffuse|glossy|specular] [--bounces N] [--seed N]
        [--camera EX,EY,EZ,AX,AY,AZ,FOV] [--stats] [--threshold F] [--help]
 
@@ -36,7 +36,7 @@ typedef struct options {
 static void usage(FILE *f) {
   fprintf(f,
           "usage: pathtrace SCENE.obj [--out FILE.png] [--res WxH] [--spp N]\n"
-          "  [--mode single|simd|packet|adaptive|exact] [--threads N]\n"
+          "  [--mode single|simd|packet|adaptive|exact|auto] [--threads N]\n"
           "  [--workload material|diffuse|glossy|specular] [--bounces N] [--seed N]\n"
           "  [--camera EX,EY,EZ,AX,AY,AZ,FOV] [--stats] [--threshold F] [--help]\n"
           "defaults: --out pathtrace.png --res 512x512 --spp 1 --mode adaptive --threads 1\n"

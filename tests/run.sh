@@ -186,14 +186,14 @@ pathtrace_missing_file() {
   [ "$rc" -ne 0 ] && [ "$(wc -l < "$T/missing.out")" -eq 1 ] && grep -q "does-not-exist.obj" "$T/missing.out"
 }
 
-pathtrace_golden() { # scene res extra...: all five modes, threads 1 and 2, byte-identical PNGs
+pathtrace_golden() { # scene res extra...: all six modes, threads 1 and 2, byte-identical PNGs
   scene=$1
   res=$2
   shift 2
   base=$(basename "$scene" .obj)
   first=""
   status=0
-  for mode in single simd packet adaptive exact; do
+  for mode in single simd packet adaptive exact auto; do
     for th in 1 2; do
       png="$T/${base}_${mode}_$th.png"
       rm -f "$png"

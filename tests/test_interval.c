@@ -332,8 +332,11 @@ void test_interval_mechanisms(void) {
   CHECKF(a.box_tests == ex.box_tests && a.reorder_moves == ex.reorder_moves && a.compactions == ex.compactions,
          "threshold 1: box %llu moves %llu, exact box %llu moves %llu", (unsigned long long)a.box_tests,
          (unsigned long long)a.reorder_moves, (unsigned long long)ex.box_tests, (unsigned long long)ex.reorder_moves);
-  /* incoherent rays: EXACT tests the fewest boxes; ADAPTIVE moves far fewer rays */
-  a = run(&w, 1, ARPR_MODE_ADAPTIVE, &def);
+  /* incoherent rays: EXACT tests the fewest boxes; ADAPTIVE moves far fewer rays (both on the binary
+     tree: the hybrid continuation's wide tree tests fewer boxes than any binary traversal) */
+  o = def;
+  o.hybrid = 0;
+  a = run(&w, 1, ARPR_MODE_ADAPTIVE, &o);
   pk = run(&w, 1, ARPR_MODE_PACKET, &def);
   printf("  bounce box tests/ray: packet %.2f adaptive %.2f exact %.2f; moves/ray adaptive %.2f exact %.2f\n",
          (double)pk.box_tests / (double)pk.rays, (double)a.box_tests / (double)a.rays,

@@ -142,19 +142,20 @@ void test_render_deterministic(void) {
     for (i = 0; i < n; i++) lit += base[i] != base[0];
     CHECKF(lit > n / 4, "the test image is nearly constant");
   }
-  for (mi = 0; mi < 5; mi++)
+  for (mi = 0; mi < 6; mi++) /* the five of all_modes, then AUTO */
     for (th = 0; th <= 3; th++) {
+      arpr_mode mode = mi < 5 ? all_modes[mi] : ARPR_MODE_AUTO;
       memset(img, 0xFF, sizeof(float) * (size_t)n);
-      CHECK(render(s, &c, w, h, 2, all_modes[mi], th, 77, img, NULL) == ARPR_OK);
+      CHECK(render(s, &c, w, h, 2, mode, th, 77, img, NULL) == ARPR_OK);
       CHECKF(memcmp(img, base, sizeof(float) * (size_t)n) == 0, "image differs: mode %s threads %d",
-             arpr_mode_name(all_modes[mi]), th);
-      CHECKF(bad_total(&c) == 0, "mode %s threads %d: %d bad batch entries", arpr_mode_name(all_modes[mi]), th,
+             arpr_mode_name(mode), th);
+      CHECKF(bad_total(&c) == 0, "mode %s threads %d: %d bad batch entries", arpr_mode_name(mode), th,
              bad_total(&c));
       if (th == 3) { /* the other threads got tiles: on a loaded machine thread 0 may take all
                         nine before they start, so up to 20 tries */
         int tries = 0;
         while (c.batches[1] + c.batches[2] == 0 && tries++ < 20)
-          CHECK(render(s, &c, w, h, 2, all_modes[mi], th, 77, img, NULL) == ARPR_OK);
+          CHECK(render(s, &c, w, h, 2, mode, th, 77, img, NULL) == ARPR_OK);
         CHECKF(c.batches[1] + c.batches[2] > 0, "threads 3: every tile on thread 0, 21 times");
       }
     }
