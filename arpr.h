@@ -927,8 +927,9 @@ struct arpr_scene {
   arpr__node *nodes;
   float *wide;             /* wide nodes (NULL when branching is 2) */
   uint32_t wide_count, wide_slots; /* nodes, slots S per node */
-  uint32_t *wide_of;       /* per binary node: the wide node whose subtree
-                              holds its subtree (hybrid continuation) */
+  uint32_t *wide_of;       /* per binary node: the wide node holding it ... */
+  uint8_t *wide_mask;      /* ... and the slots whose subtrees make its
+                              subtree there (hybrid continuation) */
   arpr__tri *tris;         /* non-degenerate triangles in leaf order */
   uint32_t tri_count;      /* entries of tris */
   float *positions;        /* copy of the caller's vertices */
@@ -1253,7 +1254,8 @@ typedef struct arpr__collapse {
   const arpr__node *nodes;
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
-  uint32_t *wof;        /* per binary node: the wide node holding it */
+  uint32_t *wof;        /* per binary node: the wide node holding it ... */
+  uint8_t *wmask;       /* ... and the slots of its subtree there */
   uint32_t count, slots, branching;
 } arpr__collapse;
 
@@ -1302,12 +1304,21 @@ static int arpr__expand_pick(const arpr__collapse *c, const uint32_t *kid, int n
   return best;
 }
 
+/* Where binary node b lives in wide node w: its subtree is that of the
+   slots in mask (all of them when b is w's own binary node). */
+ARPR__INLINE void arpr__collapse_place(arpr__collapse *c, uint32_t b, uint32_t w, unsigned mask) {
+  c->wof[b] = w;
+  c->wmask[b] = (uint8_t)mask;
+}
+
 /* Plans wide node w from binary inner node bn, with acc stack entries
-   possibly pending above it; returns w. */
+   possibly pending above it; returns w. anc[j]: which of the absorbed
+   binary nodes (expanded into the slots) are ancestors of slot j. */
 static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc) {
-  uint32_t w = c->count++, kid[8], *slot = c->kid + (size_t)w * c->slots;
-  int nk = 2, j;
-  c->wof[bn] = w;
+  uint32_t w = c->count++, kid[8], absorbed[8], *slot = c->kid + (size_t)w * c->slots;
+  unsigned anc[8] = { 0, 0, 0, 0, 0, 0, 0, 0 }, mask;
+  int nk = 2, na = 0, j, a;
+  arpr__collapse_place(c, bn, w, 0xFFu);
   kid[0] = arpr__node_child(&c->nodes[bn], 0);
   kid[1] = arpr__node_child(&c->nodes[bn], 1);
   while ((uint32_t)nk < c->branching) {
@@ -1315,15 +1326,22 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
     uint32_t n;
     if (e < 0) break;
     n = kid[e];
-    c->wof[n] = w;
+    absorbed[na] = n;
     kid[e] = arpr__node_child(&c->nodes[n], 0);
-    kid[nk++] = arpr__node_child(&c->nodes[n], 1);
+    kid[nk] = arpr__node_child(&c->nodes[n], 1);
+    anc[e] = anc[nk] = anc[e] | 1u << na;
+    na++;
+    nk++;
+  }
+  for (a = 0; a < na; a++) {
+    for (mask = 0, j = 0; j < nk; j++) mask |= ((anc[j] >> a) & 1u) << j;
+    arpr__collapse_place(c, absorbed[a], w, mask);
   }
   for (j = 0; j < (int)c->slots; j++) slot[j] = j < nk ? kid[j] : ARPR__EMPTY;
   for (j = 0; j < nk; j++)
     if (!arpr__node_count(&c->nodes[kid[j]]))
       c->wid[(size_t)w * c->slots + j] = arpr__collapse_node(c, kid[j], acc + (uint32_t)nk - 1);
-    else c->wof[kid[j]] = w;
+    else arpr__collapse_place(c, kid[j], w, 1u << j);
   return w;
 }
 
@@ -1409,8 +1427,10 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   c->kid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
   c->wid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
   c->wof = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * b->node_count);
-  if (!c->height || !c->kid || !c->wid || !c->wof) return ARPR_ERR_OUT_OF_MEMORY;
+  c->wmask = (uint8_t *)arpr__alloc(al, b->node_count);
+  if (!c->height || !c->kid || !c->wid || !c->wof || !c->wmask) return ARPR_ERR_OUT_OF_MEMORY;
   memset(c->wof, 0, sizeof(uint32_t) * b->node_count);
+  memset(c->wmask, 0xFF, b->node_count);
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
   return ARPR_OK;
@@ -1418,6 +1438,7 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
 
 static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
   arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid); arpr__free(al, c->wof);
+  arpr__free(al, c->wmask);
 }
 
 /* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
@@ -1506,7 +1527,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
   size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
-  size_t wof_bytes = c ? sizeof(uint32_t) * b->node_count : 0;
+  size_t wof_bytes = c ? (sizeof(uint32_t) + 1) * b->node_count : 0;
   size_t o_wof = o_wide + arpr__round64(wide_bytes);
   size_t o_tris = o_wof + arpr__round64(wof_bytes);
   size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
@@ -1533,7 +1554,9 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
     s->wide_count = c->count;
     s->wide_slots = c->slots;
     s->wide_of = (uint32_t *)(void *)(base + o_wof);
-    memcpy(s->wide_of, c->wof, wof_bytes);
+    s->wide_mask = (uint8_t *)(s->wide_of + b->node_count);
+    memcpy(s->wide_of, c->wof, sizeof(uint32_t) * b->node_count);
+    memcpy(s->wide_mask, c->wmask, b->node_count);
     for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s->wide + (size_t)i * 8 * c->slots);
   }
   memcpy(s->positions, pos, sizeof(float) * 3 * (size_t)nv);
@@ -2559,8 +2582,9 @@ ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arp
   return n;
 }
 
-/* From wide node `root` (0: the root of the tree) down. */
-ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, uint32_t root) {
+/* From the slots `keep` of wide node `root` down (0, all: the whole tree). */
+ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, uint32_t root,
+                                   int keep) {
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
   float tn[8];
@@ -2576,6 +2600,8 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
     } else {
       const float *nd = arpr__wnode(s, ref);
       for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, S, c, &w, q, tn) << c;
+      m &= keep;
+      keep = -1;
       ARPR__STAT(st, box_tests, S / ARPR__NL);
       n = m ? arpr__wpush(nd, S, m, tn, stack + sp) : 0;
       if (n > 1 && !q->occlusion) arpr__wsort(stack + sp, n);
@@ -2597,23 +2623,25 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
 
 /* The wide traversal for the default slot count (a constant: the child
    loop unrolls) and for any other; each in its own frame. */
-static void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root) {
-  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, root);
+static void arpr__trace_wide_default(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root,
+                                     int keep) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, root, keep);
 }
-static void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root) {
-  arpr__trace_wide(s, q, st, (int)s->wide_slots, root);
+static void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root, int keep) {
+  arpr__trace_wide(s, q, st, (int)s->wide_slots, root, keep);
 }
 
-/* One ray on the wide tree from wide node root (the scene has one). */
-static void arpr__trace1_from(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root) {
-  if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide_default(s, q, st, root);
-  else arpr__trace_wide_any(s, q, st, root);
+/* One ray on the wide tree from slots keep of wide node root (the scene
+   has a wide tree). */
+static void arpr__trace1_from(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t root, int keep) {
+  if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_wide_default(s, q, st, root, keep);
+  else arpr__trace_wide_any(s, q, st, root, keep);
 }
 
 /* One ray, whole: the wide tree when the scene has one, else the binary. */
 static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   if (!s->wide) arpr__trace_single(s, q, st);
-  else arpr__trace1_from(s, q, st, 0);
+  else arpr__trace1_from(s, q, st, 0, -1);
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
@@ -3039,10 +3067,9 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
    then recompute the intervals when still useful. A range of at most
    switch_to_simd rays (32; the paper: one SIMD group) continues on its
    own: ray by ray on the wide tree (hybrid, Benthin et al. 2012), from the
-   wide node whose subtree holds the range's node (a superset of its
-   subtree: the answer is the same, every box test being conservative and
-   every triangle test the same), else group by group as SIMD traversal of
-   the binary tree. EXACT compacts after every box test. */
+   slots of the wide node that make the range's node's subtree (the same
+   triangles under conservative boxes: the same answer), else group by
+   group as SIMD traversal of the binary tree. EXACT compacts after every box test. */
 typedef struct arpr__aentry {
   uint32_t node;
   int first, last, active, exact, depth, slot;
@@ -3225,13 +3252,14 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
    (hybrid) or as SIMD traversal of each group of the binary tree. */
 static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e) {
   uint32_t root;
-  int i;
+  int i, keep;
   if (!w->hybrid) {
     for (i = e->first; i < e->last; i += ARPR__W)
       arpr__trace_simd(r, i, arpr__tail(e->last - i), e->node, e->depth, 1);
     return;
   }
   root = r->scene->wide_of[e->node];
+  keep = r->scene->wide_mask[e->node];
   for (i = e->first; i < e->last; i++) {
     arpr__ray1 q;
 #ifdef ARPR_STATS
@@ -3239,7 +3267,7 @@ static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const a
 #endif
     if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
     arpr__ray1_get(r, i, &q);
-    arpr__trace1_from(r->scene, &q, r->stats, root);
+    arpr__trace1_from(r->scene, &q, r->stats, root, keep);
     arpr__ray1_put(r, i, &q);
 #ifdef ARPR_STATS
     arpr__sim_ray(r->stats, steps, tris);
