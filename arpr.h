@@ -369,9 +369,9 @@ typedef struct arpr_trace_options {
                           continues on its own (1: the paper's "one SIMD
                           group"; default 32) ... */
   int hybrid;         /* ... 1: ray by ray on the wide tree (the one-ray
-                          kernel; default); 0, or a scene of branching 2:
+                          kernel); 0 (default), or a scene of branching 2:
                           as SIMD traversal of each group on the binary tree
-                          (the paper) */
+                          (the paper's; measured faster, section 6) */
   int stream_sort;    /* streams: 1 sorts the rays into packets (direction
                           octant, origin cell, direction); 0 caller order */
 } arpr_trace_options;
@@ -3315,26 +3315,27 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
 
 /* >>auto: the traversal ARPR_MODE_AUTO picks for a packet ------------------- */
 /* A packet of fewer than ARPR__AUTO_MIN rays goes to the one-ray kernel
-   (SINGLE: the wide tree). A larger one goes to ADAPTIVE when its
-   directions are coherent: all in one octant and, scaled to a largest
-   component of 1, within ARPR__AUTO_SPREAD of each other on every axis;
-   else to SINGLE. A scene without a wide tree (branching 2) sends every
-   packet of ARPR__AUTO_MIN rays or more to ADAPTIVE. Measured on conference
-   (SSE, bench_embree): see the constants. */
-#define ARPR__AUTO_MIN 64
+   (SINGLE: the wide tree). A larger one whose rays share their origin (all
+   within 2^-10 of the scene's extent) and whose directions are coherent
+   (one octant and, scaled to a largest component of 1, within
+   ARPR__AUTO_SPREAD of each other on every axis: a camera tile) goes to
+   PACKET; every other packet to ADAPTIVE. Measured on conference
+   (bench_embree, SSE and AVX-512, 256x256): on primary tiles PACKET beat
+   ADAPTIVE by 1.4x (SSE), on shadow and bounce rays ADAPTIVE beat PACKET
+   by 1.6-2x and SINGLE by 0-25% (within noise on SSE). */
+#define ARPR__AUTO_MIN 16
 #define ARPR__AUTO_SPREAD 0.25f
 
-static arpr_mode arpr__auto_mode(const arpr__rays *r) {
+/* 1 when the directions of r's rays are in one octant and close. */
+static int arpr__auto_coherent(const arpr__rays *r) {
   float lo[3] = { 2, 2, 2 }, hi[3] = { -2, -2, -2 };
   int i, k, oct = -1;
-  if (r->n < ARPR__AUTO_MIN) return ARPR_MODE_SINGLE;
-  if (!r->scene->wide) return ARPR_MODE_ADAPTIVE;
   for (i = 0; i < r->n; i++) {
     float d[3], m;
     int o;
     d[0] = r->dx[i]; d[1] = r->dy[i]; d[2] = r->dz[i];
     o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
-    if (oct >= 0 && o != oct) return ARPR_MODE_SINGLE;
+    if (oct >= 0 && o != oct) return 0;
     oct = o;
     m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
     for (k = 0; k < 3; k++) {
@@ -3344,7 +3345,27 @@ static arpr_mode arpr__auto_mode(const arpr__rays *r) {
     }
   }
   for (k = 0; k < 3; k++)
-    if (!(hi[k] - lo[k] <= ARPR__AUTO_SPREAD)) return ARPR_MODE_SINGLE;
+    if (!(hi[k] - lo[k] <= ARPR__AUTO_SPREAD)) return 0;
+  return 1;
+}
+
+/* 1 when r's origins lie within 2^-10 of the scene's extent of each other. */
+static int arpr__auto_one_origin(const arpr__rays *r) {
+  const float *o[3];
+  const arpr__node *root = &r->scene->nodes[0];
+  int i, k;
+  o[0] = r->ox; o[1] = r->oy; o[2] = r->oz;
+  for (k = 0; k < 3; k++) {
+    float lo = o[k][0], hi = o[k][0];
+    for (i = 1; i < r->n; i++) { lo = arpr__minf(lo, o[k][i]); hi = arpr__maxf(hi, o[k][i]); }
+    if (!(hi - lo <= (arpr__node_hi(root)[k] - arpr__node_lo(root)[k]) * (1.0f / 1024.0f))) return 0;
+  }
+  return 1;
+}
+
+static arpr_mode arpr__auto_mode(const arpr__rays *r) {
+  if (r->n < ARPR__AUTO_MIN) return ARPR_MODE_SINGLE;
+  if (arpr__auto_one_origin(r) && arpr__auto_coherent(r)) return ARPR_MODE_PACKET;
   return ARPR_MODE_ADAPTIVE;
 }
 
@@ -3366,7 +3387,13 @@ static arpr_mode arpr__auto_mode(const arpr__rays *r) {
      small are traced faster group by group by the child-pair SIMD
      traversal; on conference 2-bounce diffuse rays, against one group,
      +7-9% on SSE (j = 2..16 groups measured, 8 best) and +15-18% on AVX-512
-     (2 groups best). */
+     (2 groups best).
+   - hybrid off: continuing each ray of such a range on the wide tree (the
+     one-ray kernel, from the exact subtree) was slower than SIMD groups on
+     the binary tree at every switch point tried (8 to 128 rays), on
+     conference with SSE (geometric mean over the nine workloads 12-18%
+     slower) and AVX-512 (19-26% slower) (bench_embree, 256x256).
+   - stream_sort on: see bench/EMBREE.md (streams sorted and unsorted). */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   arpr_trace_options o;
   o.reorder_threshold = 0.5f;
@@ -3375,7 +3402,7 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   o.all_miss = 1;
   o.recompute = ARPR_RECOMPUTE_TIGHT;
   o.switch_to_simd = 32;
-  o.hybrid = 1;
+  o.hybrid = 0;
   o.stream_sort = 1;
   return o;
 }
@@ -3524,10 +3551,11 @@ ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3
 /* >>stream: any number of rays; the library forms the packets ------------- */
 /* The rays are cut into packets of ARPR_PACKET_MAX, in the caller's order
    or (stream_sort) in the order of a 30-bit key per valid ray: direction
-   octant (3 bits), the Morton code of the origin's cell in a 128^3 grid
-   over the scene's bounds (21 bits), the direction (2 bits per axis of its
-   components scaled to a largest of 1); stable LSD radix sort, 3 passes of
-   10 bits, in windows of ARPR__SWIN rays. With sorting, bad rays get their
+   octant (3 bits), the Morton code of the origin's cell in a 32^3 grid
+   over the scene's bounds (15 bits), the Morton code of the direction's
+   cell in a 16^3 grid of its components' magnitudes scaled to a largest
+   of 1 (12 bits); stable LSD radix sort, 3 passes of 10 bits, in windows
+   of ARPR__SWIN rays. With sorting, bad rays get their
    miss at once; without, the packet load skips them as always. Each
    packet's answers go back to the caller's slots. The working set is one
    allocation per call (arpr__stream, then the window's keys). */
@@ -3598,18 +3626,18 @@ static void arpr__stream_plain(arpr__stream *S, const arpr_scene *s, size_t firs
   }
 }
 
-/* The bits of x (7 of them) at every third position. */
-static uint32_t arpr__spread7(uint32_t x) {
+/* The 5 bits of x at every third position. */
+static uint32_t arpr__spread5(uint32_t x) {
   uint32_t r = 0;
   int b;
-  for (b = 0; b < 7; b++) r |= ((x >> b) & 1u) << (3 * b);
+  for (b = 0; b < 5; b++) r |= ((x >> b) & 1u) << (3 * b);
   return r;
 }
 
-ARPR__INLINE uint32_t arpr__cell(float o, float lo, float scale) {
-  float f = (o - lo) * scale;
+/* f clamped to 0..top and truncated (NaN: 0) */
+ARPR__INLINE uint32_t arpr__cell(float f, float top) {
   if (!(f >= 0)) return 0;
-  return f >= 127.0f ? 127u : (uint32_t)f;
+  return f >= top ? (uint32_t)top : (uint32_t)f;
 }
 
 /* The sort key of a valid ray (above); lo, scale: the grid. */
@@ -3619,12 +3647,11 @@ static uint32_t arpr__stream_key(const arpr_ray *q, const float *lo, const float
   uint32_t oct = 0, org = 0, dir = 0;
   int k;
   for (k = 0; k < 3; k++) {
-    float c = arpr__absf(d[k]) / m * 3.99f;
     oct |= (uint32_t)(d[k] < 0) << k;
-    org |= arpr__spread7(arpr__cell(q->org[k], lo[k], scale[k])) << k;
-    dir |= (c >= 3.0f ? 3u : (uint32_t)c) << (2 * k);
+    org |= arpr__spread5(arpr__cell((q->org[k] - lo[k]) * scale[k], 31.0f)) << (2 - k);
+    dir |= arpr__spread5(arpr__cell(arpr__absf(d[k]) / m * 16.0f, 15.0f)) << (2 - k);
   }
-  return oct << 27 | org << 6 | dir;
+  return oct << 27 | org << 12 | dir;
 }
 
 /* Stable radix sort of keys[0..n) by bits 32..61 (10 per pass, into tmp
@@ -3650,7 +3677,7 @@ static void arpr__stream_sorted(arpr__stream *S, const arpr_scene *s, size_t fir
   float scale[3];
   size_t a, m = 0;
   int i, k;
-  for (k = 0; k < 3; k++) scale[k] = hi[k] > lo[k] ? 128.0f / (hi[k] - lo[k]) : 0.0f;
+  for (k = 0; k < 3; k++) scale[k] = hi[k] > lo[k] ? 32.0f / (hi[k] - lo[k]) : 0.0f;
   for (a = 0; a < n; a++) {
     const arpr_ray *q = &S->rays[first + a];
     if (!arpr__ray_valid(q->org, q->dir, q->tmin, q->tmax)) { arpr__stream_miss(S, first + a); continue; }

@@ -91,6 +91,7 @@ static struct {
   const char *dir, *out_md, *isa;
   char scenes[256];
   int width, height, repeats, json, one_ray, switch_n; /* switch_n: switch_to_simd of arpr's options (0: default) */
+  unsigned only; /* --only i,j,...: the methods timed (bit mask; 0: all) */
 } O;
 
 static char *md;
@@ -421,6 +422,7 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
         int mm = (m + rep) % NMETH;
         double t;
         if (mm == 2 && !HAVE_STREAM) continue;
+        if (O.only && !((O.only >> mm) & 1u)) continue;
         if (mm == 3 && rep >= 2) continue; /* SINGLE: two repeats */
         t = mm < 3 ? e_pass(sc, &r, &ki, mm, ks) : a_pass(ws.scene, &r, &ki, mm, ks);
         if (T[w][mm].n < MAXREP) T[w][mm].v[T[w][mm].n++] = t;
@@ -682,7 +684,7 @@ int main(int argc, char **argv) {
     if (!strcmp(a, "--one-ray")) { O.one_ray = 1; continue; }
     if (!strcmp(a, "--help")) {
       printf("usage: bench_embree [--scenes-dir DIR] [--scenes a,b] [--res WxH] [--repeats N] [--out-md FILE] [--json]\n"
-             "                    [--isa sse4.2|avx2|avx512...] [--one-ray]\n");
+             "                    [--isa sse4.2|avx2|avx512...] [--one-ray] [--switch N] [--only i,j,...]\n");
       return 0;
     }
     i++;
@@ -691,6 +693,10 @@ int main(int argc, char **argv) {
     else if (!strcmp(a, "--out-md")) O.out_md = v;
     else if (!strcmp(a, "--isa")) O.isa = v;
     else if (!strcmp(a, "--switch")) O.switch_n = atoi(v);
+    else if (!strcmp(a, "--only")) {
+      const char *c = v;
+      while (*c) { int k = atoi(c); if (k >= 0 && k < NMETH) O.only |= 1u << k; while (*c && *c != ',') c++; if (*c) c++; }
+    }
     else if (!strcmp(a, "--res")) { if (sscanf(v, "%dx%d", &O.width, &O.height) != 2) return 2; }
     else if (!strcmp(a, "--repeats")) { O.repeats = atoi(v); if (O.repeats < 1 || O.repeats > MAXREP) return 2; }
     else { fprintf(stderr, "bench_embree: unknown option %s\n", a); return 2; }

@@ -294,42 +294,48 @@ void test_stream_auto_hybrid(void) {
   free(p);
 }
 
-/* AUTO's rule: a small packet and an incoherent one go to the one-ray
-   kernel, a coherent large one to ADAPTIVE (seen in the counters: ADAPTIVE
-   makes interval tests, SINGLE none). */
+/* AUTO's rule: a small packet goes to the one-ray kernel (SINGLE), a camera
+   tile (one origin, coherent directions) to PACKET, every other packet to
+   ADAPTIVE; seen in the counters, which equal those of the mode chosen. */
+static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) {
+  static arpr_packet g;
+  arpr_stats a, b;
+  arpr_stats_reset(&a); arpr_stats_reset(&b);
+  g = *p;
+  CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
+  g = *p;
+  CHECK(arpr_intersect(s, &g, want, &b) == ARPR_OK);
+  return a.rays > 0 && memcmp(&a, &b, sizeof a) == 0;
+}
+
 void test_stream_auto_rule(void) {
   tmesh m = { 0 };
   rng r = { 1103 };
-  arpr_packet *p = pk_new(), *g = pk_new();
+  arpr_packet *p = pk_new();
   arpr_scene *s;
-  arpr_stats st;
   int i;
   gen_soup(&m, &r, 2000, -10, 10, 0.6f);
   s = tm_scene(&m, NULL);
   CHECK(s != NULL);
-  if (!s) { free(p); free(g); tm_free(&m); return; }
-  for (i = 0; i < ARPR_PACKET_MAX; i++) { /* a pinhole tile: coherent */
+  if (!s) { free(p); tm_free(&m); return; }
+  for (i = 0; i < ARPR_PACKET_MAX; i++) { /* a pinhole tile */
     float o[3] = { 0, 0, -30 }, d[3];
     d[0] = 0.05f * (float)(i % 16) / 16.0f; d[1] = 0.05f * (float)(i / 16) / 16.0f; d[2] = 1;
     pk_ray(p, i, o, d, 0, INFINITY);
   }
   p->count = ARPR_PACKET_MAX;
-  CHECK(check_modes(s, p, "auto rule: coherent", NULL) == 0);
-  if (arpr_stats_enabled()) {
-    *g = *p; arpr_stats_reset(&st);
-    CHECK(arpr_intersect(s, g, ARPR_MODE_AUTO, &st) == ARPR_OK);
-    CHECKF(st.interval_tests > 0, "coherent 256-ray packet: AUTO made no interval test (not ADAPTIVE)");
-    *g = *p; g->count = 20; arpr_stats_reset(&st);
-    CHECK(arpr_intersect(s, g, ARPR_MODE_AUTO, &st) == ARPR_OK);
-    CHECKF(st.interval_tests == 0 && st.rays == 20, "20 rays: AUTO made %llu interval tests (not SINGLE)",
-           (unsigned long long)st.interval_tests);
-    pk_fill(g, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
-    arpr_stats_reset(&st);
-    CHECK(arpr_intersect(s, g, ARPR_MODE_AUTO, &st) == ARPR_OK);
-    CHECKF(st.interval_tests == 0 && st.rays > 0, "incoherent packet: AUTO made %llu interval tests (not SINGLE)",
-           (unsigned long long)st.interval_tests);
-  }
+  CHECK(check_modes(s, p, "auto rule: camera tile", NULL) == 0);
+  if (!arpr_stats_enabled()) { printf("  (the choices need ARPR_STATS to be seen)\n"); goto done; }
+  CHECKF(s_auto_is(s, p, ARPR_MODE_PACKET), "camera tile: AUTO did not trace as PACKET");
+  p->count = 10;
+  CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "10 rays: AUTO did not trace as SINGLE");
+  p->count = ARPR_PACKET_MAX;
+  for (i = 0; i < ARPR_PACKET_MAX; i++) p->ox[i] = (float)(i % 7) - 3.0f; /* origins apart: shadow-like */
+  CHECKF(s_auto_is(s, p, ARPR_MODE_ADAPTIVE), "coherent directions, origins apart: AUTO did not trace as ADAPTIVE");
+  pk_fill(p, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
+  CHECKF(s_auto_is(s, p, ARPR_MODE_ADAPTIVE), "incoherent packet: AUTO did not trace as ADAPTIVE");
+done:
   arpr_scene_destroy(s);
-  free(p); free(g);
+  free(p);
   tm_free(&m);
 }
