@@ -64,8 +64,11 @@
    ---------
       A scene owns one block for nodes and triangles, allocated through the
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
-      Traversal allocates nothing: its working set lives on the caller's
-      stack. Measured (tests/test_holes.c, every mode, intersect and
+      Packet and one-ray traversal allocate nothing: their working set
+      lives on the caller's stack. The stream calls allocate their packet,
+      its working copy and the sort keys (about 40 KB + 16 bytes per ray of
+      a window of up to 2^18 rays) per call through the scene's allocator,
+      and free them before they return. Measured (tests/test_holes.c, every mode, intersect and
       occluded, ARPR_PACKET_MAX 256, gcc 12): about 40 KB with the SSE and
       scalar back ends, 43 KB with AVX2, 48-50 KB with AVX-512, at -O0 to
       -O3 alike (clang: up to 52 KB): a 64 KB stack is enough.
@@ -102,6 +105,15 @@
                             all-miss, SIMD sweep, trimming, compaction when
                             SIMD utilisation falls under a threshold (default)
         ARPR_MODE_EXACT     breadth first: compact after every box test
+        ARPR_MODE_AUTO      per packet: fewer than 16 rays SINGLE, a camera
+                            tile (one origin, directions in one octant and
+                            close) PACKET, anything else ADAPTIVE (measured,
+                            see >>auto in the implementation)
+
+      Any number of rays at once: arpr_intersect_stream/arpr_occluded_stream
+      take an array of arpr_ray and form the packets themselves (sorted
+      into coherent packets with the option stream_sort); the answers land
+      in the caller's order and are those of arpr_intersect1/arpr_occluded1.
 
    6. REORDERING AND TRAVERSAL OPTIONS
    -----------------------------------
@@ -112,7 +124,9 @@
       least k*lanes active rays), all-hit and all-miss on/off, interval
       recomputation (tight, loose, none), and the switch to SIMD traversal
       when a packet is down to a few SIMD groups (32 rays; 1 = the paper's
-      one group).
+      one group), or with hybrid = 1 to the one-ray kernel on the wide
+      tree (slower here: off by default). stream_sort: the stream calls
+      sort their rays into packets (octant, origin cell, direction cell).
 
    7. ACCURACY
    -----------
@@ -315,7 +329,8 @@ ARPR_API arpr_status arpr_scene_get_triangle(const arpr_scene *scene,
 
 /* Checks the BVH's invariants (every triangle in exactly one leaf, child
    bounds inside the parent's, leaf sizes, depth), of the binary tree and of
-   the wide one (also: its traversal stack bound); ARPR_OK when they hold. */
+   the wide one (also: its traversal stack bound, and that each binary
+   node's place in it holds exactly its triangles); ARPR_OK when they hold. */
 ARPR_API arpr_status arpr_scene_validate(const arpr_scene *scene);
 
 /* ---- ray packets and traversal ----------------------------------------- */
@@ -1776,6 +1791,67 @@ static int arpr__validate_wide(const arpr_scene *s, uint32_t w, const float lo[3
   return 1;
 }
 
+/* The leaf-order triangle range [r[2i], r[2i+1]) of binary node i's
+   subtree; 0 when a subtree's range is not contiguous. */
+static int arpr__bin_ranges(const arpr_scene *s, uint32_t ni, uint32_t *r) {
+  const arpr__node *n = &s->nodes[ni];
+  uint32_t c0 = arpr__node_child(n, 0), c1 = arpr__node_child(n, 1);
+  if (arpr__node_count(n)) {
+    r[2 * ni] = arpr__node_first(n);
+    r[2 * ni + 1] = arpr__node_first(n) + arpr__node_count(n);
+    return 1;
+  }
+  if (!arpr__bin_ranges(s, c0, r) || !arpr__bin_ranges(s, c1, r) || r[2 * c0 + 1] != r[2 * c1]) return 0;
+  r[2 * ni] = r[2 * c0];
+  r[2 * ni + 1] = r[2 * c1 + 1];
+  return 1;
+}
+
+/* The range of the slots `mask` of wide node w (of inner slots: wr, the
+   ranges of wide nodes, filled before); *n their triangles. */
+static void arpr__slots_range(const arpr_scene *s, uint32_t w, unsigned mask, const uint32_t *wr, uint32_t *lo,
+                              uint32_t *hi, uint32_t *n) {
+  int S = (int)s->wide_slots, j;
+  const float *nd = arpr__wnode(s, w);
+  *lo = 0xFFFFFFFFu; *hi = 0; *n = 0;
+  for (j = 0; j < S; j++) {
+    uint32_t ref = arpr__wchild(nd, j, S), cnt = arpr__wcount(nd, j, S), a, b;
+    if (!((mask >> j) & 1u) || ref == ARPR__EMPTY) continue;
+    a = cnt ? ref : wr[2 * ref];
+    b = cnt ? ref + cnt : wr[2 * ref + 1];
+    if (a < *lo) *lo = a;
+    if (b > *hi) *hi = b;
+    *n += b - a;
+  }
+}
+
+/* The ranges of every wide node, children first (they come after). */
+static void arpr__wide_ranges(const arpr_scene *s, uint32_t *wr) {
+  uint32_t w = s->wide_count, n;
+  while (w-- > 0) arpr__slots_range(s, w, 0xFFu, wr, &wr[2 * w], &wr[2 * w + 1], &n);
+}
+
+/* The hybrid continuation's map: the slots named for each binary node hold
+   exactly its subtree's triangles. */
+static int arpr__validate_map(const arpr_scene *s) {
+  size_t nb = s->info.node_count + 1;
+  uint32_t *br = (uint32_t *)arpr__alloc(&s->alloc, sizeof(uint32_t) * 2 * (nb + s->wide_count)), *wr, i;
+  int ok = br != NULL;
+  if (!ok) return 0;
+  wr = br + 2 * nb;
+  ok = arpr__bin_ranges(s, 0, br);
+  if (ok) arpr__wide_ranges(s, wr);
+  for (i = 0; ok && i < nb; i++) {
+    uint32_t lo, hi, n;
+    if (i == 1) continue; /* the empty slot */
+    if (s->wide_of[i] >= s->wide_count) { ok = 0; break; }
+    arpr__slots_range(s, s->wide_of[i], s->wide_mask[i], wr, &lo, &hi, &n);
+    ok = lo == br[2 * i] && hi == br[2 * i + 1] && n == hi - lo;
+  }
+  arpr__free(&s->alloc, br);
+  return ok;
+}
+
 ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   uint8_t *seen;
   uint32_t i;
@@ -1791,6 +1867,7 @@ ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
     memset(seen, 0, s->tri_count);
     ok = arpr__validate_wide(s, 0, s->nodes[0].lo, s->nodes[0].hi, 0, 0, seen);
     for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
+    if (ok) ok = arpr__validate_map(s);
   }
   arpr__free(&s->alloc, seen);
   return ok ? ARPR_OK : ARPR_ERR_CORRUPT;
