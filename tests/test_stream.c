@@ -14,6 +14,7 @@
      reference's bits (the one-ray continuation starts in the wide tree). */
 #define _POSIX_C_SOURCE 200809L
 #include "util.h"
+#include <pthread.h>
 #include <stdio.h>
 
 static const int s_branchings[4] = { 0, 2, 4, 8 };
@@ -338,4 +339,84 @@ done:
   arpr_scene_destroy(s);
   free(p);
   tm_free(&m);
+}
+
+/* ---- the stack of the stream calls ---- */
+/* As tests/test_core.c measures arpr_intersect1: two threads on painted
+   stacks, one trivial, one tracing streams in every mode; the difference of
+   their high-water marks is the calls' stack. Their packet and its working
+   copy live in the heap: the stack holds only the traversal's own state
+   (the packet calls need about 40 KB, section 3 of arpr.h). */
+#if defined(__SANITIZE_ADDRESS__)
+#define S_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define S_ASAN 1
+#endif
+#endif
+#ifndef S_ASAN
+#define S_ASAN 0
+#endif
+#define S_STACK (128 * 1024)
+#define S_STACK_LIMIT (16 * 1024)
+typedef struct s_job { const arpr_scene *s; const arpr_ray *rays; arpr_hit *h; uint8_t *o; size_t n; int trace; long hits; } s_job;
+static void *s_run(void *arg) {
+  s_job *j = (s_job *)arg;
+  int mode;
+  size_t i;
+  if (!j->trace) return NULL;
+  for (mode = 0; mode < ARPR_MODE_COUNT; mode++) {
+    CHECK(arpr_intersect_stream(j->s, j->rays, j->h, j->n, (arpr_mode)mode, NULL, NULL) == ARPR_OK);
+    CHECK(arpr_occluded_stream(j->s, j->rays, j->o, j->n, (arpr_mode)mode, NULL, NULL) == ARPR_OK);
+    for (i = 0; i < j->n; i++) j->hits += (j->h[i].tri != ARPR_NO_HIT) + j->o[i];
+  }
+  return NULL;
+}
+static size_t s_stack_used(s_job *j) {
+  unsigned char *stack = (unsigned char *)malloc(S_STACK);
+  pthread_attr_t at;
+  pthread_t th;
+  size_t i;
+  if (!stack) return 0;
+  memset(stack, 0xA5, S_STACK);
+  CHECK(pthread_attr_init(&at) == 0);
+  CHECK(pthread_attr_setstack(&at, stack, S_STACK) == 0);
+  CHECK(pthread_create(&th, &at, s_run, j) == 0);
+  CHECK(pthread_join(th, NULL) == 0);
+  pthread_attr_destroy(&at);
+  for (i = 0; i < S_STACK && stack[i] == 0xA5; i++) {}
+  free(stack);
+  return S_STACK - i;
+}
+
+void test_stream_stack(void) {
+  tmesh m = { 0 };
+  rng r = { 1104 };
+  arpr_packet *p = pk_new();
+  s_job j;
+  size_t base, used, n = 1000;
+  arpr_ray *q = (arpr_ray *)malloc(n * sizeof *q);
+  arpr_hit *h = (arpr_hit *)malloc(n * sizeof *h);
+  uint8_t *o = (uint8_t *)malloc(n);
+  arpr_scene *s;
+  if (S_ASAN) { free(p); free(q); free(h); free(o); SKIP("the sanitizer's frames are larger"); }
+  gen_soup(&m, &r, 3000, -1, 1, 0.2f);
+  gen_sphere(&m, 0, 0, 0, 0.5f, 40, 20);
+  s_rays(q, n, &r, &m, p);
+  s = tm_scene(&m, NULL);
+  CHECK(s != NULL);
+  if (s) {
+    memset(&j, 0, sizeof j);
+    j.s = s; j.rays = q; j.h = h; j.o = o; j.n = n;
+    base = s_stack_used(&j);
+    j.trace = 1;
+    used = s_stack_used(&j);
+    printf("  %d lanes: the stream calls (every mode) use %zu bytes of stack (%zu - %zu), %ld hits\n",
+           arpr_simd_width(), used - base, used, base, j.hits);
+    CHECKF(j.hits > 0, "no ray hit: the case did not happen");
+    CHECKF(used > base && used - base < S_STACK_LIMIT, "%zu bytes", used - base);
+    arpr_scene_destroy(s);
+  }
+  tm_free(&m);
+  free(p); free(q); free(h); free(o);
 }
