@@ -3406,7 +3406,9 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
    PACKET; every other packet to ADAPTIVE. Measured on conference
    (bench_embree, SSE and AVX-512, 256x256): on primary tiles PACKET beat
    ADAPTIVE by 1.4x (SSE), on shadow and bounce rays ADAPTIVE beat PACKET
-   by 1.6-2x and SINGLE by 0-25% (within noise on SSE). */
+   by 1.6-2x and SINGLE by 0-25% (within noise on SSE). The 16 is not a
+   measurement (the bench's packets are whole tiles): below it a packet
+   fills few SIMD groups, and the one-ray kernel wastes no lanes. */
 #define ARPR__AUTO_MIN 16
 #define ARPR__AUTO_SPREAD 0.25f
 
@@ -3642,8 +3644,9 @@ ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3
    over the scene's bounds (15 bits), the Morton code of the direction's
    cell in a 16^3 grid of its components' magnitudes scaled to a largest
    of 1 (12 bits); stable LSD radix sort, 3 passes of 10 bits, in windows
-   of ARPR__SWIN rays. With sorting, bad rays get their
-   miss at once; without, the packet load skips them as always. Each
+   of ARPR__SWIN rays; a window whose packets mostly are camera tiles
+   already (AUTO's test, sampled) stays in the caller's order. With
+   sorting, bad rays get their miss at once; without, the packet load skips them as always. Each
    packet's answers go back to the caller's slots. The working set is one
    allocation per call (arpr__stream, then the window's keys), ADAPTIVE's
    state included, so the stack holds little more than the traversal
@@ -3761,6 +3764,42 @@ static void arpr__stream_sort(arpr__stream *S, size_t n) {
   }
 }
 
+/* 1 when rays[0..n) form a camera tile: one origin (within 2^-10 of the
+   scene's extent) and directions in one octant and close (AUTO's test). */
+static int arpr__tile_like(const arpr_scene *s, const arpr_ray *q, size_t n) {
+  float olo[3], ohi[3], dlo[3], dhi[3];
+  size_t i;
+  int k, oct = -1;
+  for (k = 0; k < 3; k++) { olo[k] = dlo[k] = FLT_MAX; ohi[k] = dhi[k] = -FLT_MAX; }
+  for (i = 0; i < n; i++) {
+    const float *d = q[i].dir;
+    float m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
+    int o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
+    if ((oct >= 0 && o != oct) || !(m > 0 && m < INFINITY)) return 0;
+    oct = o;
+    for (k = 0; k < 3; k++) {
+      olo[k] = arpr__minf(olo[k], q[i].org[k]); ohi[k] = arpr__maxf(ohi[k], q[i].org[k]);
+      dlo[k] = arpr__minf(dlo[k], d[k] / m); dhi[k] = arpr__maxf(dhi[k], d[k] / m);
+    }
+  }
+  for (k = 0; k < 3; k++) {
+    float ext = arpr__node_hi(&s->nodes[0])[k] - arpr__node_lo(&s->nodes[0])[k];
+    if (!(ohi[k] - olo[k] <= ext * (1.0f / 1024.0f)) || !(dhi[k] - dlo[k] <= ARPR__AUTO_SPREAD)) return 0;
+  }
+  return 1;
+}
+
+/* 1 when most of the caller's packets of rays[0..n) are camera tiles
+   (every 8th packet looked at): sorting would only scatter them. */
+static int arpr__stream_tiled(const arpr_scene *s, const arpr_ray *q, size_t n) {
+  size_t a, step = 8 * (size_t)ARPR_PACKET_MAX, seen = 0, tiles = 0;
+  for (a = 0; a < n; a += step, seen++) {
+    size_t len = n - a < (size_t)ARPR_PACKET_MAX ? n - a : (size_t)ARPR_PACKET_MAX;
+    tiles += (size_t)arpr__tile_like(s, q + a, len);
+  }
+  return 2 * tiles > seen;
+}
+
 /* Rays first..first+n-1 (n <= ARPR__SWIN), sorted into packets. */
 static void arpr__stream_sorted(arpr__stream *S, const arpr_scene *s, size_t first, size_t n) {
   const float *lo = s->nodes[0].lo, *hi = s->nodes[0].hi;
@@ -3806,8 +3845,11 @@ static arpr_status arpr__stream_run(const arpr_scene *s, const arpr_ray *rays, a
 #endif
   S->mode = mode;
   if (!win) arpr__stream_plain(S, s, 0, count);
-  for (first = 0; win && first < count; first += ARPR__SWIN)
-    arpr__stream_sorted(S, s, first, count - first < ARPR__SWIN ? count - first : ARPR__SWIN);
+  for (first = 0; win && first < count; first += ARPR__SWIN) {
+    size_t n = count - first < ARPR__SWIN ? count - first : ARPR__SWIN;
+    if (arpr__stream_tiled(s, rays + first, n)) arpr__stream_plain(S, s, first, n);
+    else arpr__stream_sorted(S, s, first, n);
+  }
   arpr__free(&s->alloc, S);
   return ARPR_OK;
 }

@@ -63,12 +63,12 @@ typedef struct RTCRayHit16 RTCRayHit16;
 #define HAVE_STREAM 1
 #endif
 
-#define NMETH 13 /* E1, E16, EM, SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO, ADAPTIVE paper continuation,
+#define NMETH 13 /* E1, E16, EM, SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO, ADAPTIVE hybrid continuation,
                     stream sorted (AUTO), stream unsorted (AUTO), stream sorted ADAPTIVE */
 #define MAXREP 16
 static const char *const meth_label[NMETH] = {"Embree 1", "Embree 16", "Embree stream", "SINGLE",
                                               "SIMD",     "PACKET",    "ADAPTIVE",      "EXACT",
-                                              "AUTO",     "ADAPTIVE simd-cont", "stream sorted AUTO",
+                                              "AUTO",     "ADAPTIVE hybrid", "stream sorted AUTO",
                                               "stream unsorted AUTO", "stream sorted ADAPTIVE"};
 static const arpr_mode amode[5] = {ARPR_MODE_SINGLE, ARPR_MODE_SIMD, ARPR_MODE_PACKET, ARPR_MODE_ADAPTIVE,
                                    ARPR_MODE_EXACT};
@@ -297,7 +297,7 @@ static arpr_trace_options a_opt(int hybrid, int sort) {
 
 /* stream method m (10 sorted AUTO, 11 unsorted AUTO, 12 sorted ADAPTIVE) on batch b */
 static void s_trace(const arpr_scene *sc, const bench_rays *r, const sbatch *b, int m) {
-  arpr_trace_options o = a_opt(1, m != 11);
+  arpr_trace_options o = a_opt(0, m != 11);
   arpr_mode mode = m == 12 ? ARPR_MODE_ADAPTIVE : ARPR_MODE_AUTO;
   arpr_status e;
   s_load(r, b);
@@ -341,7 +341,7 @@ static double s_pass(const arpr_scene *sc, const bench_rays *r, int m, double ks
 
 /* one timed pass of arpr method m (3..12) */
 static double a_pass(const arpr_scene *sc, const bench_rays *r, const cap_kind_index *ki, int m, double ks[BENCH_KINDS]) {
-  arpr_trace_options o = a_opt(m != 9, 1);
+  arpr_trace_options o = a_opt(m == 9, 1);
   if (m >= 10) return s_pass(sc, r, m, ks);
   if (m == 8) return cap_time_pass(sc, r, ki, ARPR_MODE_AUTO, &o, ks, &PK);
   if (m == 9) return cap_time_pass(sc, r, ki, ARPR_MODE_ADAPTIVE, &o, ks, &PK);

@@ -336,6 +336,31 @@ void test_stream_auto_rule(void) {
   pk_fill(p, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
   CHECKF(s_auto_is(s, p, ARPR_MODE_ADAPTIVE), "incoherent packet: AUTO did not trace as ADAPTIVE");
 done:
+  { /* a stream of camera tiles: sorting leaves them in the caller's order; the answers are the same */
+    size_t n = 16 * ARPR_PACKET_MAX, k;
+    arpr_ray *q = (arpr_ray *)malloc(n * sizeof *q);
+    arpr_hit *h = (arpr_hit *)malloc(n * sizeof *h), h1;
+    long bad = 0, hits = 0;
+    int mode, sort;
+    for (k = 0; k < n; k++) {
+      size_t t = k / ARPR_PACKET_MAX, px = (t % 4) * 16 + k % 16, py = (t / 4) * 16 + (k % ARPR_PACKET_MAX) / 16;
+      q[k].org[0] = 0; q[k].org[1] = 0; q[k].org[2] = -30;
+      q[k].dir[0] = -0.3f + 0.6f * (float)px / 64.0f; q[k].dir[1] = -0.3f + 0.6f * (float)py / 64.0f; q[k].dir[2] = 1;
+      q[k].tmin = 0; q[k].tmax = INFINITY;
+    }
+    for (mode = 0; mode < 2; mode++)
+      for (sort = 0; sort < 2; sort++) {
+        arpr_trace_options o = arpr_trace_options_default();
+        o.stream_sort = sort;
+        CHECK(arpr_intersect_stream(s, q, h, n, mode ? ARPR_MODE_AUTO : ARPR_MODE_ADAPTIVE, &o, NULL) == ARPR_OK);
+        for (k = 0; k < n; k++) {
+          hits += arpr_intersect1(s, &q[k], &h1);
+          bad += !same_hit(&h1, &h[k]);
+        }
+      }
+    CHECKF(bad == 0 && hits > 0, "camera-tile stream: %ld answers differ, %ld hits", bad, hits);
+    free(q); free(h);
+  }
   arpr_scene_destroy(s);
   free(p);
   tm_free(&m);
