@@ -121,6 +121,7 @@ void test_core_modes_branching(void) {
     tm_free(&m);
   }
   CHECK(bad == 0);
+  free(p);
 }
 
 void test_core_wide_validate(void) {
