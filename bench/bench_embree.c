@@ -12,7 +12,15 @@
      Embree stream    rtcIntersect1M / rtcOccluded1M (Embree 3 only; Embree 4
                       removed the stream calls), COHERENT context flag for
                       primary packets, INCOHERENT for the rest
-     arpr             SINGLE, SIMD, PACKET, ADAPTIVE, EXACT
+     arpr             SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO, ADAPTIVE with
+                      the hybrid continuation (hybrid = 1), and the stream
+                      calls (arpr_intersect_stream/arpr_occluded_stream, each
+                      class of packets - primary, shadow rays of one bounce,
+                      bounce k - as one stream): sorted with AUTO, unsorted
+                      with AUTO, sorted with ADAPTIVE; every stream answer
+                      is checked bit for bit first
+   --switch N sets switch_to_simd of arpr's options, --only i,j,... times
+   only those methods (0-12, in the order of the table's columns).
    Each time includes loading the rays from the capture into the API's
    structures. Hit agreement: the share of rays where Embree's primID (or a
    miss) equals arpr SINGLE's triangle id, and occlusion flags agree.
