@@ -3479,7 +3479,11 @@ static arpr_mode arpr__auto_mode(const arpr__rays *r) {
      the binary tree at every switch point tried (8 to 128 rays), on
      conference with SSE (geometric mean over the nine workloads 12-18%
      slower) and AVX-512 (19-26% slower) (bench_embree, 256x256).
-   - stream_sort on: see bench/EMBREE.md (streams sorted and unsorted). */
+   - stream_sort on: on conference (bench/EMBREE-stream.md, 512x512) the
+     sorted streams trace diffuse bounce, shadow and specular-chain rays
+     21-36% faster than unsorted ones on SSE and AVX-512; the geometric
+     mean over the nine workloads: +6% on SSE, even on AVX-512 (windows of
+     camera tiles are left unsorted). */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   arpr_trace_options o;
   o.reorder_threshold = 0.5f;
