@@ -70,8 +70,11 @@
    ---------
       A scene owns one block for nodes and triangles, allocated through the
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
-      Traversal allocates nothing: its working set lives on the caller's
-      stack. Measured (tests/test_holes.c, every mode, intersect and
+      Packet and one-ray traversal allocate nothing: their working set
+      lives on the caller's stack. The stream calls allocate their packet,
+      its working copy and the sort keys (about 40 KB + 16 bytes per ray of
+      a window of up to 2^18 rays) per call through the scene's allocator,
+      and free them before they return. Measured (tests/test_holes.c, every mode, intersect and
       occluded, ARPR_PACKET_MAX 256, gcc 12): about 40 KB with the SSE and
       scalar back ends, 43 KB with AVX2, 48-50 KB with AVX-512, at -O0 to
       -O3 alike (clang: up to 52 KB): a 64 KB stack is enough.
@@ -120,6 +123,15 @@
                             all-miss, SIMD sweep, trimming, compaction when
                             SIMD utilisation falls under a threshold (default)
         ARPR_MODE_EXACT     breadth first: compact after every box test
+        ARPR_MODE_AUTO      per packet: fewer than 16 rays SINGLE, a camera
+                            tile (one origin, directions in one octant and
+                            close) PACKET, anything else ADAPTIVE (measured,
+                            see >>auto in the implementation)
+
+      Any number of rays at once: arpr_intersect_stream/arpr_occluded_stream
+      take an array of arpr_ray and form the packets themselves (sorted
+      into coherent packets with the option stream_sort); the answers land
+      in the caller's order and are those of arpr_intersect1/arpr_occluded1.
 
    6. REORDERING AND TRAVERSAL OPTIONS
    -----------------------------------
@@ -130,7 +142,9 @@
       least k*lanes active rays), all-hit and all-miss on/off, interval
       recomputation (tight, loose, none), and the switch to SIMD traversal
       when a packet is down to a few SIMD groups (32 rays; 1 = the paper's
-      one group).
+      one group), or with hybrid = 1 to the one-ray kernel on the wide
+      tree (slower here: off by default). stream_sort: the stream calls
+      sort their rays into packets (octant, origin cell, direction cell).
 
    7. ACCURACY
    -----------
@@ -336,7 +350,8 @@ ARPR_API arpr_status arpr_scene_get_triangle(const arpr_scene *scene,
 
 /* Checks the BVH's invariants (every triangle in exactly one leaf, child
    bounds inside the parent's, leaf sizes, depth), of the binary tree and of
-   the wide one (also: its traversal stack bound); ARPR_OK when they hold. */
+   the wide one (also: its traversal stack bound, and that each binary
+   node's place in it holds exactly its triangles); ARPR_OK when they hold. */
 ARPR_API arpr_status arpr_scene_validate(const arpr_scene *scene);
 
 /* ---- ray packets and traversal ----------------------------------------- */
@@ -347,10 +362,11 @@ typedef enum arpr_mode {
   ARPR_MODE_SIMD = 2,
   ARPR_MODE_PACKET = 3,
   ARPR_MODE_EXACT = 4,
-  ARPR_MODE_COUNT = 5
+  ARPR_MODE_AUTO = 5, /* per packet, from its size and coherence (section 5) */
+  ARPR_MODE_COUNT = 6
 } arpr_mode;
 
-/* Name of a mode ("single", "simd", "packet", "adaptive", "exact"). */
+/* Name of a mode ("adaptive", "single", "simd", "packet", "exact", "auto"). */
 ARPR_API const char *arpr_mode_name(arpr_mode mode);
 /* Parses a mode name; returns ARPR_ERR_BAD_MODE when unknown. */
 ARPR_API arpr_status arpr_mode_parse(const char *name, arpr_mode *mode);
@@ -386,8 +402,14 @@ typedef struct arpr_trace_options {
   int all_miss;            /* interval all-miss test on/off */
   arpr_recompute recompute;
   int switch_to_simd; /* 0: never; n: a range of at most max(n, lanes) rays
-                          continues as SIMD traversal of each of its groups
-                          (1: the paper's "one SIMD group"; default 32) */
+                          continues on its own (1: the paper's "one SIMD
+                          group"; default 32) ... */
+  int hybrid;         /* ... 1: ray by ray on the wide tree (the one-ray
+                          kernel); 0 (default), or a scene of branching 2:
+                          as SIMD traversal of each group on the binary tree
+                          (the paper's; measured faster, section 6) */
+  int stream_sort;    /* streams: 1 sorts the rays into packets (direction
+                          octant, origin cell, direction); 0 caller order */
 } arpr_trace_options;
 
 ARPR_API arpr_trace_options arpr_trace_options_default(void);
@@ -459,6 +481,30 @@ ARPR_API int arpr_intersect1(const arpr_scene *scene, const arpr_ray *ray, arpr_
 /* 1 when any triangle lies within [tmin, tmax] of the ray (as
    arpr_occluded), else 0 (also for a bad ray or NULL pointers). */
 ARPR_API int arpr_occluded1(const arpr_scene *scene, const arpr_ray *ray);
+
+/* ---- ray streams -------------------------------------------------------- */
+
+/* Any number of rays: the library forms the packets (ARPR_PACKET_MAX rays
+   each; with options->stream_sort, after sorting the rays by direction
+   octant, origin cell and direction, in windows of 2^18 rays) and traces
+   each in `mode` (ARPR_MODE_AUTO: chosen per packet). hits[i] is ray i's
+   answer, as arpr_intersect1 gives it, bit for bit, whatever the mode and
+   the sorting; occluded[i] = 1 or 0 as arpr_occluded1. options NULL: the
+   defaults. Returns ARPR_OK, ARPR_ERR_NULL (scene NULL, or rays or the
+   output NULL with count > 0), ARPR_ERR_BAD_MODE, ARPR_ERR_BAD_OPTION or
+   ARPR_ERR_OUT_OF_MEMORY (nothing written then); count 0 does nothing. A
+   bad ray (NaN or Inf, zero direction, tmin > tmax) is a miss.
+   Memory: each call allocates through the scene's allocator one block of
+   about 40 KB (one packet and its working copy) plus, when sorting, 16
+   bytes per ray of a window (at most 4 MB), and frees it before it
+   returns; the stack holds only the traversal stacks (measured, gcc -O2:
+   under 4 KB with SSE, 11 KB with AVX-512; tests/test_stream.c). */
+ARPR_API arpr_status arpr_intersect_stream(const arpr_scene *scene, const arpr_ray *rays, arpr_hit *hits,
+                                           size_t count, arpr_mode mode, const arpr_trace_options *options,
+                                           arpr_stats *stats);
+ARPR_API arpr_status arpr_occluded_stream(const arpr_scene *scene, const arpr_ray *rays, uint8_t *occluded,
+                                          size_t count, arpr_mode mode, const arpr_trace_options *options,
+                                          arpr_stats *stats);
 
 /* Brute-force reference: every ray against every triangle with the same
    triangle test as the traversal modes, no BVH. O(rays * triangles); for
@@ -1274,6 +1320,8 @@ typedef struct arpr__collapse {
   const arpr__node *nodes;
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
+  uint32_t *wof;        /* per binary node: the wide node holding it ... */
+  uint8_t *wmask;       /* ... and the slots of its subtree there */
   uint32_t count, slots, branching;
   size_t units;         /* 40-float units of the leaf blocks */
 } arpr__collapse;
@@ -1323,11 +1371,21 @@ static int arpr__expand_pick(const arpr__collapse *c, const uint32_t *kid, int n
   return best;
 }
 
+/* Where binary node b lives in wide node w: its subtree is that of the
+   slots in mask (all of them when b is w's own binary node). */
+ARPR__INLINE void arpr__collapse_place(arpr__collapse *c, uint32_t b, uint32_t w, unsigned mask) {
+  c->wof[b] = w;
+  c->wmask[b] = (uint8_t)mask;
+}
+
 /* Plans wide node w from binary inner node bn, with acc stack entries
-   possibly pending above it; returns w. */
+   possibly pending above it; returns w. anc[j]: which of the absorbed
+   binary nodes (expanded into the slots) are ancestors of slot j. */
 static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc) {
-  uint32_t w = c->count++, kid[8], *slot = c->kid + (size_t)w * c->slots;
-  int nk = 2, j;
+  uint32_t w = c->count++, kid[8], absorbed[8], *slot = c->kid + (size_t)w * c->slots;
+  unsigned anc[8] = { 0, 0, 0, 0, 0, 0, 0, 0 }, mask;
+  int nk = 2, na = 0, j, a;
+  arpr__collapse_place(c, bn, w, 0xFFu);
   kid[0] = arpr__node_child(&c->nodes[bn], 0);
   kid[1] = arpr__node_child(&c->nodes[bn], 1);
   while ((uint32_t)nk < c->branching) {
@@ -1335,13 +1393,22 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
     uint32_t n;
     if (e < 0) break;
     n = kid[e];
+    absorbed[na] = n;
     kid[e] = arpr__node_child(&c->nodes[n], 0);
-    kid[nk++] = arpr__node_child(&c->nodes[n], 1);
+    kid[nk] = arpr__node_child(&c->nodes[n], 1);
+    anc[e] = anc[nk] = anc[e] | 1u << na;
+    na++;
+    nk++;
+  }
+  for (a = 0; a < na; a++) {
+    for (mask = 0, j = 0; j < nk; j++) mask |= ((anc[j] >> a) & 1u) << j;
+    arpr__collapse_place(c, absorbed[a], w, mask);
   }
   for (j = 0; j < (int)c->slots; j++) slot[j] = j < nk ? kid[j] : ARPR__EMPTY;
   for (j = 0; j < nk; j++)
     if (!arpr__node_count(&c->nodes[kid[j]]))
       c->wid[(size_t)w * c->slots + j] = arpr__collapse_node(c, kid[j], acc + (uint32_t)nk - 1);
+    else arpr__collapse_place(c, kid[j], w, 1u << j);
   return w;
 }
 
@@ -1455,7 +1522,11 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   c->height = (uint8_t *)arpr__alloc(al, b->node_count);
   c->kid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
   c->wid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
-  if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
+  c->wof = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * b->node_count);
+  c->wmask = (uint8_t *)arpr__alloc(al, b->node_count);
+  if (!c->height || !c->kid || !c->wid || !c->wof || !c->wmask) return ARPR_ERR_OUT_OF_MEMORY;
+  memset(c->wof, 0, sizeof(uint32_t) * b->node_count);
+  memset(c->wmask, 0xFF, b->node_count);
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
   arpr__plan_units(c);
@@ -1465,7 +1536,8 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
 }
 
 static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
-  arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
+  arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid); arpr__free(al, c->wof);
+  arpr__free(al, c->wmask);
 }
 
 /* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
@@ -1829,6 +1901,7 @@ static int arpr__validate_wide(const arpr_scene *s, uint32_t w, const float lo[3
   }
   return 1;
 }
+
 
 ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   uint8_t *seen;
@@ -2869,6 +2942,18 @@ static void arpr__sim_group(arpr_stats *st, int hits, uint32_t tris) {
   else st->sim_box_scalar += (uint64_t)hits;
 }
 #define ARPR__SIM_GROUP(on, st, hits, tris) do { if (on) arpr__sim_group(st, hits, tris); } while (0)
+/* A ray continuing alone (the hybrid continuation), in the same counters:
+   every node it visited since (steps, tris) is a box it hit, tested once at
+   every width, and every triangle test one leaf test. */
+static void arpr__sim_ray(arpr_stats *st, uint64_t steps, uint64_t tris) {
+  int w;
+  if (!st) return;
+  steps = st->traversal_steps - steps;
+  tris = st->triangle_tests - tris;
+  for (w = 0; w < ARPR_STATS_WIDTHS; w++) { st->sim_box_tests[w] += steps; st->sim_leaf_tests[w] += tris; }
+  st->sim_box_scalar += steps;
+  st->sim_leaf_scalar += tris;
+}
 #else
 #define ARPR__SIM_GROUP(on, st, hits, tris) ((void)(on))
 #endif
@@ -3245,8 +3330,12 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
    (3) otherwise a SIMD test of the range; (4) trim to the first and last
    active ray; (5) compact when SIMD utilisation is under the threshold,
    then recompute the intervals when still useful. A range of at most
-   switch_to_simd rays (32; the paper: one SIMD group) continues as SIMD
-   traversal, group by group. EXACT compacts after every box test. */
+   switch_to_simd rays (32; the paper: one SIMD group) continues on its
+   own: ray by ray on the wide tree from its root (hybrid, Benthin et al.
+   2012; the closest hit does not depend on where a ray starts, so the
+   answer is the same, and the rest of the packet's traversal may test the
+   ray again), else group by group as SIMD traversal of the binary tree.
+   EXACT compacts after every box test. */
 typedef struct arpr__aentry {
   uint32_t node;
   int first, last, active, exact, depth, slot;
@@ -3262,7 +3351,7 @@ typedef struct arpr__awork {
   uint8_t act[ARPR__N + ARPR__W];
 #endif
   float threshold;
-  int useful, to_simd, recompute, all_hit, all_miss;
+  int useful, to_simd, recompute, all_hit, all_miss, hybrid;
 } arpr__awork;
 
 ARPR__INLINE int arpr__hit_bit(const arpr__awork *w, int i) {
@@ -3425,12 +3514,37 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
   w->all_miss = o->all_miss;
 }
 
-static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
-  arpr__awork w;
-  arpr__aentry *stack = w.stack;
+/* The range of e continues without the packet: ray by ray on the wide tree
+   (hybrid) or as SIMD traversal of each group of the binary tree. */
+static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e) {
+  int i;
+  if (!w->hybrid) {
+    for (i = e->first; i < e->last; i += ARPR__W)
+      arpr__trace_simd(r, i, arpr__tail(e->last - i), e->node, e->depth, 1);
+    return;
+  }
+  for (i = e->first; i < e->last; i++) {
+    arpr__ray1 q;
+#ifdef ARPR_STATS
+    uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
+#endif
+    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
+    arpr__ray1_get(r, i, &q);
+    arpr__trace1(r->scene, &q, r->stats); /* from the wide root: the closest hit does not depend on where */
+    arpr__ray1_put(r, i, &q);
+#ifdef ARPR_STATS
+    arpr__sim_ray(r->stats, steps, tris);
+#endif
+  }
+}
+
+/* w: the working state (the caller's: the stream calls keep it in the heap) */
+static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
+  arpr__aentry *stack = w->stack;
   int sp = 0;
-  arpr__awork_init(&w, o, exact);
-  arpr__ia_compute(&w.pool[0], r, NULL, 0, r->n);
+  arpr__awork_init(w, o, exact);
+  w->hybrid = o->hybrid && r->scene->wide != NULL;
+  arpr__ia_compute(&w->pool[0], r, NULL, 0, r->n);
   stack[0].node = 0; stack[0].first = 0; stack[0].last = r->n; stack[0].active = r->n;
   stack[0].exact = 1; stack[0].depth = 0; stack[0].slot = 0;
   sp = 1;
@@ -3438,19 +3552,17 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
     arpr__aentry e = stack[--sp], next;
     const arpr__node *n = &r->scene->nodes[e.node];
     int ia, full = 1;
-    if (e.last - e.first <= w.to_simd) {
-      int p;
-      for (p = e.first; p < e.last; p += ARPR__W)
-        arpr__trace_simd(r, p, arpr__tail(e.last - p), e.node, e.depth, 1);
+    if (e.last - e.first <= w->to_simd) {
+      arpr__adaptive_continue(r, w, &e);
       continue;
     }
     ARPR__STAT(r->stats, traversal_steps, 1);
-    ia = arpr__ia_tests(r, &w, n, &e);
+    ia = arpr__ia_tests(r, w, n, &e);
     if (ia < 0) continue;
     if (ia > 0) next = e;
-    else if (!arpr__node_rays(r, &w, n, &e, &next, &full)) continue;
+    else if (!arpr__node_rays(r, w, n, &e, &next, &full)) continue;
     if (arpr__node_count(n)) {
-      arpr__adaptive_leaf(r, &w, n, next.first, next.last, full);
+      arpr__adaptive_leaf(r, w, n, next.first, next.last, full);
       continue;
     }
     {
@@ -3462,6 +3574,70 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
       stack[sp++] = next;
     }
   }
+}
+
+/* ADAPTIVE or EXACT with the working state on the stack (the packet calls) */
+static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
+  arpr__awork w;
+  arpr__trace_adaptive_w(r, o, exact, &w);
+}
+
+/* >>auto: the traversal ARPR_MODE_AUTO picks for a packet ------------------- */
+/* A packet of fewer than ARPR__AUTO_MIN rays goes to the one-ray kernel
+   (SINGLE: the wide tree). A larger one whose rays share their origin (all
+   within 2^-10 of the scene's extent) and whose directions are coherent
+   (one octant and, scaled to a largest component of 1, within
+   ARPR__AUTO_SPREAD of each other on every axis: a camera tile) goes to
+   PACKET; every other packet to ADAPTIVE. Measured on conference
+   (bench_embree, SSE and AVX-512, 256x256): on primary tiles PACKET beat
+   ADAPTIVE by 1.4x (SSE), on shadow and bounce rays ADAPTIVE beat PACKET
+   by 1.6-2x and SINGLE by 0-25% (within noise on SSE). The 16 is not a
+   measurement (the bench's packets are whole tiles): below it a packet
+   fills few SIMD groups, and the one-ray kernel wastes no lanes. */
+#define ARPR__AUTO_MIN 16
+#define ARPR__AUTO_SPREAD 0.25f
+
+/* 1 when the directions of r's rays are in one octant and close. */
+static int arpr__auto_coherent(const arpr__rays *r) {
+  float lo[3] = { 2, 2, 2 }, hi[3] = { -2, -2, -2 };
+  int i, k, oct = -1;
+  for (i = 0; i < r->n; i++) {
+    float d[3], m;
+    int o;
+    d[0] = r->dx[i]; d[1] = r->dy[i]; d[2] = r->dz[i];
+    o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
+    if (oct >= 0 && o != oct) return 0;
+    oct = o;
+    m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
+    for (k = 0; k < 3; k++) {
+      float u = d[k] / m;
+      lo[k] = arpr__minf(lo[k], u);
+      hi[k] = arpr__maxf(hi[k], u);
+    }
+  }
+  for (k = 0; k < 3; k++)
+    if (!(hi[k] - lo[k] <= ARPR__AUTO_SPREAD)) return 0;
+  return 1;
+}
+
+/* 1 when r's origins lie within 2^-10 of the scene's extent of each other. */
+static int arpr__auto_one_origin(const arpr__rays *r) {
+  const float *o[3];
+  const arpr__node *root = &r->scene->nodes[0];
+  int i, k;
+  o[0] = r->ox; o[1] = r->oy; o[2] = r->oz;
+  for (k = 0; k < 3; k++) {
+    float lo = o[k][0], hi = o[k][0];
+    for (i = 1; i < r->n; i++) { lo = arpr__minf(lo, o[k][i]); hi = arpr__maxf(hi, o[k][i]); }
+    if (!(hi - lo <= (arpr__node_hi(root)[k] - arpr__node_lo(root)[k]) * (1.0f / 1024.0f))) return 0;
+  }
+  return 1;
+}
+
+static arpr_mode arpr__auto_mode(const arpr__rays *r) {
+  if (r->n < ARPR__AUTO_MIN) return ARPR_MODE_SINGLE;
+  if (arpr__auto_one_origin(r) && arpr__auto_coherent(r)) return ARPR_MODE_PACKET;
+  return ARPR_MODE_ADAPTIVE;
 }
 
 /* >>api_trace: public entry points of traversal ------------------------------ */
@@ -3482,7 +3658,18 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
      small are traced faster group by group by the child-pair SIMD
      traversal; on conference 2-bounce diffuse rays, against one group,
      +7-9% on SSE (j = 2..16 groups measured, 8 best) and +15-18% on AVX-512
-     (2 groups best). */
+     (2 groups best).
+   - hybrid off: continuing each ray of such a range on the wide tree (the
+     one-ray kernel, measured starting from the exact subtree on the
+     issue11 branch; on main it starts from the root) was slower than SIMD groups on
+     the binary tree at every switch point tried (8 to 128 rays), on
+     conference with SSE (geometric mean over the nine workloads 12-18%
+     slower) and AVX-512 (19-26% slower) (bench_embree, 256x256).
+   - stream_sort on: on conference (bench/EMBREE-stream.md, 512x512) the
+     sorted streams trace diffuse bounce, shadow and specular-chain rays
+     21-36% faster than unsorted ones on SSE and AVX-512; the geometric
+     mean over the nine workloads: +6% on SSE, even on AVX-512 (windows of
+     camera tiles are left unsorted). */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   arpr_trace_options o;
   o.reorder_threshold = 0.5f;
@@ -3491,6 +3678,8 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   o.all_miss = 1;
   o.recompute = ARPR_RECOMPUTE_TIGHT;
   o.switch_to_simd = 32;
+  o.hybrid = 0;
+  o.stream_sort = 1;
   return o;
 }
 
@@ -3501,6 +3690,7 @@ static arpr_status arpr__check_trace_options(const arpr_trace_options *o) {
   if ((int)o->recompute < 0 || (int)o->recompute > 2) return ARPR_ERR_BAD_OPTION;
   if (o->switch_to_simd < 0 || o->switch_to_simd > ARPR_PACKET_MAX) return ARPR_ERR_BAD_OPTION;
   if (o->all_hit < 0 || o->all_hit > 1 || o->all_miss < 0 || o->all_miss > 1) return ARPR_ERR_BAD_OPTION;
+  if (o->hybrid < 0 || o->hybrid > 1 || o->stream_sort < 0 || o->stream_sort > 1) return ARPR_ERR_BAD_OPTION;
   return ARPR_OK;
 }
 
@@ -3512,12 +3702,37 @@ static arpr_status arpr__check_trace(const arpr_scene *s, const arpr_packet *p, 
   return arpr__check_trace_options(o);
 }
 
+/* The loaded rays of r (a packet's working copy) traced in `mode`; w:
+   ADAPTIVE's working state, or NULL for one on the stack. */
+static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o, arpr__awork *w) {
+  int i;
+  if (!r->n) return;
+  if (mode == ARPR_MODE_AUTO) mode = arpr__auto_mode(r);
+  switch (mode) {
+  case ARPR_MODE_SINGLE:
+    for (i = 0; i < r->n; i++) {
+      arpr__ray1 q;
+      arpr__ray1_get(r, i, &q);
+      arpr__trace1(r->scene, &q, r->stats);
+      arpr__ray1_put(r, i, &q);
+    }
+    break;
+  case ARPR_MODE_SIMD:
+    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd(r, i, arpr__tail(r->n - i), 0, 0, 0);
+    break;
+  case ARPR_MODE_PACKET: arpr__trace_packet(r, o); break;
+  default:
+    if (w) arpr__trace_adaptive_w(r, o, mode == ARPR_MODE_EXACT, w);
+    else arpr__trace_adaptive(r, o, mode == ARPR_MODE_EXACT);
+    break;
+  }
+}
+
 static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
                                const arpr_trace_options *o, arpr_stats *st, int occlusion) {
   arpr__rays r;
   arpr_trace_options def;
   arpr_status status = arpr__check_trace(s, p, mode, o);
-  int i;
   if (status != ARPR_OK) return status;
   if (!o) { def = arpr_trace_options_default(); o = &def; }
 #ifndef ARPR_STATS
@@ -3527,24 +3742,7 @@ static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mo
   mode = ARPR_MODE_SINGLE;
 #endif
   arpr__rays_load(&r, s, p, occlusion, st);
-  if (r.n) {
-    switch (mode) {
-    case ARPR_MODE_SINGLE:
-      for (i = 0; i < r.n; i++) {
-        arpr__ray1 q;
-        arpr__ray1_get(&r, i, &q);
-        arpr__trace1(s, &q, st);
-        arpr__ray1_put(&r, i, &q);
-      }
-      break;
-    case ARPR_MODE_SIMD:
-      for (i = 0; i < r.n; i += ARPR__W) arpr__trace_simd(&r, i, arpr__tail(r.n - i), 0, 0, 0);
-      break;
-    case ARPR_MODE_PACKET: arpr__trace_packet(&r, o); break;
-    case ARPR_MODE_EXACT: arpr__trace_adaptive(&r, o, 1); break;
-    default: arpr__trace_adaptive(&r, o, 0); break;
-    }
-  }
+  arpr__run(&r, mode, o, NULL);
   arpr__rays_store(&r);
   return ARPR_OK;
 }
@@ -3627,6 +3825,234 @@ ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3
   p->tmin[i] = tmin;
   p->tmax[i] = tmax;
   return ARPR_OK;
+}
+
+/* >>stream: any number of rays; the library forms the packets ------------- */
+/* The rays are cut into packets of ARPR_PACKET_MAX, in the caller's order
+   or (stream_sort) in the order of a 30-bit key per valid ray: direction
+   octant (3 bits), the Morton code of the origin's cell in a 32^3 grid
+   over the scene's bounds (15 bits), the Morton code of the direction's
+   cell in a 16^3 grid of its components' magnitudes scaled to a largest
+   of 1 (12 bits); stable LSD radix sort, 3 passes of 10 bits, in windows
+   of ARPR__SWIN rays; a window whose packets mostly are camera tiles
+   already (AUTO's test, sampled) stays in the caller's order. With
+   sorting, bad rays get their miss at once; without, the packet load skips them as always. Each
+   packet's answers go back to the caller's slots. The working set is one
+   allocation per call (arpr__stream, then the window's keys), ADAPTIVE's
+   state included, so the stack holds little more than the traversal
+   stacks. */
+#define ARPR__SWIN ((size_t)1 << 18)
+
+typedef struct arpr__stream {
+  arpr__rays r;                 /* the working copy of one packet */
+  arpr_packet p;                /* the packet */
+  arpr__awork work;             /* ADAPTIVE's and EXACT's state */
+  size_t slot[ARPR_PACKET_MAX]; /* caller index of packet ray i */
+  uint32_t hist[1024];          /* radix counts */
+  uint64_t *keys, *tmp;         /* key << 32 | ray index, per valid ray */
+  const arpr_ray *rays;
+  arpr_hit *hits;               /* the outputs: hits, or ... */
+  uint8_t *occ;                 /* ... occlusion flags */
+  arpr_mode mode;
+  const arpr_trace_options *opt;
+  arpr_stats *stats;
+} arpr__stream;
+
+static arpr_status arpr__check_stream(const arpr_scene *s, const arpr_ray *rays, const void *out, size_t count,
+                                      arpr_mode mode, const arpr_trace_options *o) {
+  if (!s || (count && (!rays || !out))) return ARPR_ERR_NULL;
+  if ((int)mode < 0 || (int)mode >= ARPR_MODE_COUNT) return ARPR_ERR_BAD_MODE;
+  return arpr__check_trace_options(o);
+}
+
+/* The answer of a ray no packet traces (a bad ray): a miss. */
+static void arpr__stream_miss(arpr__stream *S, size_t j) {
+  if (S->occ) { S->occ[j] = 0; return; }
+  S->hits[j].t = S->rays[j].tmax;
+  S->hits[j].u = S->hits[j].v = 0;
+  S->hits[j].tri = ARPR_NO_HIT;
+}
+
+/* Caller ray j into slot i of the packet. */
+static void arpr__stream_get(arpr__stream *S, int i, size_t j) {
+  const arpr_ray *q = &S->rays[j];
+  arpr_packet *p = &S->p;
+  p->ox[i] = q->org[0]; p->oy[i] = q->org[1]; p->oz[i] = q->org[2];
+  p->dx[i] = q->dir[0]; p->dy[i] = q->dir[1]; p->dz[i] = q->dir[2];
+  p->tmin[i] = q->tmin; p->tmax[i] = q->tmax;
+  S->slot[i] = j;
+}
+
+/* Traces the n rays of the packet; their answers into the caller's slots. */
+static void arpr__stream_trace(arpr__stream *S, const arpr_scene *s, int n) {
+  arpr_packet *p = &S->p;
+  int i;
+  p->count = n;
+  arpr__rays_load(&S->r, s, p, S->occ != NULL, S->stats);
+  arpr__run(&S->r, S->mode, S->opt, &S->work);
+  arpr__rays_store(&S->r);
+  for (i = 0; i < n; i++) {
+    size_t j = S->slot[i];
+    if (S->occ) { S->occ[j] = p->occluded[i]; continue; }
+    S->hits[j].t = p->tmax[i]; S->hits[j].u = p->u[i]; S->hits[j].v = p->v[i];
+    S->hits[j].tri = p->tri[i];
+  }
+}
+
+/* Rays first..first+n-1 in the caller's order. */
+static void arpr__stream_plain(arpr__stream *S, const arpr_scene *s, size_t first, size_t n) {
+  size_t a;
+  int i;
+  for (a = 0; a < n; a += (size_t)i) {
+    for (i = 0; i < ARPR_PACKET_MAX && a + (size_t)i < n; i++) arpr__stream_get(S, i, first + a + (size_t)i);
+    arpr__stream_trace(S, s, i);
+  }
+}
+
+/* The 5 bits of x at every third position. */
+static uint32_t arpr__spread5(uint32_t x) {
+  uint32_t r = 0;
+  int b;
+  for (b = 0; b < 5; b++) r |= ((x >> b) & 1u) << (3 * b);
+  return r;
+}
+
+/* f clamped to 0..top and truncated (NaN: 0) */
+ARPR__INLINE uint32_t arpr__cell(float f, float top) {
+  if (!(f >= 0)) return 0;
+  return f >= top ? (uint32_t)top : (uint32_t)f;
+}
+
+/* The sort key of a valid ray (above); lo, scale: the grid. */
+static uint32_t arpr__stream_key(const arpr_ray *q, const float *lo, const float *scale) {
+  const float *d = q->dir;
+  float m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
+  uint32_t oct = 0, org = 0, dir = 0;
+  int k;
+  for (k = 0; k < 3; k++) {
+    oct |= (uint32_t)(d[k] < 0) << k;
+    org |= arpr__spread5(arpr__cell((q->org[k] - lo[k]) * scale[k], 31.0f)) << (2 - k);
+    dir |= arpr__spread5(arpr__cell(arpr__absf(d[k]) / m * 16.0f, 15.0f)) << (2 - k);
+  }
+  return oct << 27 | org << 12 | dir;
+}
+
+/* Stable radix sort of keys[0..n) by bits 32..61 (10 per pass, into tmp
+   and back: the result ends in S->keys, whose pointer may swap). */
+static void arpr__stream_sort(arpr__stream *S, size_t n) {
+  int pass;
+  for (pass = 0; pass < 3; pass++) {
+    int shift = 32 + 10 * pass;
+    uint32_t sum = 0, c;
+    uint64_t *t;
+    size_t i;
+    memset(S->hist, 0, sizeof S->hist);
+    for (i = 0; i < n; i++) S->hist[(S->keys[i] >> shift) & 1023u]++;
+    for (i = 0; i < 1024; i++) { c = S->hist[i]; S->hist[i] = sum; sum += c; }
+    for (i = 0; i < n; i++) S->tmp[S->hist[(S->keys[i] >> shift) & 1023u]++] = S->keys[i];
+    t = S->keys; S->keys = S->tmp; S->tmp = t;
+  }
+}
+
+/* 1 when rays[0..n) form a camera tile: one origin (within 2^-10 of the
+   scene's extent) and directions in one octant and close (AUTO's test). */
+static int arpr__tile_like(const arpr_scene *s, const arpr_ray *q, size_t n) {
+  float olo[3], ohi[3], dlo[3], dhi[3];
+  size_t i;
+  int k, oct = -1;
+  for (k = 0; k < 3; k++) { olo[k] = dlo[k] = FLT_MAX; ohi[k] = dhi[k] = -FLT_MAX; }
+  for (i = 0; i < n; i++) {
+    const float *d = q[i].dir;
+    float m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
+    int o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
+    if ((oct >= 0 && o != oct) || !(m > 0 && m < INFINITY)) return 0;
+    oct = o;
+    for (k = 0; k < 3; k++) {
+      olo[k] = arpr__minf(olo[k], q[i].org[k]); ohi[k] = arpr__maxf(ohi[k], q[i].org[k]);
+      dlo[k] = arpr__minf(dlo[k], d[k] / m); dhi[k] = arpr__maxf(dhi[k], d[k] / m);
+    }
+  }
+  for (k = 0; k < 3; k++) {
+    float ext = arpr__node_hi(&s->nodes[0])[k] - arpr__node_lo(&s->nodes[0])[k];
+    if (!(ohi[k] - olo[k] <= ext * (1.0f / 1024.0f)) || !(dhi[k] - dlo[k] <= ARPR__AUTO_SPREAD)) return 0;
+  }
+  return 1;
+}
+
+/* 1 when most of the caller's packets of rays[0..n) are camera tiles
+   (every 8th packet looked at): sorting would only scatter them. */
+static int arpr__stream_tiled(const arpr_scene *s, const arpr_ray *q, size_t n) {
+  size_t a, step = 8 * (size_t)ARPR_PACKET_MAX, seen = 0, tiles = 0;
+  for (a = 0; a < n; a += step, seen++) {
+    size_t len = n - a < (size_t)ARPR_PACKET_MAX ? n - a : (size_t)ARPR_PACKET_MAX;
+    tiles += (size_t)arpr__tile_like(s, q + a, len);
+  }
+  return 2 * tiles > seen;
+}
+
+/* Rays first..first+n-1 (n <= ARPR__SWIN), sorted into packets. */
+static void arpr__stream_sorted(arpr__stream *S, const arpr_scene *s, size_t first, size_t n) {
+  const float *lo = s->nodes[0].lo, *hi = s->nodes[0].hi;
+  float scale[3];
+  size_t a, m = 0;
+  int i, k;
+  for (k = 0; k < 3; k++) scale[k] = hi[k] > lo[k] ? 32.0f / (hi[k] - lo[k]) : 0.0f;
+  for (a = 0; a < n; a++) {
+    const arpr_ray *q = &S->rays[first + a];
+    if (!arpr__ray_valid(q->org, q->dir, q->tmin, q->tmax)) { arpr__stream_miss(S, first + a); continue; }
+    S->keys[m++] = (uint64_t)arpr__stream_key(q, lo, scale) << 32 | (uint64_t)a;
+  }
+  arpr__stream_sort(S, m);
+  for (a = 0; a < m; a += (size_t)i) {
+    for (i = 0; i < ARPR_PACKET_MAX && a + (size_t)i < m; i++)
+      arpr__stream_get(S, i, first + (size_t)(S->keys[a + (size_t)i] & 0xFFFFFFFFu));
+    arpr__stream_trace(S, s, i);
+  }
+}
+
+static arpr_status arpr__stream_run(const arpr_scene *s, const arpr_ray *rays, arpr_hit *hits, uint8_t *occ,
+                                    size_t count, arpr_mode mode, const arpr_trace_options *o, arpr_stats *st) {
+  arpr_trace_options def;
+  arpr__stream *S;
+  size_t first, win;
+  arpr_status status = arpr__check_stream(s, rays, hits ? (const void *)hits : (const void *)occ, count, mode, o);
+  if (status != ARPR_OK || count == 0) return status;
+  if (!o) { def = arpr_trace_options_default(); o = &def; }
+  win = o->stream_sort ? (count < ARPR__SWIN ? count : ARPR__SWIN) : 0;
+  S = (arpr__stream *)arpr__alloc(&s->alloc, sizeof(arpr__stream) + 2 * sizeof(uint64_t) * win);
+  if (!S) return ARPR_ERR_OUT_OF_MEMORY;
+  S->keys = (uint64_t *)(void *)(S + 1);
+  S->tmp = S->keys + win;
+  S->rays = rays; S->hits = hits; S->occ = occ; S->opt = o;
+#ifdef ARPR_STATS
+  S->stats = st;
+#else
+  S->stats = NULL;
+  (void)st;
+#endif
+#ifdef ARPR_USE_REFERENCE
+  mode = ARPR_MODE_SINGLE;
+#endif
+  S->mode = mode;
+  if (!win) arpr__stream_plain(S, s, 0, count);
+  for (first = 0; win && first < count; first += ARPR__SWIN) {
+    size_t n = count - first < ARPR__SWIN ? count - first : ARPR__SWIN;
+    if (arpr__stream_tiled(s, rays + first, n)) arpr__stream_plain(S, s, first, n);
+    else arpr__stream_sorted(S, s, first, n);
+  }
+  arpr__free(&s->alloc, S);
+  return ARPR_OK;
+}
+
+ARPR__DEF arpr_status arpr_intersect_stream(const arpr_scene *s, const arpr_ray *rays, arpr_hit *hits,
+                                            size_t count, arpr_mode mode, const arpr_trace_options *o,
+                                            arpr_stats *st) {
+  return arpr__stream_run(s, rays, hits, NULL, count, mode, o, st);
+}
+ARPR__DEF arpr_status arpr_occluded_stream(const arpr_scene *s, const arpr_ray *rays, uint8_t *occluded,
+                                           size_t count, arpr_mode mode, const arpr_trace_options *o,
+                                           arpr_stats *st) {
+  return arpr__stream_run(s, rays, NULL, occluded, count, mode, o, st);
 }
 
 /* >>offset: secondary-ray origins off a surface ------------------------------ */
@@ -3728,7 +4154,8 @@ ARPR__DEF const char *arpr_status_string(arpr_status status) {
   }
 }
 
-static const char *const arpr__mode_names[ARPR_MODE_COUNT] = { "adaptive", "single", "simd", "packet", "exact" };
+static const char *const arpr__mode_names[ARPR_MODE_COUNT] = { "adaptive", "single", "simd", "packet", "exact",
+                                                               "auto" };
 ARPR__DEF const char *arpr_mode_name(arpr_mode mode) {
   if ((int)mode < 0 || (int)mode >= ARPR_MODE_COUNT) return "unknown";
   return arpr__mode_names[mode];
