@@ -263,6 +263,17 @@ void test_holes_coordinate_range(void) {
   for (k = 0; k < 9; k++) pos[k] = k == 3 || k == 7 ? 0x1p-40f : 0;
   CHECK(arpr_scene_create(&s, pos, 3, idx, 1, NULL) == ARPR_OK);
   arpr_scene_destroy(s);
+  /* the largest extent counts: a sliver 1 across in x, flat in y, 1e-30 in z is in range */
+  for (k = 0; k < 9; k++) pos[k] = 0;
+  pos[3] = 1; pos[8] = 1e-30f;
+  CHECK(arpr_scene_create(&s, pos, 3, idx, 1, NULL) == ARPR_OK);
+  arpr_scene_destroy(s);
+  /* every coordinate whose normal component is not zero moves, towards n */
+  {
+    float p3[3] = { 1000, 1, -1 }, n3[3] = { 1e-9f, 1, -1e-9f }, q3[3];
+    arpr_offset_origin(p3, n3, q3);
+    CHECK(q3[0] > p3[0] && q3[1] > p3[1] && q3[2] < p3[2]);
+  }
   /* all triangles degenerate: nothing to hit, accepted as before */
   for (k = 0; k < 9; k++) pos[k] = 1e-30f;
   CHECK(arpr_scene_create(&s, pos, 3, idx, 1, NULL) == ARPR_OK);
