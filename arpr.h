@@ -1320,8 +1320,6 @@ typedef struct arpr__collapse {
   const arpr__node *nodes;
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
-  uint32_t *wof;        /* per binary node: the wide node holding it ... */
-  uint8_t *wmask;       /* ... and the slots of its subtree there */
   uint32_t count, slots, branching;
   size_t units;         /* 40-float units of the leaf blocks */
 } arpr__collapse;
@@ -1371,21 +1369,11 @@ static int arpr__expand_pick(const arpr__collapse *c, const uint32_t *kid, int n
   return best;
 }
 
-/* Where binary node b lives in wide node w: its subtree is that of the
-   slots in mask (all of them when b is w's own binary node). */
-ARPR__INLINE void arpr__collapse_place(arpr__collapse *c, uint32_t b, uint32_t w, unsigned mask) {
-  c->wof[b] = w;
-  c->wmask[b] = (uint8_t)mask;
-}
-
 /* Plans wide node w from binary inner node bn, with acc stack entries
-   possibly pending above it; returns w. anc[j]: which of the absorbed
-   binary nodes (expanded into the slots) are ancestors of slot j. */
+   possibly pending above it; returns w. */
 static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc) {
-  uint32_t w = c->count++, kid[8], absorbed[8], *slot = c->kid + (size_t)w * c->slots;
-  unsigned anc[8] = { 0, 0, 0, 0, 0, 0, 0, 0 }, mask;
-  int nk = 2, na = 0, j, a;
-  arpr__collapse_place(c, bn, w, 0xFFu);
+  uint32_t w = c->count++, kid[8], *slot = c->kid + (size_t)w * c->slots;
+  int nk = 2, j;
   kid[0] = arpr__node_child(&c->nodes[bn], 0);
   kid[1] = arpr__node_child(&c->nodes[bn], 1);
   while ((uint32_t)nk < c->branching) {
@@ -1393,22 +1381,14 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
     uint32_t n;
     if (e < 0) break;
     n = kid[e];
-    absorbed[na] = n;
     kid[e] = arpr__node_child(&c->nodes[n], 0);
     kid[nk] = arpr__node_child(&c->nodes[n], 1);
-    anc[e] = anc[nk] = anc[e] | 1u << na;
-    na++;
     nk++;
-  }
-  for (a = 0; a < na; a++) {
-    for (mask = 0, j = 0; j < nk; j++) mask |= ((anc[j] >> a) & 1u) << j;
-    arpr__collapse_place(c, absorbed[a], w, mask);
   }
   for (j = 0; j < (int)c->slots; j++) slot[j] = j < nk ? kid[j] : ARPR__EMPTY;
   for (j = 0; j < nk; j++)
     if (!arpr__node_count(&c->nodes[kid[j]]))
       c->wid[(size_t)w * c->slots + j] = arpr__collapse_node(c, kid[j], acc + (uint32_t)nk - 1);
-    else arpr__collapse_place(c, kid[j], w, 1u << j);
   return w;
 }
 
@@ -1522,11 +1502,7 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   c->height = (uint8_t *)arpr__alloc(al, b->node_count);
   c->kid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
   c->wid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
-  c->wof = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * b->node_count);
-  c->wmask = (uint8_t *)arpr__alloc(al, b->node_count);
-  if (!c->height || !c->kid || !c->wid || !c->wof || !c->wmask) return ARPR_ERR_OUT_OF_MEMORY;
-  memset(c->wof, 0, sizeof(uint32_t) * b->node_count);
-  memset(c->wmask, 0xFF, b->node_count);
+  if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
   arpr__plan_units(c);
@@ -1536,8 +1512,7 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
 }
 
 static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
-  arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid); arpr__free(al, c->wof);
-  arpr__free(al, c->wmask);
+  arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
 }
 
 /* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
@@ -2375,19 +2350,19 @@ ARPR__INLINE arpr__vf arpr__vmax3a(arpr__vf a, arpr__vf b, arpr__vf c) {
   return arpr__vmax(arpr__vmax(arpr__vabs(a), arpr__vabs(b)), arpr__vabs(c));
 }
 
-static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
-  arpr__wt_in w;
-  arpr__vf sx = arpr__vld(r->sx + p), sy = arpr__vld(r->sy + p), sz = arpr__vld(r->sz + p);
-  arpr__vf Ax, Ay, Bx, By, Cx, Cy, U, V, W, det, T_, rcp, t, dt, zero = arpr__v1(0);
-  int ok;
-  arpr__wt_gather(r, T, p, mask, &w);
-  Ax = arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)); Ay = arpr__vsub(w.aky, arpr__vmulx(sy, w.akz));
-  Bx = arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)); By = arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz));
-  Cx = arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)); Cy = arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz));
-  U = arpr__vsub(arpr__vmulx(Cx, By), arpr__vmulx(Cy, Bx));
-  V = arpr__vsub(arpr__vmulx(Ax, Cy), arpr__vmulx(Ay, Cx));
-  W = arpr__vsub(arpr__vmulx(Bx, Ay), arpr__vmulx(By, Ax));
-  ok = arpr__vbits(arpr__vor(arpr__vor(arpr__veq(U, zero), arpr__veq(V, zero)), arpr__veq(W, zero))) & mask;
+/* The rest of the watertight test on W lanes, from the sheared vertices:
+   the lanes of mask that hit, with t, u, v in *out (arpr__tri_wt1's
+   operations, lane by lane; shared by the W-ray kernel and the leaf
+   blocks, so their bits cannot diverge). */
+typedef struct arpr__bwt { arpr__vf t, u, v; } arpr__bwt;
+
+ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy,
+                                arpr__vf Akz, arpr__vf Bkz, arpr__vf Ckz, arpr__vf sz, int mask, arpr__bwt *out) {
+  arpr__vf U = arpr__vsub(arpr__vmulx(Cx, By), arpr__vmulx(Cy, Bx));
+  arpr__vf V = arpr__vsub(arpr__vmulx(Ax, Cy), arpr__vmulx(Ay, Cx));
+  arpr__vf W = arpr__vsub(arpr__vmulx(Bx, Ay), arpr__vmulx(By, Ax));
+  arpr__vf det, T_, rcp, dt, zero = arpr__v1(0);
+  int ok = arpr__vbits(arpr__vor(arpr__vor(arpr__veq(U, zero), arpr__veq(V, zero)), arpr__veq(W, zero))) & mask;
   if (ARPR__UNLIKELY(ok)) arpr__wt_double(ok, &U, &V, &W, Ax, Ay, Bx, By, Cx, Cy);
   ok = arpr__vbits(arpr__vand(
       arpr__vor(arpr__vor(arpr__vlt(U, zero), arpr__vlt(V, zero)), arpr__vlt(W, zero)),
@@ -2395,14 +2370,28 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   det = arpr__vadd(arpr__vadd(U, V), W);
   ok = mask & ~ok & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
   if (!ok) return 0;
-  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, w.akz), arpr__vmulx(V, w.bkz)), arpr__vmulx(W, w.ckz));
+  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, Akz), arpr__vmulx(V, Bkz)), arpr__vmulx(W, Ckz));
   rcp = arpr__vdiv(arpr__v1(1.0f), det);
-  t = arpr__vmulx(arpr__vmulx(T_, rcp), sz);
-  dt = arpr__wt_dtv(arpr__vmax3a(Ax, Bx, Cx), arpr__vmax3a(Ay, By, Cy), arpr__vmax3a(w.akz, w.bkz, w.ckz),
+  out->t = arpr__vmulx(arpr__vmulx(T_, rcp), sz);
+  dt = arpr__wt_dtv(arpr__vmax3a(Ax, Bx, Cx), arpr__vmax3a(Ay, By, Cy), arpr__vmax3a(Akz, Bkz, Ckz),
                     arpr__vmax3a(U, V, W), arpr__vabs(rcp), arpr__vabs(sz));
-  ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(t)));
-  if (!ok) return 0;
-  return arpr__accept_lanes(r, T, p, ok, t, arpr__vmulx(V, rcp), arpr__vmulx(W, rcp));
+  ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(out->t)));
+  out->u = arpr__vmulx(V, rcp);
+  out->v = arpr__vmulx(W, rcp);
+  return ok;
+}
+
+static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  arpr__wt_in w;
+  arpr__vf sx = arpr__vld(r->sx + p), sy = arpr__vld(r->sy + p), sz = arpr__vld(r->sz + p);
+  arpr__bwt h;
+  int ok;
+  arpr__wt_gather(r, T, p, mask, &w);
+  ok = arpr__wt_solve(arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)), arpr__vsub(w.aky, arpr__vmulx(sy, w.akz)),
+                      arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)), arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz)),
+                      arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)), arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz)),
+                      w.akz, w.bkz, w.ckz, sz, mask, &h);
+  return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v) : 0;
 }
 
 ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
@@ -2449,14 +2438,12 @@ ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) 
    by arpr__wt_dtv: the same bits as arpr__tri_wt1 on each triangle. The
    lanes that pass go through arpr__accept1 in lane order (the winner does
    not depend on the order). Returns the lanes that hit; t, u, v in *out. */
-typedef struct arpr__bwt { arpr__vf t, u, v; } arpr__bwt;
-
 static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
                           arpr__bwt *out) {
   const float *p0 = b + c, *p1 = b + 3 * stride + c, *p2 = b + 6 * stride + c;
   size_t sx_ = q->kx * (size_t)stride, sy_ = q->ky * (size_t)stride, sz_ = q->kz * (size_t)stride;
   arpr__vf okx = arpr__v1(q->o[q->kx]), oky = arpr__v1(q->o[q->ky]), okz = arpr__v1(q->o[q->kz]);
-  arpr__vf sx = arpr__v1(q->sx), sy = arpr__v1(q->sy), sz = arpr__v1(q->sz), zero = arpr__v1(0);
+  arpr__vf sx = arpr__v1(q->sx), sy = arpr__v1(q->sy), sz = arpr__v1(q->sz);
   arpr__vf Akz = arpr__vsub(arpr__vldn(p0 + sz_, n), okz), Bkz = arpr__vsub(arpr__vldn(p1 + sz_, n), okz);
   arpr__vf Ckz = arpr__vsub(arpr__vldn(p2 + sz_, n), okz);
   arpr__vf Ax = arpr__vsub(arpr__vsub(arpr__vldn(p0 + sx_, n), okx), arpr__vmulx(sx, Akz));
@@ -2465,28 +2452,7 @@ static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, co
   arpr__vf By = arpr__vsub(arpr__vsub(arpr__vldn(p1 + sy_, n), oky), arpr__vmulx(sy, Bkz));
   arpr__vf Cx = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sx_, n), okx), arpr__vmulx(sx, Ckz));
   arpr__vf Cy = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sy_, n), oky), arpr__vmulx(sy, Ckz));
-  arpr__vf U = arpr__vsub(arpr__vmulx(Cx, By), arpr__vmulx(Cy, Bx));
-  arpr__vf V = arpr__vsub(arpr__vmulx(Ax, Cy), arpr__vmulx(Ay, Cx));
-  arpr__vf W = arpr__vsub(arpr__vmulx(Bx, Ay), arpr__vmulx(By, Ax));
-  arpr__vf det, T_, rcp, dt;
-  int lanes = n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1, ok;
-  ok = arpr__vbits(arpr__vor(arpr__vor(arpr__veq(U, zero), arpr__veq(V, zero)), arpr__veq(W, zero))) & lanes;
-  if (ARPR__UNLIKELY(ok)) arpr__wt_double(ok, &U, &V, &W, Ax, Ay, Bx, By, Cx, Cy);
-  ok = arpr__vbits(arpr__vand(
-      arpr__vor(arpr__vor(arpr__vlt(U, zero), arpr__vlt(V, zero)), arpr__vlt(W, zero)),
-      arpr__vor(arpr__vor(arpr__vlt(zero, U), arpr__vlt(zero, V)), arpr__vlt(zero, W))));
-  det = arpr__vadd(arpr__vadd(U, V), W);
-  ok = lanes & ~ok & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
-  if (!ok) return 0;
-  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, Akz), arpr__vmulx(V, Bkz)), arpr__vmulx(W, Ckz));
-  rcp = arpr__vdiv(arpr__v1(1.0f), det);
-  out->t = arpr__vmulx(arpr__vmulx(T_, rcp), sz);
-  dt = arpr__wt_dtv(arpr__vmax3a(Ax, Bx, Cx), arpr__vmax3a(Ay, By, Cy), arpr__vmax3a(Akz, Bkz, Ckz),
-                    arpr__vmax3a(U, V, W), arpr__vabs(rcp), arpr__vabs(sz));
-  ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(out->t)));
-  out->u = arpr__vmulx(V, rcp);
-  out->v = arpr__vmulx(W, rcp);
-  return ok;
+  return arpr__wt_solve(Ax, Ay, Bx, By, Cx, Cy, Akz, Bkz, Ckz, sz, n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1, out);
 }
 
 /* The whole block (ref, count) against ray q (watertight); 1 when an
