@@ -266,13 +266,16 @@ extern "C" {
   X(ARPR_ERR_PACKET_SIZE, -9, "packet count is not in 1..ARPR_PACKET_MAX")     \
   X(ARPR_ERR_THREAD, -10, "a thread could not be started")                    \
   X(ARPR_ERR_CORRUPT, -11, "the BVH breaks an invariant")                    \
-  X(ARPR_ERR_RANGE, -12, "coordinates outside the supported range (section 10)")
+  X(ARPR_ERR_RANGE, -12, "coordinates outside the supported range (section 10)") \
+  X(ARPR_ERR_TRANSFORM, -13, "an instance transform is singular or not finite") \
+  X(ARPR_ERR_NESTED, -14, "an instance refers to an instance scene")           \
+  X(ARPR_ERR_KIND, -15, "the call does not apply to this kind of scene")
 
 typedef enum arpr_status {
 #define ARPR__STATUS_ENUM(name, value, text) name = value,
   ARPR__STATUS_LIST(ARPR__STATUS_ENUM)
 #undef ARPR__STATUS_ENUM
-  ARPR__STATUS_END = -13
+  ARPR__STATUS_END = -16
 } arpr_status;
 
 /* Name of a status, for messages; never NULL. */
@@ -298,6 +301,14 @@ typedef enum arpr_box_test {
   ARPR_BOX_PLAIN = 1
 } arpr_box_test;
 
+/* Any-hit filter: called for a candidate hit of triangle `tri` (the
+   caller's index in its scene; inst = the id of the instance it was
+   reached through, ARPR_NO_HIT in a plain scene) at distance t with
+   barycentrics u, v; return 0 to reject it (the ray goes on as if the
+   triangle were not there), else 1. Answers are the same in every mode as
+   long as the filter is a pure function of its arguments. */
+typedef int (*arpr_filter_fn)(void *user, uint32_t inst, uint32_t tri, float t, float u, float v);
+
 /* Zero-initialised options are the defaults. */
 typedef struct arpr_scene_options {
   int bins;          /* SAH bins per axis, 4..64; 0 = ARPR_BVH_BINS */
@@ -309,6 +320,13 @@ typedef struct arpr_scene_options {
                         0 = the widest for the back end (8 on AVX2 and
                         AVX-512, else 4), 4, 8, or 2 = the paper's binary
                         tree only (the packet modes always use it) */
+  int cull_back;     /* 1: a triangle seen from its back (front = 0 in the
+                        hit) is never hit, in every mode */
+  int share_positions; /* 1: keep a pointer to the caller's positions
+                        instead of a copy (they must stay alive and
+                        unchanged, except through arpr_scene_refit) */
+  arpr_filter_fn filter; /* or NULL: any-hit filter (alpha testing) */
+  void *filter_user;     /* its first argument */
 } arpr_scene_options;
 
 /* Builds a scene from positions[3*vertex_count] (x,y,z) and
@@ -321,6 +339,33 @@ ARPR_API arpr_status arpr_scene_create(arpr_scene **out_scene,
                                        uint32_t triangle_count,
                                        const arpr_scene_options *options);
 ARPR_API void arpr_scene_destroy(arpr_scene *scene); /* NULL is fine */
+
+/* Moves the vertices of a plain scene: positions[3*vertex_count], the same
+   count and indices as at creation; the boxes are refitted bottom-up (the
+   tree's topology stays). Afterwards every mode gives the same answers, bit
+   for bit, as a fresh build of these positions. Nothing may trace the
+   scene, or an instance scene over it, while this runs. */
+ARPR_API arpr_status arpr_scene_refit(arpr_scene *scene, const float *positions);
+
+/* Two-level scenes: instances of plain scenes, each with a row-major 3x4
+   object-to-world affine transform, a mask and the caller's id. */
+typedef struct arpr_instance {
+  const arpr_scene *scene; /* a plain scene (not an instance scene) */
+  float transform[12];     /* row-major 3x4: world = M * (x, y, z, 1) */
+  uint32_t mask, id;       /* skipped by rays with (mask & ray mask) == 0 */
+} arpr_instance;
+
+/* Builds a top-level BVH over the instances (copied; their scenes must
+   outlive the result). The result is traced by every call, like a plain
+   scene; hits report the instance's id in `inst` and the triangle index of
+   its scene in `tri`; t is in world units. */
+ARPR_API arpr_status arpr_scene_create_instances(arpr_scene **out, const arpr_instance *instances,
+                                                 uint32_t count, const arpr_scene_options *options);
+/* New transforms, masks, ids or scenes (after their refit) for the same
+   number of instances: the top level is refitted. Nothing may trace the
+   scene while this runs. */
+ARPR_API arpr_status arpr_scene_update_instances(arpr_scene *scene, const arpr_instance *instances,
+                                                 uint32_t count);
 
 typedef struct arpr_scene_info {
   uint32_t triangle_count;
@@ -377,14 +422,19 @@ typedef struct arpr_packet {
   float dx[ARPR_PACKET_MAX], dy[ARPR_PACKET_MAX], dz[ARPR_PACKET_MAX];
   float tmin[ARPR_PACKET_MAX];
   float tmax[ARPR_PACKET_MAX]; /* in: ray end; out: hit distance */
+  uint32_t mask[ARPR_PACKET_MAX]; /* in: instance mask (0 = all ones) */
   uint32_t tri[ARPR_PACKET_MAX]; /* out: triangle id or ARPR_NO_HIT */
+  uint32_t inst[ARPR_PACKET_MAX]; /* out: instance id, ARPR_NO_HIT in a
+                                      plain scene or on a miss */
+  uint8_t front[ARPR_PACKET_MAX];  /* out: 1 when the front face was hit */
   float u[ARPR_PACKET_MAX], v[ARPR_PACKET_MAX]; /* out: barycentrics */
   uint8_t occluded[ARPR_PACKET_MAX];            /* out of arpr_occluded */
 } arpr_packet;
 
 /* Sets ray i of a packet. ARPR_ERR_NULL for a NULL pointer,
    ARPR_ERR_PACKET_SIZE when i is not in 0..ARPR_PACKET_MAX-1 (nothing is
-   written then); the ray's values are checked when it is traced. */
+   written then); its mask becomes all ones; the ray's values are checked
+   when it is traced. */
 ARPR_API arpr_status arpr_packet_set_ray(arpr_packet *packet, int i,
                                          const float origin[3], const float dir[3],
                                          float tmin, float tmax);
@@ -465,11 +515,16 @@ ARPR_API arpr_status arpr_occluded_ex(const arpr_scene *scene,
 
 /* ---- one ray ---------------------------------------------------------- */
 
-/* One ray: origin, tmin, direction (need not be normalised), tmax. */
-typedef struct arpr_ray { float org[3], tmin, dir[3], tmax; } arpr_ray;
-/* Its closest hit: distance t, barycentrics u, v (as in arpr_packet) and the
-   triangle index, ARPR_NO_HIT on a miss (then t = tmax, u = v = 0). */
-typedef struct arpr_hit { float t, u, v; uint32_t tri; } arpr_hit;
+/* One ray: origin, tmin, direction (need not be normalised), tmax, and
+   the instance mask (an instance is skipped when ray mask & instance mask
+   is 0; a mask of 0 means all ones, so a zero-initialised ray sees all). */
+typedef struct arpr_ray { float org[3], tmin, dir[3], tmax; uint32_t mask; } arpr_ray;
+/* Its closest hit: distance t, barycentrics u, v (as in arpr_packet), the
+   triangle index, ARPR_NO_HIT on a miss (then t = tmax, u = v = 0), the
+   instance id (ARPR_NO_HIT in a plain scene or on a miss) and front: 1 when
+   the ray hit the triangle's front, the side its normal (v1-v0)x(v2-v0)
+   points to, 0 for its back or a miss. */
+typedef struct arpr_hit { float t, u, v; uint32_t tri, inst; int front; } arpr_hit;
 
 /* The closest hit of one ray, without a packet: the same bits as
    arpr_intersect of a packet holding the ray, in every mode. Traverses the
@@ -1735,6 +1790,23 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   return ARPR_OK;
 }
 
+/* TODO(issue 12): placeholders while the two-level scene and refit are
+   written on their branches; they must not reach a release. */
+ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
+  (void)s; (void)positions;
+  return ARPR_ERR_KIND;
+}
+ARPR__DEF arpr_status arpr_scene_create_instances(arpr_scene **out, const arpr_instance *instances,
+                                                  uint32_t count, const arpr_scene_options *options) {
+  (void)instances; (void)count; (void)options;
+  if (out) *out = NULL;
+  return ARPR_ERR_KIND;
+}
+ARPR__DEF arpr_status arpr_scene_update_instances(arpr_scene *s, const arpr_instance *instances, uint32_t count) {
+  (void)s; (void)instances; (void)count;
+  return ARPR_ERR_KIND;
+}
+
 ARPR__DEF void arpr_scene_destroy(arpr_scene *s) {
   arpr_allocator al;
   if (!s) return;
@@ -2088,9 +2160,9 @@ static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, 
     float o[3], d[3];
     o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
     d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
-    p->tri[i] = ARPR_NO_HIT;
+    p->tri[i] = p->inst[i] = ARPR_NO_HIT;
     p->u[i] = p->v[i] = 0;
-    p->occluded[i] = 0;
+    p->occluded[i] = p->front[i] = 0;
     if (arpr__ray_valid(o, d, p->tmin[i], p->tmax[i]) && s->tri_count)
       arpr__ray_add(r, i, o, d, p->tmin[i], p->tmax[i]);
   }
@@ -3757,7 +3829,8 @@ ARPR__DEF int arpr_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit
   if (!hit) return 0;
   hit->t = ray ? ray->tmax : 0;
   hit->u = hit->v = 0;
-  hit->tri = ARPR_NO_HIT;
+  hit->tri = hit->inst = ARPR_NO_HIT;
+  hit->front = 0;
   if (!arpr__ray1_load(&q, s, ray, 0)) return 0;
   arpr__trace1(s, &q, NULL);
   if (q.tri == ARPR_NO_HIT) return 0;
@@ -3790,6 +3863,7 @@ ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3
   p->dx[i] = d[0]; p->dy[i] = d[1]; p->dz[i] = d[2];
   p->tmin[i] = tmin;
   p->tmax[i] = tmax;
+  p->mask[i] = 0xFFFFFFFFu;
   return ARPR_OK;
 }
 
@@ -3836,7 +3910,8 @@ static void arpr__stream_miss(arpr__stream *S, size_t j) {
   if (S->occ) { S->occ[j] = 0; return; }
   S->hits[j].t = S->rays[j].tmax;
   S->hits[j].u = S->hits[j].v = 0;
-  S->hits[j].tri = ARPR_NO_HIT;
+  S->hits[j].tri = S->hits[j].inst = ARPR_NO_HIT;
+  S->hits[j].front = 0;
 }
 
 /* Caller ray j into slot i of the packet. */
@@ -3845,7 +3920,7 @@ static void arpr__stream_get(arpr__stream *S, int i, size_t j) {
   arpr_packet *p = &S->p;
   p->ox[i] = q->org[0]; p->oy[i] = q->org[1]; p->oz[i] = q->org[2];
   p->dx[i] = q->dir[0]; p->dy[i] = q->dir[1]; p->dz[i] = q->dir[2];
-  p->tmin[i] = q->tmin; p->tmax[i] = q->tmax;
+  p->tmin[i] = q->tmin; p->tmax[i] = q->tmax; p->mask[i] = q->mask;
   S->slot[i] = j;
 }
 
@@ -3861,7 +3936,7 @@ static void arpr__stream_trace(arpr__stream *S, const arpr_scene *s, int n) {
     size_t j = S->slot[i];
     if (S->occ) { S->occ[j] = p->occluded[i]; continue; }
     S->hits[j].t = p->tmax[i]; S->hits[j].u = p->u[i]; S->hits[j].v = p->v[i];
-    S->hits[j].tri = p->tri[i];
+    S->hits[j].tri = p->tri[i]; S->hits[j].inst = p->inst[i]; S->hits[j].front = p->front[i];
   }
 }
 
