@@ -20,7 +20,9 @@
      o g s l p ... and other standard statements: ignored
      # arpr-camera ex ey ez ax ay az fov   camera preset (eye, look-at,
                                vertical field of view in degrees)
-   MTL: newmtl, Kd, Ks, Ke, Ns, illum; every other key is ignored.
+   MTL: newmtl, Kd, Ks, Ke, Ns, illum, d (opacity 0..1), Tr (1 - d) and
+   map_d (the name of an opacity texture is kept, the image is not
+   loaded); every other key is ignored.
 
    Errors ("FILE:LINE: what is wrong" in err): a malformed, NaN, Inf or out
    of float range number, index 0 or out of range at the face line, a face
@@ -57,6 +59,8 @@ typedef struct obj_material {
   float ke[3];
   float ns;
   int illum;
+  float d;          /* opacity, 1 = opaque (d, or 1 - Tr) */
+  char map_d[64];   /* opacity texture file named by map_d, or "" */
 } obj_material;
 
 typedef struct obj_mesh {
@@ -443,7 +447,22 @@ OBJ__FN int obj__mtl_new(obj__parser *ps) {
   m->kd[0] = m->kd[1] = m->kd[2] = 0.7f;
   m->ns = 1.0f;
   m->illum = 1;
+  m->d = 1.0f;
   obj__name(ps, m->name);
+  return 0;
+}
+
+/* d x (opacity) or Tr x (transparency, 1 - x), x in 0..1; "d -halo x"
+   is read as d x. */
+OBJ__FN int obj__mtl_opacity(obj__parser *ps, obj_material *m, size_t tl) {
+  int tr = ps->p[0] == 'T';
+  float x;
+  ps->p += tl;
+  obj__skip(ps);
+  if (!tr && obj__toklen(ps) == 5 && !strncmp(ps->p, "-halo", 5)) ps->p += 5;
+  if (obj__float(ps, &x, tr ? "Tr" : "d")) return -1;
+  if (!(x >= 0 && x <= 1)) return obj__fail(ps, "%s must lie in 0..1", tr ? "Tr" : "d");
+  m->d = tr ? 1.0f - x : x;
   return 0;
 }
 
@@ -458,6 +477,8 @@ OBJ__FN int obj__mtl_statement(obj__parser *ps, size_t tl) {
   if (obj__kw(ps, "Ks", tl)) { ps->p += tl; return obj__mtl_color(ps, m->ks); }
   if (obj__kw(ps, "Ke", tl)) { ps->p += tl; return obj__mtl_color(ps, m->ke); }
   if (obj__kw(ps, "Ns", tl)) { ps->p += tl; return obj__float(ps, &m->ns, "Ns"); }
+  if (obj__kw(ps, "d", tl) || obj__kw(ps, "Tr", tl)) return obj__mtl_opacity(ps, m, tl);
+  if (obj__kw(ps, "map_d", tl)) { ps->p += tl; obj__name(ps, m->map_d); return 0; }
   if (obj__kw(ps, "illum", tl)) {
     ps->p += tl;
     obj__skip(ps);

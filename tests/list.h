@@ -16,7 +16,7 @@
   X(test_render_deterministic) X(test_render_seeds_coverage)                   \
   X(test_render_average) X(test_render_invalid_desc) X(test_render_stats)      \
   X(test_offset_origin)                                                        \
-  X(test_obj_valid) X(test_obj_errors) X(test_scene_cornell) X(test_scene_atrium) \
+  X(test_obj_valid) X(test_obj_errors) X(test_obj_mtl_opacity) X(test_scene_cornell) X(test_scene_atrium) \
   X(test_extremes_scale_translate) X(test_extremes_ray_values)                 \
   X(test_extremes_degenerate_triangles) X(test_extremes_identical_one_empty)   \
   X(test_extremes_packet_shapes)                                               \

@@ -1,7 +1,11 @@
 /* tests/test_obj.c - the examples' OBJ loader (obj_parse from memory) and
    the shipped scenes loaded with it. */
+#define _POSIX_C_SOURCE 200809L /* mkdir, rmdir, getpid */
 #include "util.h"
 #include "obj.h"
+#include <stdio.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 static int parse(const char *text, size_t len, obj_mesh *m, char *err) {
   memset(m, 0x5A, sizeof *m);
@@ -277,3 +281,48 @@ static void shipped(const char *path) {
 
 void test_scene_cornell(void) { shipped("scenes/cornell.obj"); }
 void test_scene_atrium(void) { shipped("scenes/atrium.obj"); }
+
+/* MTL opacity: d, Tr (1 - d), "d -halo", map_d's name kept, d out of 0..1
+   an error naming the .mtl and its line; loaded through obj_load (mtllib). */
+static int write_file(const char *path, const char *text) {
+  FILE *f = fopen(path, "wb");
+  if (!f) return -1;
+  fputs(text, f);
+  return fclose(f);
+}
+
+void test_obj_mtl_opacity(void) {
+  char dir[64], obj[96], mtl[96], err[256];
+  obj_mesh m;
+  int rc, i, seen = 0;
+  snprintf(dir, sizeof dir, "/tmp/arpr_obj_%d", (int)getpid());
+  snprintf(obj, sizeof obj, "%s/a.obj", dir);
+  snprintf(mtl, sizeof mtl, "%s/a.mtl", dir);
+  CHECK(mkdir(dir, 0700) == 0);
+  CHECK(write_file(obj, "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl leaf\nf 1 2 3\nusemtl glass\nf 1 3 2\n"
+                        "usemtl halo\nf 2 3 1\nusemtl solid\nf 3 1 2\n") == 0);
+  CHECK(write_file(mtl, "newmtl leaf\nKd 0.2 0.6 0.1\nd 0.25\nmap_d textures/leaf alpha.png\n"
+                        "newmtl glass\nTr 0.75\nnewmtl halo\nd -halo 0.5\nnewmtl solid\nKd 1 1 1\n") == 0);
+  rc = obj_load(obj, &m, err, sizeof err);
+  CHECKF(rc == 0, "obj_load: %s", err);
+  if (rc == 0) {
+    CHECK(m.triangle_count == 4 && m.material_count == 4);
+    for (i = 0; i < m.material_count; i++) {
+      const obj_material *q = &m.materials[i];
+      if (!strcmp(q->name, "leaf")) { seen++; CHECK(q->d == 0.25f && !strcmp(q->map_d, "textures/leaf alpha.png")); }
+      if (!strcmp(q->name, "glass")) { seen++; CHECK(q->d == 0.25f && q->map_d[0] == 0); }
+      if (!strcmp(q->name, "halo")) { seen++; CHECK(q->d == 0.5f); }
+      if (!strcmp(q->name, "solid")) { seen++; CHECK(q->d == 1.0f); }
+    }
+    CHECKF(seen == 4, "%d of 4 materials found", seen);
+    for (i = 0; i < 4 && m.tri_material; i++) CHECK(m.tri_material[i] >= 0);
+    obj_free(&m);
+  }
+  CHECK(write_file(mtl, "newmtl leaf\n\nd 1.5\n") == 0);
+  rc = obj_load(obj, &m, err, sizeof err);
+  CHECKF(rc != 0 && strstr(err, "a.mtl:3") && strstr(err, "0..1"), "d 1.5 must fail at a.mtl:3, got '%s'", err);
+  if (rc == 0) obj_free(&m);
+  remove(obj);
+  remove(mtl);
+  rmdir(dir);
+}
