@@ -1,6 +1,7 @@
 # arpr: POSIX-make build. Outputs go to build/.
 #   make              everything, warnings as errors
 #   make run          render the shipped atrium scene to build/atrium.png
+#   make run-instances  instances, refit and a cut-out filter: build/instances_NN.png
 #   make test         the whole test suite (several builds), prints "N passed, N failed"
 #   make bench        the paper's tables on ../shared/scenes (bench-quick: shipped scene)
 #   make bench-one-ray  SINGLE's one-ray core against Embree's rtcIntersect1/rtcOccluded1
@@ -17,7 +18,7 @@ LDLIBS  = -lm -lpthread
 BUILD   = build
 ALL_CFLAGS = $(CFLAGS) $(WARN) $(SIMD) $(INC)
 
-EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace $(BUILD)/pathtrace_stats
+EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace $(BUILD)/pathtrace_stats $(BUILD)/instances
 TOOLS    = $(BUILD)/gen_scenes
 EXAMPLE_HEADERS = examples/obj.h examples/png.h examples/workloads.h
 
@@ -32,6 +33,9 @@ $(BUILD)/minimal: examples/minimal.c arpr.h | $(BUILD)
 
 $(BUILD)/pathtrace: examples/pathtrace.c arpr.h $(EXAMPLE_HEADERS) | $(BUILD)
 	$(CC) $(ALL_CFLAGS) -o $@ examples/pathtrace.c $(LDLIBS)
+
+$(BUILD)/instances: examples/instances.c arpr.h examples/obj.h examples/png.h | $(BUILD)
+	$(CC) $(ALL_CFLAGS) -o $@ examples/instances.c $(LDLIBS)
 
 # the same path tracer with the traversal counters compiled in (for --stats)
 $(BUILD)/pathtrace_stats: examples/pathtrace.c arpr.h $(EXAMPLE_HEADERS) | $(BUILD)
@@ -48,6 +52,10 @@ scenes: $(BUILD)/gen_scenes
 run: $(BUILD)/pathtrace $(BUILD)/pathtrace_stats
 	$(BUILD)/pathtrace scenes/atrium.obj --out $(BUILD)/atrium.png --res 640x480 --spp 4 --workload diffuse --bounces 2 --threads 2
 	@echo "wrote $(BUILD)/atrium.png"
+
+# instances of the shipped meshes, a moving ball (refit), cut-out leaves (filter)
+run-instances: $(BUILD)/instances
+	$(BUILD)/instances --frames 4 --out $(BUILD)/instances
 
 # ---- tests ----------------------------------------------------------------
 test:
@@ -193,4 +201,4 @@ fuzz: $(BUILD)/fuzz_obj $(BUILD)/fuzz_scene
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: all run test mutate bench bench-wide bench-quick bench-embree clean scenes
+.PHONY: all run run-instances test mutate bench bench-wide bench-quick bench-embree clean scenes

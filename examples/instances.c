@@ -6,10 +6,11 @@
    shadows, sky fill; written as PNG files.
 
    build/instances [--env FILE.obj] [--prop FILE.obj] [--mover FILE.obj]
-       [--frames N] [--res WxH] [--threads N] [--out PREFIX]
+       [--frames N] [--res WxH] [--threads N] [--mode NAME] [--out PREFIX]
 
    Defaults: the shipped scenes/atrium.obj, scenes/plant.obj, scenes/ball.obj,
-   4 frames of 480x320, 2 threads, PREFIX build/instances (files
+   4 frames of 480x320, 2 threads, mode auto (the pictures are the same
+   in every mode, byte for byte), PREFIX build/instances (files
    PREFIX_00.png ...). Prints what each step of a frame cost.
 
    What to copy from here:
@@ -245,13 +246,13 @@ static double now(void) {
 
 static int usage(FILE *f, int rc) {
   fprintf(f, "usage: instances [--env FILE.obj] [--prop FILE.obj] [--mover FILE.obj]\n"
-             "  [--frames N] [--res WxH] [--threads N] [--out PREFIX]\n"
+             "  [--frames N] [--res WxH] [--threads N] [--mode NAME] [--out PREFIX]\n"
              "defaults: scenes/atrium.obj scenes/plant.obj scenes/ball.obj, 4 frames, 480x320,\n"
-             "  2 threads, PREFIX build/instances (writes PREFIX_00.png ...)\n");
+             "  2 threads, mode auto, PREFIX build/instances (writes PREFIX_00.png ...)\n");
   return rc;
 }
 
-typedef struct args { const char *env, *prop, *mover, *out; int frames, threads; } args;
+typedef struct args { const char *env, *prop, *mover, *out; int frames, threads; arpr_mode mode; } args;
 
 static int parse_args(int argc, char **argv, args *g, app *a) {
   int i;
@@ -264,6 +265,7 @@ static int parse_args(int argc, char **argv, args *g, app *a) {
     else if (!strcmp(k, "--prop")) g->prop = v;
     else if (!strcmp(k, "--mover")) g->mover = v;
     else if (!strcmp(k, "--out")) g->out = v;
+    else if (!strcmp(k, "--mode") && arpr_mode_parse(v, &g->mode) == ARPR_OK) continue;
     else if (!strcmp(k, "--frames") && sscanf(v, "%d", &g->frames) == 1 && g->frames >= 1 && g->frames <= 100) continue;
     else if (!strcmp(k, "--threads") && sscanf(v, "%d", &g->threads) == 1 && g->threads >= 1 && g->threads <= 64) continue;
     else if (!strcmp(k, "--res") && sscanf(v, "%dx%d", &a->width, &a->height) == 2 && a->width >= 1 &&
@@ -292,7 +294,7 @@ static int render_frames(app *a, const args *g) {
     t2 = now();
     memset(&d, 0, sizeof d);
     d.scene = a->world; d.width = a->width; d.height = a->height; d.samples = 1;
-    d.mode = ARPR_MODE_AUTO; d.threads = g->threads; d.camera = camera; d.shade = shade;
+    d.mode = g->mode; d.threads = g->threads; d.camera = camera; d.shade = shade;
     d.user = a; d.image = img;
     if (st == ARPR_OK) st = arpr_render(&d);
     t3 = now();
@@ -310,7 +312,7 @@ static int render_frames(app *a, const args *g) {
 
 int main(int argc, char **argv) {
   static app a;
-  args g = { "scenes/atrium.obj", "scenes/plant.obj", "scenes/ball.obj", "build/instances", 4, 2 };
+  args g = { "scenes/atrium.obj", "scenes/plant.obj", "scenes/ball.obj", "build/instances", 4, 2, ARPR_MODE_AUTO };
   arpr_status st;
   int rc, i;
   float cam[7] = { -11.3f, 1.7f, -3.2f, 6, 2.6f, 1.2f, 64 };
