@@ -18,7 +18,7 @@ LDLIBS  = -lm -lpthread
 BUILD   = build
 ALL_CFLAGS = $(CFLAGS) $(WARN) $(SIMD) $(INC)
 
-EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace $(BUILD)/pathtrace_stats $(BUILD)/instances
+EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace $(BUILD)/pathtrace_stats
 TOOLS    = $(BUILD)/gen_scenes
 EXAMPLE_HEADERS = examples/obj.h examples/png.h examples/workloads.h
 
