@@ -343,3 +343,83 @@ void test_decision_thresholds(void) {
   tm_free(&m);
   free(p); free(out);
 }
+
+/* Where the interval tests run (scene "two", W = 4, reorder threshold 0:
+   never compact, switch_to_simd 0, usefulness k 0: every range is useful).
+   16 rays with dx = 2^-10 (so the interval's x direction has a sign; x
+   moves by 2^-9 at most while z crosses [0, 1]): the odd ones at
+   x = 0.25 (hit T0), the even ones at x = -5 (outside the root box, x in
+   [0, 11]).
+   Root: its intervals are exact (every ray active): all-hit test, fails
+   (the even rays miss); all-miss test, fails (the odd ones hit); sweep: 8
+   of the 16 hit, the range trims to [1, 16): its intervals are no longer
+   exact (8 active rays of 15), and without compaction nothing recomputes
+   them. {T0} (x >= 0 first): no all-hit test (not exact); all-miss fails
+   (the range still holds the odd rays); sweep, leaf. {T1}: all-miss
+   succeeds (x enters [10, 11] at t > 9.75 * 2^10, after z has left
+   [0, 1] at t = 2).
+     all-hit tests 1 (0 succeed), all-miss tests 3 (1 succeeds).
+   An all-hit test on inexact intervals would count 3. */
+static int even_misses(int i) { return i & 1; }
+void test_decision_exact_intervals(void) {
+  tmesh m;
+  arpr_scene *s;
+  arpr_packet *p = pk_new(), *out = pk_new();
+  arpr_trace_options o = opts(0, 0);
+  want w = { ANY, ANY, 3, 1, 4, 0, 0, 1, 0, 3, 1 };
+  arpr_stats st;
+  int i;
+  if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
+  if (TEST_W != 4) { free(p); free(out); SKIP("derived for the SSE back end (W = 4, config e)"); }
+  o.usefulness_k = 0;
+  s = scene_two(&m, 0);
+  rays(p, 16, NULL, 1.0f / 1024);
+  for (i = 0; i < 16; i++)
+    if (!even_misses(i)) p->ox[i] = -5;
+  st = trace(s, p, ARPR_MODE_ADAPTIVE, &o, 0, out);
+  expect("adaptive, partial sweep", &st, w);
+  for (i = 0; i < 16; i++) {
+    uint32_t want_tri = even_misses(i) ? 0u : ARPR_NO_HIT;
+    CHECKF(out->tri[i] == want_tri, "ray %d: tri %u, want %u", i, out->tri[i], want_tri);
+  }
+  arpr_scene_destroy(s);
+  tm_free(&m);
+  free(p); free(out);
+}
+
+/* switch_to_simd n: "a range of at most max(n, lanes) rays continues on its
+   own" (arpr.h section 6). With n = 1 a packet of W rays is such a range
+   from the start: ADAPTIVE runs SIMD traversal from the root, so its
+   counters are SIMD mode's (and no interval test runs); W + 1 rays are not
+   (interval tests run). Any back end. */
+void test_decision_switch_floor(void) {
+  tmesh m;
+  arpr_scene *s;
+  arpr_packet *p = pk_new(), *out = pk_new();
+  arpr_trace_options one = opts(0.5f, 1);
+  arpr_stats simd, adapt;
+  if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
+  one.usefulness_k = 0;
+  s = scene_two(&m, 0);
+  rays(p, TEST_W, odd, 0);
+  simd = trace(s, p, ARPR_MODE_SIMD, NULL, 0, out);
+  check_hits(p, out, 0, "simd");
+  adapt = trace(s, p, ARPR_MODE_ADAPTIVE, &one, 0, out);
+  check_hits(p, out, 0, "adaptive, switch 1");
+  CHECKF(simd.box_tests > 0 && simd.triangle_tests > 0, "simd counted %lu box, %lu triangle tests",
+         (unsigned long)simd.box_tests, (unsigned long)simd.triangle_tests);
+  CHECKF(adapt.box_tests == simd.box_tests && adapt.triangle_tests == simd.triangle_tests &&
+             adapt.traversal_steps == simd.traversal_steps && adapt.primitive_visits == simd.primitive_visits,
+         "W rays, switch 1: adaptive box %lu tri %lu steps %lu leaves %lu, simd %lu %lu %lu %lu",
+         (unsigned long)adapt.box_tests, (unsigned long)adapt.triangle_tests, (unsigned long)adapt.traversal_steps,
+         (unsigned long)adapt.primitive_visits, (unsigned long)simd.box_tests, (unsigned long)simd.triangle_tests,
+         (unsigned long)simd.traversal_steps, (unsigned long)simd.primitive_visits);
+  CHECKF(adapt.interval_tests == 0, "W rays, switch 1: %lu interval tests", (unsigned long)adapt.interval_tests);
+  rays(p, TEST_W + 1, odd, 0);
+  adapt = trace(s, p, ARPR_MODE_ADAPTIVE, &one, 0, out);
+  check_hits(p, out, 0, "adaptive, switch 1, W + 1 rays");
+  CHECKF(adapt.interval_tests > 0, "W + 1 rays, switch 1: no interval test (the range went to SIMD)");
+  arpr_scene_destroy(s);
+  tm_free(&m);
+  free(p); free(out);
+}
