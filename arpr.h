@@ -356,14 +356,33 @@ typedef struct arpr_instance {
 } arpr_instance;
 
 /* Builds a top-level BVH over the instances (copied; their scenes must
-   outlive the result). The result is traced by every call, like a plain
-   scene; hits report the instance's id in `inst` and the triangle index of
-   its scene in `tri`; t is in world units. */
+   outlive the result and not change, except by arpr_scene_refit followed by
+   arpr_scene_update_instances). The result is traced by every call, like a
+   plain scene; hits report the instance's id in `inst` and the triangle
+   index of its scene in `tri`; t is in world units (the ray is transformed
+   into object space without normalising its direction, so t is the same
+   parameter). Of options only the allocator, bins and leaf_max (instances
+   per top-level leaf, default 1) are used. Returns ARPR_OK, or and creates
+   nothing: ARPR_ERR_NULL (out or instances NULL, or an instance's scene
+   NULL), ARPR_ERR_EMPTY (count 0), ARPR_ERR_TOO_LARGE (count > 2^31-1),
+   ARPR_ERR_NESTED (an instance's scene is an instance scene),
+   ARPR_ERR_TRANSFORM (a transform not finite, singular, or with a
+   condition number ||A||*||A^-1|| above 2^20 in the infinity norm of its
+   3x3 part A), ARPR_ERR_RANGE (an instance's world box not finite),
+   ARPR_ERR_BAD_OPTION, ARPR_ERR_OUT_OF_MEMORY. An instance whose scene has
+   no non-degenerate triangle is kept and never hit. Section 10 and
+   >>instances in the implementation say how exact it is. */
 ARPR_API arpr_status arpr_scene_create_instances(arpr_scene **out, const arpr_instance *instances,
                                                  uint32_t count, const arpr_scene_options *options);
 /* New transforms, masks, ids or scenes (after their refit) for the same
-   number of instances: the top level is refitted. Nothing may trace the
-   scene while this runs. */
+   number of instances: the top level is rebuilt in place (it is small: a
+   fresh SAH build over the instance boxes, measured in bench/INSTANCES.md),
+   so the scene then answers every ray bit for bit as
+   arpr_scene_create_instances of these instances would. Returns ARPR_OK,
+   ARPR_ERR_NULL, ARPR_ERR_KIND (a plain scene), ARPR_ERR_BAD_OPTION (count
+   differs from the scene's), the statuses of arpr_scene_create_instances
+   for the instances, or ARPR_ERR_OUT_OF_MEMORY; on an error the scene is
+   unchanged. Nothing may trace the scene while this runs. */
 ARPR_API arpr_status arpr_scene_update_instances(arpr_scene *scene, const arpr_instance *instances,
                                                  uint32_t count);
 
@@ -584,6 +603,21 @@ ARPR_API arpr_status arpr_scene_get_normal(const arpr_scene *scene,
 ARPR_API arpr_status arpr_hit_origin(const arpr_scene *scene, uint32_t tri,
                                      float u, float v, const float dir[3],
                                      float out[3]);
+
+/* The same for a hit on an instance of a two-level scene (find the
+   arpr_instance by the hit's inst id; tri, u, v as reported): the world
+   point of the hit, moved off the triangle's plane (in world space, along
+   its world normal, to the side dir points to) by the smallest power-of-two
+   multiple of the point's ulps for which the origin, transformed back into
+   the instance's object space exactly as the traversal transforms rays,
+   lies strictly on that side of the triangle's exact plane. Such a ray
+   never hits the surface it leaves, whatever the transform's scale,
+   rotation, mirroring or distance from the origin. Returns ARPR_OK,
+   ARPR_ERR_NULL, ARPR_ERR_KIND (its scene is an instance scene: nested),
+   ARPR_ERR_TRANSFORM, ARPR_ERR_INDEX_RANGE or ARPR_ERR_NONFINITE (out
+   untouched then). */
+ARPR_API arpr_status arpr_instance_hit_origin(const arpr_instance *instance, uint32_t tri, float u, float v,
+                                              const float dir[3], float out[3]);
 
 /* Moves point p off a surface with normal n (need not be unit, pointing to
    the side the new ray leaves from) by 16 ulps of p's largest coordinate
@@ -1049,6 +1083,13 @@ struct arpr_scene {
   float maxabs;            /* largest |coordinate| of any vertex */
   int triangle_test, box_test;
   arpr_scene_info info;
+  /* a two-level scene (>>instances; NULL and 0 in a plain scene): nodes is
+     the top-level tree over the instance boxes, its leaves index inst_ids */
+  struct arpr__inst *inst;  /* the instances, in the caller's order */
+  uint32_t inst_count;      /* entries of inst */
+  uint32_t inst_live;       /* instances in the tree (scene not empty) */
+  uint32_t *inst_ids;       /* positions in inst, in leaf order */
+  double *inst_grow;        /* per top-level node: g1, g2 (>>instances) */
 };
 
 /* The accessors of a binary node: the traversal kernels read nodes only
@@ -1790,21 +1831,341 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   return ARPR_OK;
 }
 
-/* TODO(issue 12): placeholders while the two-level scene and refit are
-   written on their branches; they must not reach a release. */
+/* TODO(issue 12): a placeholder while refit is written on its branch; it
+   must not reach a release. */
 ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
   (void)s; (void)positions;
   return ARPR_ERR_KIND;
 }
-ARPR__DEF arpr_status arpr_scene_create_instances(arpr_scene **out, const arpr_instance *instances,
-                                                  uint32_t count, const arpr_scene_options *options) {
-  (void)instances; (void)count; (void)options;
-  if (out) *out = NULL;
-  return ARPR_ERR_KIND;
+/* >>instances: two-level scenes, their instances and top-level tree ------- */
+/* An instance scene owns one block: the scene record, the top-level binary
+   tree (the SAH builder's, over the instances' world boxes, leaves of
+   leaf_max instances, default 1), the instances (arpr__inst: the inverse
+   transform in double, the world box, its growth) and the leaf order.
+   Exactness (the rule every path of >>inst_trace follows, so that they give
+   the same bits by construction):
+   - one function, arpr__inst_xform, turns a world ray into an instance's
+     object space (in double, rounded to float once; never inlined, so no
+     call site can contract it differently); the instance's scene is then
+     traced by the plain kernels with tmax = the best t so far;
+   - an instance is tried for a ray exactly when its mask passes and the
+     ray's segment [tmin, tmax] (the caller's tmax, not the best so far)
+     crosses its world box grown by g1 + g2 * |origin| (arpr__inst_box, in
+     double): a predicate of the ray and the instance alone, monotone in the
+     box, so the tree (node boxes hold their children's, node growths the
+     largest below) reaches the same instances in any order. The growth
+     covers the rounding of the transform (relative 2^-24 per rounding,
+     times the condition number k = ||A||*||A^-1||) and the kernels' own
+     error (a few ulps): g2 = 2^-17 k, g1 = 2^-17 k (|world box| + |b| +
+     ||A|| |scene|), about 8 times what the analysis needs, so no instance
+     that holds a hit is ever skipped;
+   - the closest hit is the least (t, instance position, tri): inside an
+     instance the kernels give the least (t, tri) with t <= tmax, and a hit
+     of a later-tried instance at an equal t wins only from a higher
+     position (arpr__inst_wins). Occlusion: any hit. */
+typedef struct arpr__inst {
+  const arpr_scene *scene;
+  double inv[12];      /* object = inv * (world, 1), row-major 3x4 */
+  double grow[2];      /* g1, g2: the world box grows by g1 + g2 * |origin| */
+  float lo[3], hi[3];  /* world box of the scene's root box, rounded outwards */
+  uint32_t mask, id;
+  int flip;            /* determinant < 0 (mirrored) */
+  int live;            /* the scene has a non-degenerate triangle */
+} arpr__inst;
+
+#define ARPR__INST_KAPPA 1048576.0 /* 2^20: largest condition number */
+#define ARPR__INST_GROW 7.62939453125e-06 /* 2^-17 */
+
+/* x rounded to a float no greater (up = 0) or no less (up = 1) than x. */
+static float arpr__round_out(double x, int up) {
+  float f = (float)x;
+  if (up && (double)f < x) f = nextafterf(f, INFINITY);
+  if (!up && (double)f > x) f = nextafterf(f, -INFINITY);
+  return f;
 }
+
+/* The inverse of the 3x3 part a (row-major) by its adjugate; 0 when it is
+   singular or not finite. */
+static int arpr__inv3(const double a[9], double inv[9]) {
+  double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
+  double det = a[0] * c0 + a[1] * c1 + a[2] * c2;
+  int k;
+  if (!(det != 0) || det - det != 0) return 0;
+  inv[0] = c0 / det; inv[1] = (a[2] * a[7] - a[1] * a[8]) / det; inv[2] = (a[1] * a[5] - a[2] * a[4]) / det;
+  inv[3] = c1 / det; inv[4] = (a[0] * a[8] - a[2] * a[6]) / det; inv[5] = (a[2] * a[3] - a[0] * a[5]) / det;
+  inv[6] = c2 / det; inv[7] = (a[1] * a[6] - a[0] * a[7]) / det; inv[8] = (a[0] * a[4] - a[1] * a[3]) / det;
+  for (k = 0; k < 9; k++)
+    if (inv[k] - inv[k] != 0) return 0;
+  return 1;
+}
+
+/* Largest row sum of |a| (3x3): the infinity norm. */
+static double arpr__norm3(const double a[9]) {
+  double m = 0;
+  int r;
+  for (r = 0; r < 3; r++) {
+    double s = fabs(a[3 * r]) + fabs(a[3 * r + 1]) + fabs(a[3 * r + 2]);
+    m = s > m ? s : m;
+  }
+  return m;
+}
+
+/* The world box of the scene's root box under M (exact interval product in
+   double, rounded outwards) and its growth; ARPR_ERR_RANGE when not finite. */
+static arpr_status arpr__inst_box_of(arpr__inst *I, const float *M, const double a[9], double kappa) {
+  const float *lo = I->scene->nodes[0].lo, *hi = I->scene->nodes[0].hi;
+  double w = 0, bmag = 0;
+  int r, c;
+  for (r = 0; r < 3; r++) {
+    double l = M[4 * r + 3], h = M[4 * r + 3];
+    for (c = 0; c < 3; c++) {
+      double x = a[3 * r + c] * lo[c], y = a[3 * r + c] * hi[c];
+      l += x < y ? x : y;
+      h += x < y ? y : x;
+    }
+    I->lo[r] = arpr__round_out(l, 0);
+    I->hi[r] = arpr__round_out(h, 1);
+    if (!arpr__finitef(I->lo[r]) || !arpr__finitef(I->hi[r])) return ARPR_ERR_RANGE;
+    w = arpr__maxf(w, arpr__maxf(arpr__absf(I->lo[r]), arpr__absf(I->hi[r])));
+    bmag = fabs((double)M[4 * r + 3]) > bmag ? fabs((double)M[4 * r + 3]) : bmag;
+  }
+  I->grow[0] = ARPR__INST_GROW * kappa * (w + bmag + arpr__norm3(a) * I->scene->maxabs);
+  I->grow[1] = ARPR__INST_GROW * kappa;
+  return ARPR_OK;
+}
+
+/* Checks one caller instance and derives its record. */
+static arpr_status arpr__inst_prepare(const arpr_instance *in, arpr__inst *I) {
+  const float *M = in->transform;
+  double a[9], inv[9], kappa;
+  int r, c;
+  memset(I, 0, sizeof(*I));
+  if (!in->scene) return ARPR_ERR_NULL;
+  if (in->scene->inst) return ARPR_ERR_NESTED;
+  for (r = 0; r < 12; r++)
+    if (!arpr__finitef(M[r])) return ARPR_ERR_TRANSFORM;
+  for (r = 0; r < 3; r++)
+    for (c = 0; c < 3; c++) a[3 * r + c] = M[4 * r + c];
+  if (!arpr__inv3(a, inv)) return ARPR_ERR_TRANSFORM;
+  kappa = arpr__norm3(a) * arpr__norm3(inv);
+  if (!(kappa <= ARPR__INST_KAPPA)) return ARPR_ERR_TRANSFORM;
+  for (r = 0; r < 3; r++) {
+    for (c = 0; c < 3; c++) I->inv[4 * r + c] = inv[3 * r + c];
+    I->inv[4 * r + 3] = -((inv[3 * r] * M[3] + inv[3 * r + 1] * M[7]) + inv[3 * r + 2] * M[11]);
+  }
+  I->scene = in->scene;
+  I->mask = in->mask;
+  I->id = in->id;
+  I->flip = a[0] * (a[4] * a[8] - a[5] * a[7]) + a[1] * (a[5] * a[6] - a[3] * a[8]) +
+            a[2] * (a[3] * a[7] - a[4] * a[6]) < 0;
+  I->live = in->scene->tri_count > 0;
+  return I->live ? arpr__inst_box_of(I, M, a, kappa) : ARPR_OK;
+}
+
+/* Checks and derives all instances into recs[count]. */
+static arpr_status arpr__inst_prepare_all(const arpr_instance *in, uint32_t count, arpr__inst *recs) {
+  uint32_t i;
+  arpr_status st;
+  for (i = 0; i < count; i++)
+    if ((st = arpr__inst_prepare(&in[i], &recs[i])) != ARPR_OK) return st;
+  return ARPR_OK;
+}
+
+/* The top level, built into temporaries: nodes, their growths, leaf order. */
+typedef struct arpr__itree {
+  arpr__temp t;
+  double *grow;
+  uint32_t *order;
+  arpr__builder b;
+} arpr__itree;
+
+static void arpr__itree_free(const arpr_allocator *al, arpr__itree *x) {
+  arpr__temp_free(al, &x->t);
+  arpr__free(al, x->grow);
+  arpr__free(al, x->order);
+}
+
+/* Growth of node i: the largest of its instances' or of its children's
+   (children come after their parents: filled from the back). */
+static void arpr__itree_grow(arpr__itree *x, const arpr__inst *recs) {
+  uint32_t i = x->b.node_count, j;
+  while (i-- > 0) {
+    const arpr__node *n = &x->t.nodes[i];
+    double *g = x->grow + 2 * (size_t)i;
+    uint32_t c = arpr__node_count(n);
+    g[0] = g[1] = 0;
+    if (i == 1) continue;
+    for (j = 0; j < c; j++) {
+      const double *e = recs[x->order[n->first + j]].grow;
+      g[0] = e[0] > g[0] ? e[0] : g[0]; g[1] = e[1] > g[1] ? e[1] : g[1];
+    }
+    for (j = 0; c == 0 && j < 2; j++) {
+      const double *e = x->grow + 2 * (size_t)(n->first + j);
+      g[0] = e[0] > g[0] ? e[0] : g[0]; g[1] = e[1] > g[1] ? e[1] : g[1];
+    }
+  }
+}
+
+/* SAH build over the live instances' world boxes. */
+static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst *recs, uint32_t count,
+                                     const arpr_scene_options *o, arpr__itree *x) {
+  uint32_t i, m = 0, n = count ? count : 1;
+  int k;
+  memset(x, 0, sizeof(*x));
+  x->t.tb = (arpr__box *)arpr__alloc(al, sizeof(arpr__box) * (size_t)n);
+  x->t.cen = (float *)arpr__alloc(al, sizeof(float) * 4 * (size_t)n);
+  x->t.ids = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
+  x->t.live = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
+  x->t.nodes = (arpr__node *)arpr__alloc(al, sizeof(arpr__node) * (2 * (size_t)n + 2));
+  x->t.bins = (arpr__bins *)arpr__alloc(al, sizeof(arpr__bins));
+  x->grow = (double *)arpr__alloc(al, sizeof(double) * 2 * (2 * (size_t)n + 2));
+  x->order = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
+  if (!x->t.tb || !x->t.cen || !x->t.ids || !x->t.live || !x->t.nodes || !x->t.bins || !x->grow || !x->order)
+    return ARPR_ERR_OUT_OF_MEMORY;
+  for (i = 0; i < count; i++) {
+    if (!recs[i].live) continue;
+    for (k = 0; k < 3; k++) {
+      x->t.tb[m].lo[k] = recs[i].lo[k]; x->t.tb[m].hi[k] = recs[i].hi[k];
+      x->t.cen[4 * (size_t)m + k] = recs[i].lo[k] * 0.5f + recs[i].hi[k] * 0.5f;
+    }
+    x->t.tb[m].lo[3] = x->t.tb[m].hi[3] = x->t.cen[4 * (size_t)m + 3] = 0;
+    x->t.ids[m] = m;
+    x->t.live[m++] = i;
+  }
+  x->b.tb = x->t.tb; x->b.cen = x->t.cen; x->b.ids = x->t.ids; x->b.nodes = x->t.nodes; x->b.bs = x->t.bins;
+  x->b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
+  x->b.leaf_max = (o && o->leaf_max) ? o->leaf_max : 1;
+  x->b.in_float = arpr__float_areas(x->t.tb, m);
+  x->b.node_count = 2;
+  memset(x->t.nodes, 0, 2 * sizeof(arpr__node));
+  if (m) {
+    arpr__box box, cb;
+    arpr__range_bounds(&x->b, 0, m, &box, &cb);
+    arpr__build_node(&x->b, 0, 0, m, 0, &box, &cb);
+  }
+  for (i = 0; i < m; i++) x->order[i] = x->t.live[x->t.ids[i]];
+  x->b.leaf_count += m == 0; /* an empty tree: one empty leaf */
+  arpr__itree_grow(x, recs);
+  return ARPR_OK;
+}
+
+/* Bytes of an instance scene's block for count instances (offsets out). */
+static size_t arpr__inst_layout(uint32_t count, size_t off[4]) {
+  size_t nn = 2 * (size_t)count + 2;
+  off[0] = arpr__round64(sizeof(arpr_scene));                        /* nodes */
+  off[1] = off[0] + arpr__round64(sizeof(arpr__node) * nn);          /* instances */
+  off[2] = off[1] + arpr__round64(sizeof(arpr__inst) * (size_t)count); /* growths */
+  off[3] = off[2] + arpr__round64(sizeof(double) * 2 * nn);          /* leaf order */
+  return off[3] + sizeof(uint32_t) * (size_t)count + 64;
+}
+
+/* The built top level and the instances into scene s; its info. */
+static void arpr__inst_commit(arpr_scene *s, const arpr__inst *recs, const arpr__itree *x, double seconds) {
+  arpr_scene_info *in = &s->info;
+  uint32_t i;
+  int k;
+  uint64_t tris = 0, degen = 0;
+  memcpy(s->nodes, x->t.nodes, sizeof(arpr__node) * x->b.node_count);
+  memcpy(s->inst, recs, sizeof(arpr__inst) * s->inst_count);
+  memcpy(s->inst_grow, x->grow, sizeof(double) * 2 * x->b.node_count);
+  memcpy(s->inst_ids, x->order, sizeof(uint32_t) * s->inst_count);
+  s->inst_live = 0;
+  for (i = 0; i < s->inst_count; i++) {
+    s->inst_live += (uint32_t)recs[i].live;
+    tris += recs[i].scene->info.triangle_count;
+    degen += recs[i].scene->info.degenerate_count;
+  }
+  in->triangle_count = tris > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)tris;
+  in->degenerate_count = degen > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)degen;
+  in->node_count = x->b.node_count - 1;
+  in->leaf_count = x->b.leaf_count;
+  in->max_depth = x->b.max_depth;
+  in->max_leaf_size = x->b.max_leaf;
+  in->build_seconds = seconds;
+  in->sah_cost = s->inst_live ? arpr__sah_cost(s->nodes, x->b.node_count) : 0;
+  in->bytes_per_triangle = in->triangle_count ? (double)in->bytes / (double)in->triangle_count : 0;
+  in->bins = x->b.bins;
+  in->leaf_max = x->b.leaf_max;
+  in->branching = 2;
+  in->wide_node_count = 0;
+  in->wide_bytes = 0;
+  for (k = 0; k < 3; k++) {
+    in->bounds_min[k] = s->inst_live ? s->nodes[0].lo[k] : 0;
+    in->bounds_max[k] = s->inst_live ? s->nodes[0].hi[k] : 0;
+  }
+}
+
+/* Checks the arguments, derives the records and builds the top level. */
+static arpr_status arpr__inst_plan(const arpr_allocator *al, const arpr_instance *instances, uint32_t count,
+                                   const arpr_scene_options *o, arpr__inst **recs, arpr__itree *x) {
+  arpr_status st;
+  memset(x, 0, sizeof(*x));
+  *recs = NULL;
+  if (count == 0) return ARPR_ERR_EMPTY;
+  if (!instances) return ARPR_ERR_NULL;
+  if (count > 0x7fffffffu) return ARPR_ERR_TOO_LARGE;
+  *recs = (arpr__inst *)arpr__alloc(al, sizeof(arpr__inst) * (size_t)count);
+  if (!*recs) return ARPR_ERR_OUT_OF_MEMORY;
+  if ((st = arpr__inst_prepare_all(instances, count, *recs)) != ARPR_OK) return st;
+  return arpr__itree_build(al, *recs, count, o, x);
+}
+
+ARPR__DEF arpr_status arpr_scene_create_instances(arpr_scene **out, const arpr_instance *instances,
+                                                  uint32_t count, const arpr_scene_options *o) {
+  arpr_allocator al;
+  arpr__inst *recs;
+  arpr__itree x;
+  arpr_status st;
+  size_t off[4], total;
+  double t0 = arpr__now();
+  char *raw, *base;
+  arpr_scene *s;
+  if (!out) return ARPR_ERR_NULL;
+  *out = NULL;
+  if ((st = arpr__check_options(o)) != ARPR_OK) return st;
+  memset(&al, 0, sizeof(al));
+  if (o) al = o->allocator;
+  st = arpr__inst_plan(&al, instances, count, o, &recs, &x);
+  total = arpr__inst_layout(count, off);
+  raw = st == ARPR_OK ? (char *)arpr__alloc(&al, total) : NULL;
+  if (st == ARPR_OK && !raw) st = ARPR_ERR_OUT_OF_MEMORY;
+  if (st == ARPR_OK) {
+    base = raw + ((64 - ((size_t)raw & 63)) & 63);
+    s = (arpr_scene *)(void *)base;
+    memset(s, 0, sizeof(*s));
+    s->alloc = al;
+    s->block = raw;
+    s->nodes = (arpr__node *)(void *)(base + off[0]);
+    s->inst = (arpr__inst *)(void *)(base + off[1]);
+    s->inst_grow = (double *)(void *)(base + off[2]);
+    s->inst_ids = (uint32_t *)(void *)(base + off[3]);
+    s->inst_count = count;
+    s->info.bytes = total;
+    arpr__inst_commit(s, recs, &x, arpr__now() - t0);
+    *out = s;
+  }
+  arpr__free(&al, recs);
+  arpr__itree_free(&al, &x);
+  return st;
+}
+
 ARPR__DEF arpr_status arpr_scene_update_instances(arpr_scene *s, const arpr_instance *instances, uint32_t count) {
-  (void)s; (void)instances; (void)count;
-  return ARPR_ERR_KIND;
+  arpr__inst *recs;
+  arpr__itree x;
+  arpr_scene_options o;
+  arpr_status st;
+  double t0 = arpr__now();
+  if (!s) return ARPR_ERR_NULL;
+  if (!s->inst) return ARPR_ERR_KIND;
+  if (count != s->inst_count) return ARPR_ERR_BAD_OPTION;
+  memset(&o, 0, sizeof(o));
+  o.bins = s->info.bins;
+  o.leaf_max = s->info.leaf_max;
+  st = arpr__inst_plan(&s->alloc, instances, count, &o, &recs, &x);
+  if (st == ARPR_OK) arpr__inst_commit(s, recs, &x, arpr__now() - t0);
+  arpr__free(&s->alloc, recs);
+  arpr__itree_free(&s->alloc, &x);
+  return st;
 }
 
 ARPR__DEF void arpr_scene_destroy(arpr_scene *s) {
@@ -1824,6 +2185,7 @@ ARPR__DEF arpr_status arpr_scene_get_triangle(const arpr_scene *s, uint32_t id, 
                                               float v1[3], float v2[3]) {
   int k;
   if (!s || !v0 || !v1 || !v2) return ARPR_ERR_NULL;
+  if (s->inst) return ARPR_ERR_KIND;
   if (id >= s->info.triangle_count) return ARPR_ERR_INDEX_RANGE;
   for (k = 0; k < 3; k++) {
     v0[k] = s->positions[3 * (size_t)s->indices[3 * (size_t)id] + k];
@@ -1950,11 +2312,67 @@ static int arpr__validate_wide(const arpr_scene *s, uint32_t w, const float lo[3
 }
 
 
+/* The top level of an instance scene: child boxes and growths inside and
+   under their parents', every live instance once in a leaf whose box holds
+   its world box, depth within limits. */
+static int arpr__validate_top(const arpr_scene *s, uint32_t ni, uint32_t depth, uint8_t *seen) {
+  const arpr__node *n = &s->nodes[ni];
+  const double *g = s->inst_grow + 2 * (size_t)ni;
+  uint32_t c = arpr__node_count(n), i;
+  int k;
+  if (depth >= ARPR_STACK_MAX) return 0;
+  if (c == 0) {
+    if (n->first < 2 || n->first + 1 > s->info.node_count) return 0;
+    for (i = 0; i < 2; i++) {
+      const arpr__node *ch = &s->nodes[n->first + i];
+      const double *cg = s->inst_grow + 2 * (size_t)(n->first + i);
+      for (k = 0; k < 3; k++)
+        if (ch->lo[k] < n->lo[k] || ch->hi[k] > n->hi[k]) return 0;
+      if (cg[0] > g[0] || cg[1] > g[1] || !arpr__validate_top(s, n->first + i, depth + 1, seen)) return 0;
+    }
+    return 1;
+  }
+  if ((size_t)n->first + c > s->inst_live) return 0;
+  for (i = n->first; i < n->first + c; i++) {
+    uint32_t pos = s->inst_ids[i];
+    const arpr__inst *I = &s->inst[pos];
+    if (pos >= s->inst_count || seen[pos] || !I->live || I->grow[0] > g[0] || I->grow[1] > g[1]) return 0;
+    seen[pos] = 1;
+    for (k = 0; k < 3; k++)
+      if (I->lo[k] < n->lo[k] || I->hi[k] > n->hi[k]) return 0;
+  }
+  return 1;
+}
+
+/* An instance scene: its top level, then each instanced scene (once per
+   run of equal scene pointers). */
+static arpr_status arpr__validate_instances(const arpr_scene *s) {
+  uint8_t *seen = (uint8_t *)arpr__alloc(&s->alloc, s->inst_count);
+  uint32_t i, live = 0;
+  int ok;
+  arpr_status st;
+  if (!seen) return ARPR_ERR_OUT_OF_MEMORY;
+  memset(seen, 0, s->inst_count);
+  ok = !s->inst_live || arpr__validate_top(s, 0, 0, seen);
+  for (i = 0; ok && i < s->inst_count; i++) {
+    live += seen[i];
+    ok = seen[i] == (uint8_t)s->inst[i].live;
+  }
+  arpr__free(&s->alloc, seen);
+  if (!ok || live != s->inst_live) return ARPR_ERR_CORRUPT;
+  for (i = 0; i < s->inst_count; i++)
+    if ((i == 0 || s->inst[i].scene != s->inst[i - 1].scene) &&
+        (st = arpr_scene_validate(s->inst[i].scene)) != ARPR_OK)
+      return st;
+  return ARPR_OK;
+}
+
 ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   uint8_t *seen;
   uint32_t i;
   int ok;
   if (!s) return ARPR_ERR_NULL;
+  if (s->inst) return arpr__validate_instances(s);
   if (s->tri_count == 0) return ARPR_OK;
   seen = (uint8_t *)arpr__alloc(&s->alloc, s->tri_count);
   if (!seen) return ARPR_ERR_OUT_OF_MEMORY;
@@ -1997,6 +2415,7 @@ typedef struct arpr__rays {
   int n, live, occlusion, moller, robust;
   int careful; /* some ray has an infinite reciprocal (zero or denormal d) */
   float pad_max; /* the largest pad */
+  uint32_t inst;  /* id of the instance whose scene is traced, else ARPR_NO_HIT */
   arpr_packet *out;
   const arpr_scene *scene;
   arpr_stats *stats;
@@ -2045,6 +2464,7 @@ typedef struct arpr__ray1 {
   float pad, slack, tmin, tlo, t, tcull;
   float u, v;        /* the hit so far: t, tri, u, v */
   uint32_t tri;
+  uint32_t inst;     /* id of the instance whose scene is traced, else ARPR_NO_HIT */
   int occlusion, moller, robust, careful, hit;
 } arpr__ray1;
 
@@ -2087,6 +2507,7 @@ static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3]
   q->tcull = arpr__cull(tmax, q->slack);
   q->u = q->v = 0;
   q->tri = ARPR_NO_HIT;
+  q->inst = ARPR_NO_HIT;
   q->hit = 0;
 }
 
@@ -2103,6 +2524,7 @@ static void arpr__ray1_get(const arpr__rays *r, int i, arpr__ray1 *q) {
   q->u = r->out->u[slot]; q->v = r->out->v[slot]; q->tri = r->out->tri[slot];
   q->hit = r->out->occluded[slot];
   q->occlusion = r->occlusion; q->moller = r->moller; q->robust = r->robust;
+  q->inst = r->inst;
   q->careful = !arpr__finitef(q->rcp[0]) || !arpr__finitef(q->rcp[1]) || !arpr__finitef(q->rcp[2]);
 }
 
@@ -2145,10 +2567,10 @@ static void arpr__ray_add(arpr__rays *r, int i, const float o[3], const float d[
   r->idx[j] = i;
 }
 
-/* Copies the valid rays of the packet in; clears the outputs. */
-static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, int occlusion,
-                            arpr_stats *st) {
-  int i;
+/* An empty working copy of packet p against scene s (rays: arpr__ray_add,
+   then arpr__rays_finish). */
+static void arpr__rays_begin(arpr__rays *r, const arpr_scene *s, arpr_packet *p, int occlusion,
+                             arpr_stats *st) {
   r->n = 0;
   r->scene = s;
   r->out = p;
@@ -2156,16 +2578,12 @@ static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, 
   r->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
   r->robust = s->box_test == ARPR_BOX_ROBUST;
   r->stats = st;
-  for (i = 0; i < p->count; i++) {
-    float o[3], d[3];
-    o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
-    d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
-    p->tri[i] = p->inst[i] = ARPR_NO_HIT;
-    p->u[i] = p->v[i] = 0;
-    p->occluded[i] = p->front[i] = 0;
-    if (arpr__ray_valid(o, d, p->tmin[i], p->tmax[i]) && s->tri_count)
-      arpr__ray_add(r, i, o, d, p->tmin[i], p->tmax[i]);
-  }
+  r->inst = ARPR_NO_HIT;
+}
+
+/* Pads the added rays with inert lanes; the packet-wide flags. */
+static void arpr__rays_finish(arpr__rays *r) {
+  int i;
   for (i = r->n; i < r->n + ARPR__W; i++) arpr__ray_inert(r, i);
   r->live = r->n;
   r->careful = 0;
@@ -2174,7 +2592,30 @@ static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, 
     r->careful |= !arpr__finitef(r->rx[i]) || !arpr__finitef(r->ry[i]) || !arpr__finitef(r->rz[i]);
     r->pad_max = arpr__maxf(r->pad_max, r->pad[i]);
   }
-  ARPR__STAT(st, rays, r->n);
+  ARPR__STAT(r->stats, rays, r->n);
+}
+
+/* Clears ray i's outputs (before it is traced, or when it is not). */
+static void arpr__out_clear(arpr_packet *p, int i) {
+  p->tri[i] = p->inst[i] = ARPR_NO_HIT;
+  p->u[i] = p->v[i] = 0;
+  p->occluded[i] = p->front[i] = 0;
+}
+
+/* Copies the valid rays of the packet in; clears the outputs. */
+static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, int occlusion,
+                            arpr_stats *st) {
+  int i;
+  arpr__rays_begin(r, s, p, occlusion, st);
+  for (i = 0; i < p->count; i++) {
+    float o[3], d[3];
+    o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+    d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+    arpr__out_clear(p, i);
+    if (arpr__ray_valid(o, d, p->tmin[i], p->tmax[i]) && s->tri_count)
+      arpr__ray_add(r, i, o, d, p->tmin[i], p->tmax[i]);
+  }
+  arpr__rays_finish(r);
 }
 
 static void arpr__rays_store(const arpr__rays *r) {
@@ -3766,9 +4207,344 @@ static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o
   }
 }
 
+/* >>inst_trace: rays through a two-level scene (the rules: >>instances) --- */
+/* The one function that turns a world ray into instance I's object space
+   (in double, each coordinate rounded to float once); 0 when the result is
+   no ray (not finite, or a zero direction): then the instance is missed.
+   Never inlined: every path runs the same instructions. */
+ARPR__NOINLINE int arpr__inst_xform(const arpr__inst *I, const float o[3], const float d[3], float oo[3],
+                                    float dd[3]) {
+  const double *m = I->inv;
+  int r;
+  for (r = 0; r < 3; r++, m += 4) {
+    oo[r] = (float)(((m[0] * o[0] + m[1] * o[1]) + m[2] * o[2]) + m[3]);
+    dd[r] = (float)((m[0] * d[0] + m[1] * d[1]) + m[2] * d[2]);
+  }
+  return arpr__ray_valid(oo, dd, 0.0f, 0.0f);
+}
+
+/* 1 when the segment [tmin, tmax] of the world ray (o, d, rcp = 1/d in
+   float) crosses the box lo..hi grown by g[0] + g[1] * |o| (largest
+   coordinate), in double. Monotone in the box and the growth; an axis whose
+   reciprocal overflowed (a tiny direction component) does not bound the
+   segment, one with d = 0 needs the origin inside the slab. */
+ARPR__NOINLINE int arpr__inst_box(const float lo[3], const float hi[3], const double g[2], const float o[3],
+                                  const float d[3], const float rcp[3], float tmin, float tmax) {
+  double om = arpr__maxf(arpr__absf(o[0]), arpr__maxf(arpr__absf(o[1]), arpr__absf(o[2])));
+  double grow = g[0] + g[1] * om, tn = tmin, tf = tmax;
+  int k;
+  for (k = 0; k < 3; k++) {
+    double a = ((double)lo[k] - grow) - (double)o[k], b = ((double)hi[k] + grow) - (double)o[k], t0, t1;
+    if (d[k] == 0) {
+      if (a > 0 || b < 0) return 0;
+      continue;
+    }
+    if (!arpr__finitef(rcp[k])) continue;
+    t0 = a * (double)rcp[k];
+    t1 = b * (double)rcp[k];
+    if (t0 > t1) { double t = t0; t0 = t1; t1 = t; }
+    tn = t0 > tn ? t0 : tn;
+    tf = t1 < tf ? t1 : tf;
+  }
+  return tn <= tf;
+}
+
+/* The closest hit (t, instance position, tri) of a hit of instance `pos`
+   at t beats the best so far (tbest from position best): the tie rule
+   across instances. The kernels only return hits with t <= tbest. */
+ARPR__INLINE int arpr__inst_wins(float t, uint32_t pos, float tbest, uint32_t best) {
+  return t < tbest || (t == tbest && pos < best);
+}
+
+ARPR__INLINE uint32_t arpr__ray_mask(uint32_t m) { return m ? m : 0xFFFFFFFFu; }
+
+/* One world ray of the one-ray paths and its best hit so far. */
+typedef struct arpr__iray {
+  float o[3], d[3], rcp[3], tmin, tmax; /* tmax: the caller's */
+  uint32_t mask;
+  int occlusion, reference;
+  float t, u, v;                        /* the best hit: t, u, v, ... */
+  uint32_t tri, pos;                    /* ... tri, instance position */
+  int hit;
+} arpr__iray;
+
+static void arpr__iray_init(arpr__iray *w, const float o[3], const float d[3], float tmin, float tmax,
+                            uint32_t mask, int occlusion, int reference) {
+  int k;
+  for (k = 0; k < 3; k++) { w->o[k] = o[k]; w->d[k] = d[k]; w->rcp[k] = 1.0f / d[k]; }
+  w->tmin = tmin; w->tmax = w->t = tmax;
+  w->mask = arpr__ray_mask(mask);
+  w->occlusion = occlusion; w->reference = reference;
+  w->u = w->v = 0;
+  w->tri = w->pos = ARPR_NO_HIT;
+  w->hit = 0;
+}
+
+/* Instance `pos` for one ray: mask, box (unless the caller's leaf test was
+   the same), transform, its scene traced with tmax = the best t (the
+   reference: every triangle), the result merged. */
+static void arpr__inst_ray1(const arpr_scene *s, uint32_t pos, arpr__iray *w, int boxed, arpr_stats *st) {
+  const arpr__inst *I = &s->inst[pos];
+  float oo[3], dd[3];
+  arpr__ray1 q;
+  if (!I->live || !(I->mask & w->mask)) return;
+  if (!boxed && !arpr__inst_box(I->lo, I->hi, I->grow, w->o, w->d, w->rcp, w->tmin, w->tmax)) return;
+  if (!arpr__inst_xform(I, w->o, w->d, oo, dd)) return;
+  arpr__ray1_init(&q, I->scene, oo, dd, w->tmin, w->t, w->occlusion);
+  q.inst = I->id;
+  if (w->reference) arpr__leaf1(I->scene, &q, 0, I->scene->tri_count);
+  else arpr__trace1(I->scene, &q, st);
+  if (w->occlusion) { w->hit |= q.hit; return; }
+  if (q.tri == ARPR_NO_HIT || !arpr__inst_wins(q.t, pos, w->t, w->pos)) return;
+  w->t = q.t; w->u = q.u; w->v = q.v; w->tri = q.tri; w->pos = pos; w->hit = 1;
+}
+
+/* One ray through the top level, near child first (by the direction's sign
+   on the split axis); the reference tries every instance in order. */
+static void arpr__inst_trace1(const arpr_scene *s, arpr__iray *w, arpr_stats *st) {
+  uint32_t stack[ARPR_STACK_MAX + 1], i;
+  int sp = 0;
+  if (w->reference) {
+    for (i = 0; i < s->inst_count && !(w->occlusion && w->hit); i++) arpr__inst_ray1(s, i, w, 0, st);
+    return;
+  }
+  if (s->inst_live) stack[sp++] = 0;
+  while (sp && !(w->occlusion && w->hit)) {
+    uint32_t ni = stack[--sp], c;
+    const arpr__node *n = &s->nodes[ni];
+    if (!arpr__inst_box(n->lo, n->hi, s->inst_grow + 2 * (size_t)ni, w->o, w->d, w->rcp, w->tmin, w->tmax))
+      continue;
+    ARPR__STAT(st, traversal_steps, 1);
+    c = arpr__node_count(n);
+    if (c) {
+      ARPR__STAT(st, primitive_visits, 1);
+      for (i = 0; i < c && !(w->occlusion && w->hit); i++)
+        arpr__inst_ray1(s, s->inst_ids[n->first + i], w, c == 1, st);
+      continue;
+    }
+    i = w->d[arpr__node_axis(n)] < 0;
+    stack[sp++] = arpr__node_child(n, 1 - (int)i);
+    stack[sp++] = arpr__node_child(n, (int)i);
+  }
+}
+
+/* Ray i of packet p traced whole by the one-ray path (SINGLE, reference). */
+static void arpr__inst_packet1(const arpr_scene *s, arpr_packet *p, int i, int occlusion, int reference,
+                               arpr_stats *st) {
+  float o[3], d[3];
+  arpr__iray w;
+  o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+  d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+  arpr__out_clear(p, i);
+  if (!arpr__ray_valid(o, d, p->tmin[i], p->tmax[i])) return;
+  ARPR__STAT(st, rays, 1);
+  arpr__iray_init(&w, o, d, p->tmin[i], p->tmax[i], p->mask[i], occlusion, reference);
+  arpr__inst_trace1(s, &w, st);
+  if (occlusion) { p->occluded[i] = (uint8_t)w.hit; return; }
+  if (!w.hit) return;
+  p->tmax[i] = w.t; p->u[i] = w.u; p->v[i] = w.v; p->tri[i] = w.tri; p->inst[i] = s->inst[w.pos].id;
+}
+
+/* The packet paths: the top level per packet, a bit set of the rays per
+   stack entry; at each instance the rays that reach it (mask, box, not yet
+   occluded) are transformed into a working copy (arpr__rays, whose results
+   land in the caller's packet slots) and traced in the requested mode. The
+   best hit of each ray is saved before, and restored when the instance's
+   hit loses the tie rule. About 10 KB (ARPR_PACKET_MAX 256). */
+#define ARPR__IWORDS ((ARPR_PACKET_MAX + 31) / 32)
+typedef struct arpr__ientry { uint32_t node, bits[ARPR__IWORDS]; } arpr__ientry;
+typedef struct arpr__iwork {
+  arpr__ientry stack[ARPR_STACK_MAX + 1];
+  float rcp[3][ARPR_PACKET_MAX], tmax[ARPR_PACKET_MAX]; /* the caller's tmax */
+  float t[ARPR_PACKET_MAX], u[ARPR_PACKET_MAX], v[ARPR_PACKET_MAX]; /* best hit, saved */
+  uint32_t tri[ARPR_PACKET_MAX], pos[ARPR_PACKET_MAX];
+} arpr__iwork;
+
+/* Everything a packet trace of an instance scene needs (the working copy
+   and ADAPTIVE's state may come from a stream's heap block). */
+typedef struct arpr__ictx {
+  const arpr_scene *s;
+  arpr_packet *p;
+  int occlusion;
+  arpr_mode mode;
+  const arpr_trace_options *opt;
+  arpr_stats *st;
+  arpr__rays *r;
+  arpr__awork *aw;
+  arpr__iwork *w;
+} arpr__ictx;
+
+ARPR__INLINE int arpr__ibox(const arpr__ictx *c, const float *lo, const float *hi, const double *g, int i) {
+  const arpr_packet *p = c->p;
+  float o[3], d[3], rcp[3];
+  o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+  d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+  rcp[0] = c->w->rcp[0][i]; rcp[1] = c->w->rcp[1][i]; rcp[2] = c->w->rcp[2][i];
+  return arpr__inst_box(lo, hi, g, o, d, rcp, p->tmin[i], c->w->tmax[i]);
+}
+
+/* Ray i into the working copy of instance I (0 when it cannot reach it). */
+static int arpr__inst_add(const arpr__ictx *c, const arpr__inst *I, int i, int boxed) {
+  arpr_packet *p = c->p;
+  float o[3], d[3], oo[3], dd[3];
+  if (c->occlusion && p->occluded[i]) return 0;
+  if (!(I->mask & arpr__ray_mask(p->mask[i]))) return 0;
+  if (!boxed && !arpr__ibox(c, I->lo, I->hi, I->grow, i)) return 0;
+  o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+  d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+  if (!arpr__inst_xform(I, o, d, oo, dd)) return 0;
+  if (!c->occlusion) { /* the kernels' tie rule looks at this instance's hits only */
+    c->w->t[i] = p->tmax[i]; c->w->u[i] = p->u[i]; c->w->v[i] = p->v[i]; c->w->tri[i] = p->tri[i];
+    p->tri[i] = ARPR_NO_HIT;
+    p->u[i] = p->v[i] = 0;
+  }
+  arpr__ray_add(c->r, i, oo, dd, p->tmin[i], p->tmax[i]);
+  return 1;
+}
+
+/* After the trace of instance pos: keep its hit if it wins, else the saved. */
+static void arpr__inst_merge(const arpr__ictx *c, uint32_t pos) {
+  arpr_packet *p = c->p;
+  arpr__iwork *w = c->w;
+  int k;
+  for (k = 0; k < c->r->n; k++) {
+    int i = c->r->idx[k];
+    if (p->tri[i] != ARPR_NO_HIT && arpr__inst_wins(p->tmax[i], pos, w->t[i], w->pos[i])) {
+      w->pos[i] = pos;
+      p->inst[i] = c->s->inst[pos].id;
+      continue;
+    }
+    p->tmax[i] = w->t[i]; p->u[i] = w->u[i]; p->v[i] = w->v[i]; p->tri[i] = w->tri[i];
+  }
+}
+
+/* Instance pos for the rays of bits (boxed: the leaf's box test was its). */
+static void arpr__inst_packet_one(const arpr__ictx *c, uint32_t pos, const uint32_t *bits, int boxed) {
+  const arpr__inst *I = &c->s->inst[pos];
+  int j;
+  if (!I->live) return;
+  arpr__rays_begin(c->r, I->scene, c->p, c->occlusion, c->st);
+  c->r->inst = I->id;
+  for (j = 0; j < ARPR__IWORDS; j++) {
+    uint32_t b = bits[j];
+    while (b) {
+      int i = 32 * j + arpr__ctz(b);
+      b &= b - 1;
+      arpr__inst_add(c, I, i, boxed);
+    }
+  }
+  if (!c->r->n) return;
+  arpr__rays_finish(c->r);
+  arpr__run(c->r, c->mode, c->opt, c->aw);
+  arpr__rays_store(c->r);
+  if (!c->occlusion) arpr__inst_merge(c, pos);
+}
+
+/* The rays of e that hit node e->node (box, not yet occluded); returns 1
+   when any does. */
+static int arpr__inst_node_rays(const arpr__ictx *c, arpr__ientry *e, int *first) {
+  const arpr__node *n = &c->s->nodes[e->node];
+  const double *g = c->s->inst_grow + 2 * (size_t)e->node;
+  int j, any = 0;
+  *first = -1;
+  for (j = 0; j < ARPR__IWORDS; j++) {
+    uint32_t b = e->bits[j], keep = 0;
+    while (b) {
+      int l = arpr__ctz(b), i = 32 * j + l;
+      b &= b - 1;
+      if (c->occlusion && c->p->occluded[i]) continue;
+      if (arpr__ibox(c, n->lo, n->hi, g, i)) keep |= 1u << l;
+    }
+    e->bits[j] = keep;
+    if (keep && *first < 0) *first = 32 * j + arpr__ctz(keep);
+    any |= keep != 0;
+  }
+  return any;
+}
+
+/* The per-ray state (reciprocals, the caller's tmax, no hit yet) and the
+   root entry: the valid rays. */
+static void arpr__inst_packet_init(const arpr__ictx *c) {
+  arpr_packet *p = c->p;
+  arpr__iwork *w = c->w;
+  arpr__ientry *e = &w->stack[0];
+  int i;
+  e->node = 0;
+  memset(e->bits, 0, sizeof e->bits);
+  for (i = 0; i < p->count; i++) {
+    float o[3], d[3];
+    o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+    d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+    arpr__out_clear(p, i);
+    w->rcp[0][i] = 1.0f / d[0]; w->rcp[1][i] = 1.0f / d[1]; w->rcp[2][i] = 1.0f / d[2];
+    w->tmax[i] = p->tmax[i];
+    w->pos[i] = ARPR_NO_HIT;
+    if (arpr__ray_valid(o, d, p->tmin[i], p->tmax[i])) e->bits[i / 32] |= 1u << (i % 32);
+  }
+}
+
+static void arpr__inst_packet(const arpr__ictx *c) {
+  const arpr_scene *s = c->s;
+  arpr__ientry *stack = c->w->stack;
+  int sp = 1;
+  arpr__inst_packet_init(c);
+  if (!s->inst_live) return;
+  while (sp) {
+    arpr__ientry *e = &stack[--sp];
+    const arpr__node *n = &s->nodes[e->node];
+    uint32_t k, cnt;
+    int first;
+    if (!arpr__inst_node_rays(c, e, &first)) continue;
+    ARPR__STAT(c->st, traversal_steps, 1);
+    cnt = arpr__node_count(n);
+    if (cnt) {
+      ARPR__STAT(c->st, primitive_visits, 1);
+      for (k = 0; k < cnt; k++) arpr__inst_packet_one(c, s->inst_ids[n->first + k], e->bits, cnt == 1);
+      continue;
+    }
+    k = c->w->rcp[arpr__node_axis(n)][first] < 0; /* the first ray's near child */
+    stack[sp + 1] = *e; /* e is stack[sp]: copy its rays to the slot above first */
+    stack[sp].node = arpr__node_child(n, 1 - (int)k);
+    stack[sp + 1].node = arpr__node_child(n, (int)k);
+    sp += 2;
+  }
+}
+
+/* arpr_intersect / arpr_occluded (and the streams' packets) on an instance
+   scene: SINGLE ray by ray through arpr__inst_trace1 (as arpr_intersect1),
+   the other modes by arpr__inst_packet. */
+static void arpr__inst_run(const arpr__ictx *c) {
+  int i;
+  if (c->mode == ARPR_MODE_SINGLE) {
+    for (i = 0; i < c->p->count; i++) arpr__inst_packet1(c->s, c->p, i, c->occlusion, 0, c->st);
+    return;
+  }
+  arpr__inst_packet(c);
+}
+
+/* The packet entry point's frame for an instance scene: the working copy
+   (20 KB at ARPR_PACKET_MAX 256) and arpr__iwork (10 KB) on the stack. */
+ARPR__NOINLINE void arpr__inst_trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                     const arpr_trace_options *o, arpr_stats *st, int occlusion) {
+  arpr__rays r;
+  arpr__iwork w;
+  arpr__ictx c;
+  c.s = s; c.p = p; c.occlusion = occlusion; c.mode = mode; c.opt = o; c.st = st;
+  c.r = &r; c.aw = NULL; c.w = &w;
+  arpr__inst_run(&c);
+}
+
+/* The packet entry point's frame for a plain scene. */
+ARPR__NOINLINE void arpr__trace_plain(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                      const arpr_trace_options *o, arpr_stats *st, int occlusion) {
+  arpr__rays r;
+  arpr__rays_load(&r, s, p, occlusion, st);
+  arpr__run(&r, mode, o, NULL);
+  arpr__rays_store(&r);
+}
+
 static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
                                const arpr_trace_options *o, arpr_stats *st, int occlusion) {
-  arpr__rays r;
   arpr_trace_options def;
   arpr_status status = arpr__check_trace(s, p, mode, o);
   if (status != ARPR_OK) return status;
@@ -3779,9 +4555,8 @@ static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mo
 #ifdef ARPR_USE_REFERENCE
   mode = ARPR_MODE_SINGLE;
 #endif
-  arpr__rays_load(&r, s, p, occlusion, st);
-  arpr__run(&r, mode, o, NULL);
-  arpr__rays_store(&r);
+  if (s->inst) arpr__inst_trace(s, p, mode, o, st, occlusion);
+  else arpr__trace_plain(s, p, mode, o, st, occlusion);
   return ARPR_OK;
 }
 
@@ -3807,6 +4582,10 @@ static arpr_status arpr__reference(const arpr_scene *s, arpr_packet *p, int occl
   arpr_status status = arpr__check_trace(s, p, ARPR_MODE_SINGLE, NULL);
   int i;
   if (status != ARPR_OK) return status;
+  if (s->inst) {
+    for (i = 0; i < p->count; i++) arpr__inst_packet1(s, p, i, occlusion, 1, NULL);
+    return ARPR_OK;
+  }
   arpr__rays_load(&r, s, p, occlusion, NULL);
   for (i = 0; i < r.n; i++) {
     arpr__ray1 q;
@@ -3824,6 +4603,17 @@ static int arpr__ray1_load(arpr__ray1 *q, const arpr_scene *s, const arpr_ray *r
   return 1;
 }
 
+/* arpr_intersect1 on an instance scene (hit already holds the miss). */
+static int arpr__inst_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit *hit) {
+  arpr__iray w;
+  if (!arpr__ray_valid(ray->org, ray->dir, ray->tmin, ray->tmax)) return 0;
+  arpr__iray_init(&w, ray->org, ray->dir, ray->tmin, ray->tmax, ray->mask, 0, 0);
+  arpr__inst_trace1(s, &w, NULL);
+  if (!w.hit) return 0;
+  hit->t = w.t; hit->u = w.u; hit->v = w.v; hit->tri = w.tri; hit->inst = s->inst[w.pos].id;
+  return 1;
+}
+
 ARPR__DEF int arpr_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit *hit) {
   arpr__ray1 q;
   if (!hit) return 0;
@@ -3831,6 +4621,7 @@ ARPR__DEF int arpr_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit
   hit->u = hit->v = 0;
   hit->tri = hit->inst = ARPR_NO_HIT;
   hit->front = 0;
+  if (s && s->inst && ray) return arpr__inst_intersect1(s, ray, hit);
   if (!arpr__ray1_load(&q, s, ray, 0)) return 0;
   arpr__trace1(s, &q, NULL);
   if (q.tri == ARPR_NO_HIT) return 0;
@@ -3843,6 +4634,13 @@ ARPR__DEF int arpr_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit
 
 ARPR__DEF int arpr_occluded1(const arpr_scene *s, const arpr_ray *ray) {
   arpr__ray1 q;
+  if (s && s->inst && ray) {
+    arpr__iray w;
+    if (!arpr__ray_valid(ray->org, ray->dir, ray->tmin, ray->tmax)) return 0;
+    arpr__iray_init(&w, ray->org, ray->dir, ray->tmin, ray->tmax, ray->mask, 1, 0);
+    arpr__inst_trace1(s, &w, NULL);
+    return w.hit;
+  }
   if (!arpr__ray1_load(&q, s, ray, 1)) return 0;
   arpr__trace1(s, &q, NULL);
   return q.hit;
@@ -3887,6 +4685,7 @@ typedef struct arpr__stream {
   arpr__rays r;                 /* the working copy of one packet */
   arpr_packet p;                /* the packet */
   arpr__awork work;             /* ADAPTIVE's and EXACT's state */
+  arpr__iwork iwork;            /* an instance scene's per-ray state */
   size_t slot[ARPR_PACKET_MAX]; /* caller index of packet ray i */
   uint32_t hist[1024];          /* radix counts */
   uint64_t *keys, *tmp;         /* key << 32 | ray index, per valid ray */
@@ -3929,9 +4728,16 @@ static void arpr__stream_trace(arpr__stream *S, const arpr_scene *s, int n) {
   arpr_packet *p = &S->p;
   int i;
   p->count = n;
-  arpr__rays_load(&S->r, s, p, S->occ != NULL, S->stats);
-  arpr__run(&S->r, S->mode, S->opt, &S->work);
-  arpr__rays_store(&S->r);
+  if (s->inst) {
+    arpr__ictx c;
+    c.s = s; c.p = p; c.occlusion = S->occ != NULL; c.mode = S->mode; c.opt = S->opt; c.st = S->stats;
+    c.r = &S->r; c.aw = &S->work; c.w = &S->iwork;
+    arpr__inst_run(&c);
+  } else {
+    arpr__rays_load(&S->r, s, p, S->occ != NULL, S->stats);
+    arpr__run(&S->r, S->mode, S->opt, &S->work);
+    arpr__rays_store(&S->r);
+  }
   for (i = 0; i < n; i++) {
     size_t j = S->slot[i];
     if (S->occ) { S->occ[j] = p->occluded[i]; continue; }
@@ -4169,6 +4975,83 @@ ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u
   }
   arpr__step_off(p, n, 2.0 * err, out);
   return ARPR_OK;
+}
+
+/* arpr_instance_hit_origin: the world point of the hit is computed in
+   double from the object-space vertices; the step along the world normal
+   starts at one ulp of the point's coordinates (weighted by the normal)
+   and doubles until the origin, put through arpr__inst_xform as every
+   trace puts it, lies on the leaving side of the triangle's exact plane by
+   more than the double evaluation's error (2^-40 of the terms, generous):
+   the triangle test's |t| > dt rule then rejects the surface. */
+static int arpr__plane_side_ok(const double n[3], const float a[3], const float oo[3], double side) {
+  double dist = 0, terms = 0;
+  int k;
+  for (k = 0; k < 3; k++) {
+    dist += n[k] * ((double)oo[k] - (double)a[k]);
+    terms += fabs(n[k]) * (fabs((double)oo[k]) + fabs((double)a[k]));
+  }
+  return dist * side > terms * 9.094947017729282e-13;
+}
+
+/* out = pw + step * nw in float, each coordinate with a normal component
+   moved at least one ulp off pw's rounding towards it. */
+static void arpr__step_off_d(const double pw[3], const double nw[3], double step, float out[3]) {
+  int k;
+  for (k = 0; k < 3; k++) {
+    float p = (float)pw[k], q = (float)(pw[k] + step * nw[k]);
+    if (nw[k] > 0 && !(q > p)) q = nextafterf(p, INFINITY);
+    if (nw[k] < 0 && !(q < p)) q = nextafterf(p, -INFINITY);
+    out[k] = q;
+  }
+}
+
+ARPR__DEF arpr_status arpr_instance_hit_origin(const arpr_instance *in, uint32_t tri, float u, float v,
+                                               const float dir[3], float out[3]) {
+  arpr__inst I;
+  float a[3], b[3], c[3], res[3], oo[3], dd[3];
+  double w = 1.0 - (double)u - (double)v, po[3], no[3], pw[3], nw[3], len = 0, step = 0, side;
+  arpr_status st;
+  int k, r, tries;
+  if (!in || !dir || !out) return ARPR_ERR_NULL;
+  if (!in->scene) return ARPR_ERR_NULL;
+  if (in->scene->inst) return ARPR_ERR_KIND;
+  if ((st = arpr__inst_prepare(in, &I)) != ARPR_OK) return st == ARPR_ERR_RANGE ? ARPR_ERR_NONFINITE : st;
+  if ((st = arpr_scene_get_triangle(in->scene, tri, a, b, c)) != ARPR_OK) return st;
+  if (!arpr__finitef(u) || !arpr__finitef(v) || !arpr__ray_valid(dir, dir, 0, 0)) return ARPR_ERR_NONFINITE;
+  for (k = 0; k < 3; k++) po[k] = w * a[k] + (double)u * b[k] + (double)v * c[k];
+  no[0] = ((double)b[1] - a[1]) * ((double)c[2] - a[2]) - ((double)b[2] - a[2]) * ((double)c[1] - a[1]);
+  no[1] = ((double)b[2] - a[2]) * ((double)c[0] - a[0]) - ((double)b[0] - a[0]) * ((double)c[2] - a[2]);
+  no[2] = ((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0]);
+  for (r = 0; r < 3; r++) { /* world point M*po and normal inv^T*no */
+    const float *M = in->transform + 4 * r;
+    pw[r] = ((M[0] * po[0] + M[1] * po[1]) + M[2] * po[2]) + M[3];
+    nw[r] = (I.inv[r] * no[0] + I.inv[4 + r] * no[1]) + I.inv[8 + r] * no[2];
+    len += nw[r] * nw[r];
+  }
+  len = sqrt(len);
+  for (k = 0; k < 3; k++) res[k] = (float)pw[k];
+  if (!arpr__finitef(res[0]) || !arpr__finitef(res[1]) || !arpr__finitef(res[2])) return ARPR_ERR_NONFINITE;
+  if (!(len > 0) || !(len < INFINITY)) { /* degenerate: no plane to leave */
+    for (k = 0; k < 3; k++) out[k] = res[k];
+    return ARPR_OK;
+  }
+  if (!arpr__inst_xform(&I, res, dir, oo, dd)) return ARPR_ERR_NONFINITE;
+  /* the side the traced ray leaves to: its object direction as traced */
+  side = (no[0] * dd[0] + no[1] * dd[1]) + no[2] * dd[2] < 0 ? -1.0 : 1.0;
+  for (k = 0; k < 3; k++) {
+    nw[k] = side * nw[k] / len;
+    step += fabs(nw[k]) * (double)arpr__ulp(arpr__absf(res[k]) > FLT_MIN ? arpr__absf(res[k]) : FLT_MIN);
+  }
+  for (tries = 0; tries < 200; tries++, step *= 2) {
+    arpr__step_off_d(pw, nw, step, res);
+    if (!arpr__finitef(res[0]) || !arpr__finitef(res[1]) || !arpr__finitef(res[2])) break;
+    if (arpr__inst_xform(&I, res, dir, oo, dd) && arpr__plane_side_ok(no, a, oo, side)) {
+      for (k = 0; k < 3; k++) out[k] = res[k];
+      return ARPR_OK;
+    }
+  }
+  return ARPR_ERR_NONFINITE;
 }
 
 /* >>stats: counters ------------------------------------------------------------ */
