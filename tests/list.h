@@ -34,4 +34,7 @@
   X(test_core_one_ray_api) X(test_core_modes_branching) X(test_core_wide_validate) \
   X(test_core_block_edges) X(test_core_bad_rays) X(test_core_stack) \
   X(test_stream_counts_modes) X(test_stream_caller_order) X(test_stream_bad_input_and_memory) \
-  X(test_stream_auto_hybrid) X(test_stream_auto_rule) X(test_stream_stack)
+  X(test_stream_auto_hybrid) X(test_stream_auto_rule) X(test_stream_stack) \
+  X(test_instances_modes_identical) X(test_instances_tie_lower_position) X(test_instances_vs_merged) X(test_instances_translation_exact) \
+  X(test_instances_masks) X(test_instances_update) X(test_instances_bad_input) \
+  X(test_instances_empty_scene) X(test_instances_hit_origin) X(test_instances_stack)
