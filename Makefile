@@ -4,6 +4,7 @@
 #   make test         the whole test suite (several builds), prints "N passed, N failed"
 #   make bench        the paper's tables on ../shared/scenes (bench-quick: shipped scene)
 #   make bench-one-ray  SINGLE's one-ray core against Embree's rtcIntersect1/rtcOccluded1
+#   make bench-instances  two-level scenes against the merged mesh (bench/INSTANCES.md)
 #   make clean
 # CC, CFLAGS and the SIMD back end are selectable:
 #   make CC=clang SIMD=-DARPR_NO_SIMD CFLAGS="-O3 -g"
@@ -129,6 +130,15 @@ bench-one-ray:
 	build-native/bench_embree $(ONE_RAY_RUN) --out-md bench/EMBREE-one-ray-native.md
 
 .PHONY: bench-one-ray
+
+# two-level scenes against the same copies merged (bench/INSTANCES.md)
+$(BUILD)/bench_instances: bench/instances.c arpr.h examples/obj.h | $(BUILD)
+	$(CC) $(BENCH_CFLAGS) -o $@ bench/instances.c $(LDLIBS)
+
+bench-instances: $(BUILD)/bench_instances
+	$(BUILD)/bench_instances --scenes-dir $(SCENES_DIR) --res 256 --repeats 3
+
+.PHONY: bench-instances
 
 # ---- accuracy ----------------------------------------------------------------
 # make bench-accuracy: speed against accuracy per knob (markdown on stdout,

@@ -72,7 +72,8 @@
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
       Packet and one-ray traversal allocate nothing: their working set
       lives on the caller's stack. The stream calls allocate their packet,
-      its working copy and the sort keys (about 40 KB + 16 bytes per ray of
+      its working copy, ADAPTIVE's state, an instance scene's per-ray state
+      and the sort keys (about 60 KB + 16 bytes per ray of
       a window of up to 2^18 rays) per call through the scene's allocator,
       and free them before they return. Measured (tests/test_holes.c, every mode, intersect and
       occluded, ARPR_PACKET_MAX 256, gcc 12): about 40 KB with the SSE and
@@ -88,6 +89,19 @@
       189 at 8; Sponza 88.7 and 191).
       The rendering driver allocates one tile buffer and one worker record
       per thread, through the scene's allocator.
+      An instance scene owns one block (through the allocator of its
+      options): the top-level tree (32 bytes per node plus 16 for its
+      growth, 2 nodes per instance), about 128 bytes per instance, and the
+      leaf order; the instanced scenes stay the caller's. Its creation and
+      update allocate temporary build arrays (about 100 bytes per instance
+      and the 7 KB of bins) and free them before they return. Tracing it
+      allocates nothing either: a packet trace holds the working copy of
+      one instance's rays (as a plain trace) plus about 10 KB of per-ray
+      state (best hit saved, reciprocals, a top-level stack with one bit
+      per ray per entry); 51 KB in all measured on SSE, all modes
+      (tests/test_instances.c); the stream calls keep that state in their
+      heap block. The one-ray calls add a stack of 64 top-level node
+      indices (256 bytes) to the plain kernel's frame.
       There is no global mutable state.
 
    4. ERRORS
@@ -127,6 +141,14 @@
                             tile (one origin, directions in one octant and
                             close) PACKET, anything else ADAPTIVE (measured,
                             see >>auto in the implementation)
+
+      Two-level scenes (arpr_scene_create_instances) are traced by the same
+      calls, with the same bits from every mode: the top-level tree is
+      traversed per packet, and at each instance the rays whose mask and
+      box select it are transformed into its object space and traced as a
+      packet (a sub-packet of them) in the requested mode (SINGLE: ray by
+      ray, as arpr_intersect1). inst[] gets the instance's id; a ray's mask
+      (0 = all ones) skips the instances whose mask it does not share.
 
       Any number of rays at once: arpr_intersect_stream/arpr_occluded_stream
       take an array of arpr_ray and form the packets themselves (sorted
@@ -190,16 +212,31 @@
       moves, triangle tests, traversal steps, primitive (leaf) visits, per
       BVH depth activity and interval-skip counts, and box/leaf test counts
       for simulated SIMD widths 4..64. Without ARPR_STATS the argument is
-      ignored and the counters cost nothing. SINGLE on the wide tree counts
+      ignored and the counters cost nothing. On an instance scene `rays`
+      counts a ray once per instance it is traced in, the other counters
+      add the top level's nodes (traversal steps) and leaves (primitive
+      visits) to those of the instances' scenes. SINGLE on the wide tree counts
       a traversal step per node or leaf visited and a box test per SIMD
       step over a node's children (use branching 2 for the paper's counts).
 
   10. LIMITS
    ----------
       At most 2^31-1 triangles and vertices (ARPR_ERR_TOO_LARGE also when
-      the wide tree would need more than 2^32 slots or leaf-block units). Scenes are static: rebuild to
-      change them. The scene is read-only after creation, so any number of
+      the wide tree would need more than 2^32 slots or leaf-block units).
+      Plain scenes are static: rebuild to change them (refit: see
+      arpr_scene_refit). Instance scenes move, swap or re-mask their
+      instances with arpr_scene_update_instances (a rebuild of the small
+      top level). A scene is read-only while traced, so any number of
       threads may trace it at once, each with its own packets and stats.
+      Instances are one level deep (ARPR_ERR_NESTED). A transform must be
+      finite and its 3x3 part's condition number (infinity norm) at most
+      2^20; the world box of each instance must be finite. The ray in
+      object space must lie in the range below (else its hits there are
+      lost, never invented). An instance's answers are those of its scene
+      for the ray transformed into object space and rounded to float: t
+      differs from that of the same mesh transformed into world space by
+      the transform's rounding (a few ulps times the condition number,
+      tests/test_instances.c states the bound it checks).
       Coordinates: every vertex coordinate within +-2^40 (1.1e12), and the
       non-degenerate triangles' bounds at least 2^-40 (9.1e-13) across;
       arpr_scene_create returns ARPR_ERR_RANGE otherwise. Within that range
@@ -569,7 +606,8 @@ ARPR_API int arpr_occluded1(const arpr_scene *scene, const arpr_ray *ray);
    ARPR_ERR_OUT_OF_MEMORY (nothing written then); count 0 does nothing. A
    bad ray (NaN or Inf, zero direction, tmin > tmax) is a miss.
    Memory: each call allocates through the scene's allocator one block of
-   about 40 KB (one packet and its working copy) plus, when sorting, 16
+   about 60 KB (one packet, its working copy, ADAPTIVE's state and an
+   instance scene's per-ray state) plus, when sorting, 16
    bytes per ray of a window (at most 4 MB), and frees it before it
    returns; the stack holds only the traversal stacks (measured, gcc -O2:
    under 4 KB with SSE, 11 KB with AVX-512; tests/test_stream.c). */
@@ -4292,6 +4330,7 @@ static void arpr__inst_ray1(const arpr_scene *s, uint32_t pos, arpr__iray *w, in
   if (!arpr__inst_xform(I, w->o, w->d, oo, dd)) return;
   arpr__ray1_init(&q, I->scene, oo, dd, w->tmin, w->t, w->occlusion);
   q.inst = I->id;
+  ARPR__STAT(st, rays, 1);
   if (w->reference) arpr__leaf1(I->scene, &q, 0, I->scene->tri_count);
   else arpr__trace1(I->scene, &q, st);
   if (w->occlusion) { w->hit |= q.hit; return; }
@@ -4337,7 +4376,6 @@ static void arpr__inst_packet1(const arpr_scene *s, arpr_packet *p, int i, int o
   d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
   arpr__out_clear(p, i);
   if (!arpr__ray_valid(o, d, p->tmin[i], p->tmax[i])) return;
-  ARPR__STAT(st, rays, 1);
   arpr__iray_init(&w, o, d, p->tmin[i], p->tmax[i], p->mask[i], occlusion, reference);
   arpr__inst_trace1(s, &w, st);
   if (occlusion) { p->occluded[i] = (uint8_t)w.hit; return; }
@@ -5282,6 +5320,8 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
 
 /*
    REVISION HISTORY
+      0.3  (unreleased, issue 12) two-level scenes: arpr_scene_create_instances,
+           arpr_scene_update_instances, arpr_instance_hit_origin; ray masks.
       0.2  (2026-12-15) wide BVH (4/8 children, SoA child boxes, collapsed
            from the binary tree) with triangle leaf blocks for SINGLE and
            the new arpr_intersect1/arpr_occluded1; scene option branching.
