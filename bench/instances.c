@@ -59,7 +59,7 @@ static int world_make(world *w, const char *path, int n) {
   float ext = 0, cell;
   arpr_scene_info info;
   memset(w, 0, sizeof *w);
-  if (!obj_load(path, &w->mesh, err, sizeof err)) { fprintf(stderr, "instances: %s\n", err); return 0; }
+  if (obj_load(path, &w->mesh, err, sizeof err) != 0) { fprintf(stderr, "instances: %s\n", err); return 0; }
   if (arpr_scene_create(&w->base, w->mesh.positions, w->mesh.vertex_count, w->mesh.indices,
                         w->mesh.triangle_count, NULL) != ARPR_OK) return 0;
   arpr_scene_get_info(w->base, &info);
