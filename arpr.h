@@ -98,8 +98,8 @@
       allocates nothing either: a packet trace holds the working copy of
       one instance's rays (as a plain trace) plus about 10 KB of per-ray
       state (best hit saved, reciprocals, a top-level stack with one bit
-      per ray per entry); 51 KB in all measured on SSE, all modes
-      (tests/test_instances.c); the stream calls keep that state in their
+      per ray per entry); in all, every mode (tests/test_instances.c, gcc
+      12 -O2): 49 KB scalar, 51 KB SSE, 54 KB AVX2, 58 KB AVX-512; the stream calls keep that state in their
       heap block. The one-ray calls add a stack of 64 top-level node
       indices (256 bytes) to the plain kernel's frame.
       There is no global mutable state.
@@ -441,6 +441,13 @@ typedef struct arpr_scene_info {
   size_t wide_bytes;           /* its share of `bytes` */
 } arpr_scene_info;
 
+/* Of an instance scene: triangle_count and degenerate_count summed over
+   the instances (each instanced scene counted once per instance, at most
+   2^32-1), node/leaf counts, depth, SAH cost (C_tri = 1 per instance) and
+   bounds of the top-level tree, max_leaf_size in instances, bytes the
+   instance scene's own block (not the instanced scenes), branching 2 and
+   no wide tree; arpr_scene_validate checks the top level (boxes, growths,
+   each instance once) and then each instanced scene. */
 ARPR_API arpr_status arpr_scene_get_info(const arpr_scene *scene,
                                          arpr_scene_info *info);
 
