@@ -1042,12 +1042,17 @@ struct arpr_scene {
   uint32_t wide_count, wide_slots; /* nodes, slots S per node */
   float *blocks;           /* the wide tree's leaf blocks */
   size_t block_units;      /* their size in 40-float units */
-  arpr__tri *tris;         /* non-degenerate triangles in leaf order */
-  uint32_t tri_count;      /* entries of tris */
-  float *positions;        /* copy of the caller's vertices */
+  arpr__tri *tris;         /* every triangle in leaf order (a degenerate
+                              one: NaN vertices, never hit; its box empty) */
+  uint32_t tri_count;      /* entries of tris (all triangles) */
+  const float *positions;  /* the vertices: own_positions, or the caller's */
+  float *own_positions;    /* the copy (NULL with share_positions) */
   uint32_t *indices;       /* copy of the caller's indices */
-  float maxabs;            /* largest |coordinate| of any vertex */
-  int triangle_test, box_test;
+  uint32_t vertex_count;
+  float maxabs;            /* largest |coordinate| of a non-degenerate triangle */
+  int triangle_test, box_test, cull_back;
+  arpr_filter_fn filter;   /* any-hit filter or NULL, and its argument */
+  void *filter_user;
   arpr_scene_info info;
 };
 
@@ -1518,6 +1523,8 @@ static arpr_status arpr__check_options(const arpr_scene_options *o) {
     return ARPR_ERR_BAD_OPTION;
   if (o->box_test != ARPR_BOX_ROBUST && o->box_test != ARPR_BOX_PLAIN) return ARPR_ERR_BAD_OPTION;
   if ((o->allocator.alloc == NULL) != (o->allocator.free == NULL)) return ARPR_ERR_BAD_OPTION;
+  if (o->cull_back < 0 || o->cull_back > 1 || o->share_positions < 0 || o->share_positions > 1)
+    return ARPR_ERR_BAD_OPTION;
   return ARPR_OK;
 }
 
@@ -1570,12 +1577,14 @@ static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
   arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
 }
 
-/* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
-static int arpr__extent_ok(const arpr__box *tb, uint32_t m) {
+/* 1 when the non-degenerate triangles' bounds are at least 2^-40 across
+   (the degenerate ones' boxes are empty: they add nothing); live: how many
+   are not degenerate. */
+static int arpr__extent_ok(const arpr__box *tb, uint32_t m, uint32_t live) {
   float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
   uint32_t i;
   int k;
-  if (m == 0) return 1;
+  if (live == 0) return 1;
   for (i = 0; i < m; i++)
     for (k = 0; k < 3; k++) { lo[k] = arpr__minf(lo[k], tb[i].lo[k]); hi[k] = arpr__maxf(hi[k], tb[i].hi[k]); }
   return hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN || hi[2] - lo[2] >= ARPR__EXTENT_MIN;
@@ -1598,37 +1607,63 @@ static int arpr__degenerate(const float *a, const float *b, const float *c) {
 typedef struct arpr__temp {
   arpr__box *tb;
   float *cen;
-  uint32_t *ids, *live; /* live: caller index of each non-degenerate tri */
+  uint32_t *ids;
   arpr__node *nodes;
   arpr__bins *bins;
 } arpr__temp;
 
 static void arpr__temp_free(const arpr_allocator *a, arpr__temp *t) {
   arpr__free(a, t->tb); arpr__free(a, t->cen); arpr__free(a, t->ids);
-  arpr__free(a, t->live); arpr__free(a, t->nodes); arpr__free(a, t->bins);
+  arpr__free(a, t->nodes); arpr__free(a, t->bins);
 }
 
-/* Bounds and centroids of the non-degenerate triangles; returns their count. */
+/* The three vertices of triangle id of (pos, idx). */
+ARPR__INLINE void arpr__tri_verts(const float *pos, const uint32_t *idx, uint32_t id, const float **a,
+                                  const float **b, const float **c) {
+  *a = pos + 3 * (size_t)idx[3 * (size_t)id];
+  *b = pos + 3 * (size_t)idx[3 * (size_t)id + 1];
+  *c = pos + 3 * (size_t)idx[3 * (size_t)id + 2];
+}
+
+/* Bounds and centroids of every triangle. A degenerate one stays in the
+   tree (a refit may make it real) with an empty box, so it adds nothing
+   to any node's bounds, and its vertices' centroid; returns the count of
+   the non-degenerate ones. */
 static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt,
                               arpr__temp *t) {
-  uint32_t i, m = 0;
+  uint32_t i, live = 0;
   int k;
   for (i = 0; i < nt; i++) {
-    const float *a = pos + 3 * (size_t)idx[3 * (size_t)i];
-    const float *b = pos + 3 * (size_t)idx[3 * (size_t)i + 1];
-    const float *c = pos + 3 * (size_t)idx[3 * (size_t)i + 2];
-    if (arpr__degenerate(a, b, c)) continue;
+    const float *a, *b, *c;
+    int deg;
+    arpr__tri_verts(pos, idx, i, &a, &b, &c);
+    deg = arpr__degenerate(a, b, c);
     for (k = 0; k < 3; k++) {
-      t->tb[m].lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
-      t->tb[m].hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
-      t->cen[4 * (size_t)m + k] = (t->tb[m].lo[k] + t->tb[m].hi[k]) * 0.5f;
+      float lo = arpr__minf(a[k], arpr__minf(b[k], c[k])), hi = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
+      t->tb[i].lo[k] = deg ? FLT_MAX : lo;
+      t->tb[i].hi[k] = deg ? -FLT_MAX : hi;
+      t->cen[4 * (size_t)i + k] = (lo + hi) * 0.5f;
     }
-    t->tb[m].lo[3] = t->tb[m].hi[3] = t->cen[4 * (size_t)m + 3] = 0;
-    t->ids[m] = m;
-    t->live[m] = i;
-    m++;
+    t->tb[i].lo[3] = t->tb[i].hi[3] = t->cen[4 * (size_t)i + 3] = 0;
+    t->ids[i] = i;
+    live += !deg;
   }
-  return m;
+  return live;
+}
+
+/* Triangle id of (pos, idx) into T: its vertices, or NaN ones when it is
+   degenerate (live 0): no triangle test ever hits NaN vertices (their
+   determinant is NaN), in any kernel. */
+static void arpr__tri_set(arpr__tri *T, const float *pos, const uint32_t *idx, uint32_t id, int live) {
+  const float *a, *b, *c;
+  int k;
+  arpr__tri_verts(pos, idx, id, &a, &b, &c);
+  for (k = 0; k < 3; k++) {
+    T->v0[k] = live ? a[k] : NAN;
+    T->v1[k] = live ? b[k] : NAN;
+    T->v2[k] = live ? c[k] : NAN;
+  }
+  T->id = id;
 }
 
 /* 1 when every extent and coordinate lies within 1e-15..1e15 in magnitude
@@ -1638,7 +1673,7 @@ static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
   uint32_t i;
   int k;
   for (i = 0; i < m; i++)
-    for (k = 0; k < 3; k++) {
+    for (k = 0; k < 3 && tb[i].lo[0] <= tb[i].hi[0]; k++) { /* empty boxes (degenerate) skipped */
       float a = arpr__maxf(arpr__absf(tb[i].lo[k]), arpr__absf(tb[i].hi[k])), e = tb[i].hi[k] - tb[i].lo[k];
       hi = arpr__maxf(hi, a);
       if (e > 0) lo = arpr__minf(lo, e);
@@ -1649,10 +1684,10 @@ static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
 static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
 
 /* Copies the build into one 64-byte aligned block: scene, nodes, triangles,
-   positions, indices. */
+   positions (unless shared), indices. */
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
                               const arpr__temp *t, const arpr__collapse *c, const float *pos,
-                              uint32_t nv, const uint32_t *idx, uint32_t nt) {
+                              uint32_t nv, const uint32_t *idx, uint32_t nt, int share) {
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
   size_t block_bytes = c ? sizeof(float) * ARPR__UNIT * c->units : 0;
@@ -1660,7 +1695,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   size_t o_blocks = o_wide + arpr__round64(wide_bytes);
   size_t o_tris = o_blocks + arpr__round64(block_bytes);
   size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
-  size_t o_idx = o_pos + arpr__round64(sizeof(float) * 3 * (size_t)nv);
+  size_t o_idx = o_pos + (share ? 0 : arpr__round64(sizeof(float) * 3 * (size_t)nv));
   size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
   char *raw = (char *)arpr__alloc(al, total), *base;
   arpr_scene *s;
@@ -1673,22 +1708,18 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->info.bytes = total;
   s->nodes = (arpr__node *)(void *)(base + o_nodes);
   s->tris = (arpr__tri *)(void *)(base + o_tris);
-  s->positions = (float *)(void *)(base + o_pos);
+  s->own_positions = share ? NULL : (float *)(void *)(base + o_pos);
+  s->positions = share ? pos : s->own_positions;
   s->indices = (uint32_t *)(void *)(base + o_idx);
+  s->vertex_count = nv;
   s->tri_count = m;
   s->info.wide_bytes = wide_bytes + block_bytes;
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
-  memcpy(s->positions, pos, sizeof(float) * 3 * (size_t)nv);
+  if (!share) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
   memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
   for (i = 0; i < m; i++) {
-    uint32_t id = t->live[t->ids[i]];
-    int k;
-    for (k = 0; k < 3; k++) {
-      s->tris[i].v0[k] = pos[3 * (size_t)idx[3 * (size_t)id] + k];
-      s->tris[i].v1[k] = pos[3 * (size_t)idx[3 * (size_t)id + 1] + k];
-      s->tris[i].v2[k] = pos[3 * (size_t)idx[3 * (size_t)id + 2] + k];
-    }
-    s->tris[i].id = id;
+    uint32_t id = t->ids[i];
+    arpr__tri_set(&s->tris[i], pos, idx, id, t->tb[id].lo[0] <= t->tb[id].hi[0]);
   }
   if (c) {
     uint32_t unit = 0;
@@ -1703,35 +1734,55 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   return s;
 }
 
-static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt,
-                            const arpr_scene_options *o, double seconds) {
-  arpr_scene_info *in = &s->info;
+/* The largest |coordinate| of the non-degenerate triangles (NaN vertices
+   of degenerate ones are skipped: arpr__maxf's second operand wins). */
+static float arpr__maxabs(const arpr_scene *s) {
+  float m = 0;
   uint32_t i;
   int k;
+  for (i = 0; i < s->tri_count; i++)
+    for (k = 0; k < 3; k++) {
+      m = arpr__maxf(arpr__absf(s->tris[i].v0[k]), m);
+      m = arpr__maxf(arpr__absf(s->tris[i].v1[k]), m);
+      m = arpr__maxf(arpr__absf(s->tris[i].v2[k]), m);
+    }
+  return m;
+}
+
+/* The info fields that follow from the tree and the triangles (creation
+   and refit): bounds (0 when nothing can be hit), SAH cost, maxabs. */
+static void arpr__fill_geometry(arpr_scene *s, uint32_t live) {
+  arpr_scene_info *in = &s->info;
+  int k;
+  in->degenerate_count = in->triangle_count - live;
+  in->sah_cost = arpr__sah_cost(s->nodes, in->node_count + 1);
+  for (k = 0; k < 3; k++) {
+    in->bounds_min[k] = live ? s->nodes[0].lo[k] : 0;
+    in->bounds_max[k] = live ? s->nodes[0].hi[k] : 0;
+  }
+  s->maxabs = arpr__maxabs(s);
+}
+
+static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt, uint32_t live,
+                            const arpr_scene_options *o, double seconds) {
+  arpr_scene_info *in = &s->info;
   in->triangle_count = nt;
-  in->degenerate_count = nt - s->tri_count;
   in->node_count = b->node_count - 1; /* without the empty slot 1 */
   in->leaf_count = b->leaf_count;
   in->max_depth = b->max_depth;
   in->max_leaf_size = b->max_leaf;
   in->build_seconds = seconds;
-  in->sah_cost = s->tri_count ? arpr__sah_cost(s->nodes, b->node_count) : 0;
   in->bytes_per_triangle = (double)in->bytes / (double)nt;
   in->bins = b->bins;
   in->leaf_max = b->leaf_max;
   in->branching = s->wide ? arpr__branching(o) : 2;
   in->wide_node_count = s->wide_count;
-  for (k = 0; k < 3; k++) {
-    in->bounds_min[k] = s->tri_count ? s->nodes[0].lo[k] : 0;
-    in->bounds_max[k] = s->tri_count ? s->nodes[0].hi[k] : 0;
-  }
-  s->maxabs = 0;
-  for (i = 0; i < 3 * s->tri_count; i++) {
-    const float *v = i % 3 == 0 ? s->tris[i / 3].v0 : (i % 3 == 1 ? s->tris[i / 3].v1 : s->tris[i / 3].v2);
-    for (k = 0; k < 3; k++) s->maxabs = arpr__maxf(s->maxabs, arpr__absf(v[k]));
-  }
+  arpr__fill_geometry(s, live);
   s->triangle_test = o ? (int)o->triangle_test : 0;
   s->box_test = o ? (int)o->box_test : 0;
+  s->cull_back = o ? o->cull_back != 0 : 0;
+  s->filter = o ? o->filter : NULL;
+  s->filter_user = o ? o->filter_user : NULL;
 }
 
 ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint32_t nv,
@@ -1742,7 +1793,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   arpr__builder b;
   arpr__collapse plan;
   arpr_status st;
-  uint32_t m;
+  uint32_t m = nt, live;
   double t0 = arpr__now();
   if (!out) return ARPR_ERR_NULL;
   *out = NULL;
@@ -1754,15 +1805,14 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   t.tb = (arpr__box *)arpr__alloc(&al, sizeof(arpr__box) * (size_t)nt);
   t.cen = (float *)arpr__alloc(&al, sizeof(float) * 4 * (size_t)nt);
   t.ids = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
-  t.live = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
   t.nodes = (arpr__node *)arpr__alloc(&al, sizeof(arpr__node) * 2 * (size_t)nt);
   t.bins = (arpr__bins *)arpr__alloc(&al, sizeof(arpr__bins));
-  if (!t.tb || !t.cen || !t.ids || !t.live || !t.nodes || !t.bins) {
+  if (!t.tb || !t.cen || !t.ids || !t.nodes || !t.bins) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_OUT_OF_MEMORY;
   }
-  m = arpr__prepare(pos, idx, nt, &t);
-  if (!arpr__extent_ok(t.tb, m)) {
+  live = arpr__prepare(pos, idx, nt, &t);
+  if (!arpr__extent_ok(t.tb, m, live)) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_RANGE;
   }
@@ -1780,21 +1830,170 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   else memset(t.nodes, 0, sizeof(arpr__node));
   memset(&t.nodes[1], 0, sizeof(arpr__node));
   st = arpr__plan_wide(&al, &b, m, o, &plan);
-  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt);
+  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
+                                        o && o->share_positions);
   arpr__plan_free(&al, &plan);
   arpr__temp_free(&al, &t);
   if (st != ARPR_OK) return st;
   if (!*out) return ARPR_ERR_OUT_OF_MEMORY;
-  arpr__fill_info(*out, &b, nt, o, arpr__now() - t0);
+  arpr__fill_info(*out, &b, nt, live, o, arpr__now() - t0);
   (*out)->info.build_seconds = arpr__now() - t0;
   return ARPR_OK;
 }
 
-/* TODO(issue 12): placeholders while the two-level scene and refit are
-   written on their branches; they must not reach a release. */
+/* >>refit: new vertex positions, the same tree -------------------------------- */
+/* The positions are checked first (nothing changes on an error); then the
+   triangle records are rewritten from them (NaN vertices for the ones that
+   are degenerate now, real ones for those no longer degenerate: every
+   triangle has its place in the tree since creation), the binary boxes are
+   recomputed bottom-up (children come after their parent), then the wide
+   nodes' child boxes and leaf blocks the same way, and last the info fields
+   and maxabs that follow from the triangles. Every box is the union of its
+   triangles' boxes, as a fresh build's, so the answers are a fresh
+   build's: they depend on the triangles and rays only (section 7). */
+
+/* ARPR_OK when pos can replace the scene's positions (arpr__check_input's
+   rules, the extent rule of section 10 over the non-degenerate triangles). */
+static arpr_status arpr__refit_check(const arpr_scene *s, const float *pos) {
+  size_t i, n = (size_t)s->vertex_count * 3;
+  float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+  uint32_t t, live = 0;
+  int k;
+  for (i = 0; i < n; i++)
+    if (!arpr__finitef(pos[i])) return ARPR_ERR_NONFINITE;
+  for (i = 0; i < n; i++)
+    if (arpr__absf(pos[i]) > ARPR__COORD_MAX) return ARPR_ERR_RANGE;
+  for (t = 0; t < s->info.triangle_count; t++) {
+    const float *a, *b, *c;
+    arpr__tri_verts(pos, s->indices, t, &a, &b, &c);
+    if (arpr__degenerate(a, b, c)) continue;
+    live++;
+    for (k = 0; k < 3; k++) {
+      lo[k] = arpr__minf(lo[k], arpr__minf(a[k], arpr__minf(b[k], c[k])));
+      hi[k] = arpr__maxf(hi[k], arpr__maxf(a[k], arpr__maxf(b[k], c[k])));
+    }
+  }
+  if (live && !(hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN ||
+                hi[2] - lo[2] >= ARPR__EXTENT_MIN))
+    return ARPR_ERR_RANGE;
+  return ARPR_OK;
+}
+
+/* lo..hi grows to hold the vertex (x, y, z); a NaN one (degenerate
+   triangle) adds nothing: the NaN is arpr__minf's first operand. */
+ARPR__INLINE void arpr__grow_vertex(float *lo, float *hi, float x, float y, float z) {
+  lo[0] = arpr__minf(x, lo[0]); lo[1] = arpr__minf(y, lo[1]); lo[2] = arpr__minf(z, lo[2]);
+  hi[0] = arpr__maxf(x, hi[0]); hi[1] = arpr__maxf(y, hi[1]); hi[2] = arpr__maxf(z, hi[2]);
+}
+
+/* The triangle records from the positions; returns the non-degenerate count. */
+static uint32_t arpr__refit_tris(arpr_scene *s) {
+  uint32_t i, live = 0;
+  for (i = 0; i < s->tri_count; i++) {
+    const float *a, *b, *c;
+    int ok;
+    arpr__tri_verts(s->positions, s->indices, s->tris[i].id, &a, &b, &c);
+    ok = !arpr__degenerate(a, b, c);
+    arpr__tri_set(&s->tris[i], s->positions, s->indices, s->tris[i].id, ok);
+    live += (uint32_t)ok;
+  }
+  return live;
+}
+
+/* The binary boxes, bottom-up (slot 1 stays the empty pair filler). */
+static void arpr__refit_binary(arpr_scene *s) {
+  uint32_t i = s->info.node_count + 1, j;
+  while (i-- > 0) {
+    arpr__node *n = &s->nodes[i];
+    int k;
+    if (i == 1) continue;
+    for (k = 0; k < 3; k++) { n->lo[k] = FLT_MAX; n->hi[k] = -FLT_MAX; }
+    if (arpr__node_count(n)) {
+      for (j = n->first; j < n->first + arpr__node_count(n); j++) {
+        const arpr__tri *T = &s->tris[j];
+        arpr__grow_vertex(n->lo, n->hi, T->v0[0], T->v0[1], T->v0[2]);
+        arpr__grow_vertex(n->lo, n->hi, T->v1[0], T->v1[1], T->v1[2]);
+        arpr__grow_vertex(n->lo, n->hi, T->v2[0], T->v2[1], T->v2[2]);
+      }
+      continue;
+    }
+    for (j = 0; j < 2; j++) {
+      const arpr__node *c = &s->nodes[n->first + j];
+      arpr__grow_vertex(n->lo, n->hi, c->lo[0], c->lo[1], c->lo[2]);
+      arpr__grow_vertex(n->lo, n->hi, c->hi[0], c->hi[1], c->hi[2]);
+    }
+  }
+}
+
+/* Leaf block (ref, count) rewritten from the triangle records (where[id]:
+   the record of caller triangle id); its box into lo..hi. */
+static void arpr__refit_block(arpr_scene *s, uint32_t ref, uint32_t count, const uint32_t *where, float *lo,
+                              float *hi) {
+  float *b = s->blocks + (size_t)ref * ARPR__UNIT;
+  uint32_t stride = arpr__block_stride(count), j;
+  int k;
+  for (j = 0; j < count; j++) {
+    const arpr__tri *T = &s->tris[where[arpr__block_id(b, stride, j)]];
+    for (k = 0; k < 3; k++) {
+      b[k * stride + j] = T->v0[k];
+      b[(3 + k) * stride + j] = T->v1[k];
+      b[(6 + k) * stride + j] = T->v2[k];
+    }
+    arpr__grow_vertex(lo, hi, T->v0[0], T->v0[1], T->v0[2]);
+    arpr__grow_vertex(lo, hi, T->v1[0], T->v1[1], T->v1[2]);
+    arpr__grow_vertex(lo, hi, T->v2[0], T->v2[1], T->v2[2]);
+  }
+}
+
+/* The box of all used slots of wide node w into lo..hi. */
+static void arpr__wide_union(const arpr_scene *s, uint32_t w, float *lo, float *hi) {
+  int S = (int)s->wide_slots, j;
+  const float *nd = arpr__wnode(s, w);
+  for (j = 0; j < S; j++) {
+    if (arpr__wchild(nd, j, S) == ARPR__EMPTY) continue;
+    arpr__grow_vertex(lo, hi, nd[j], nd[2 * S + j], nd[4 * S + j]);
+    arpr__grow_vertex(lo, hi, nd[S + j], nd[3 * S + j], nd[5 * S + j]);
+  }
+}
+
+/* The wide nodes' child boxes and leaf blocks, bottom-up. */
+static void arpr__refit_wide(arpr_scene *s, const uint32_t *where) {
+  int S = (int)s->wide_slots, j, k;
+  uint32_t w = s->wide_count;
+  while (w-- > 0) {
+    float *nd = s->wide + (size_t)w * 8 * (size_t)S;
+    for (j = 0; j < S; j++) {
+      uint32_t ref = arpr__wchild(nd, j, S), cnt = arpr__wcount(nd, j, S);
+      float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+      if (ref == ARPR__EMPTY) continue;
+      if (cnt) arpr__refit_block(s, ref, cnt, where, lo, hi);
+      else arpr__wide_union(s, ref, lo, hi);
+      for (k = 0; k < 3; k++) { nd[(2 * k) * S + j] = lo[k]; nd[(2 * k + 1) * S + j] = hi[k]; }
+    }
+  }
+}
+
 ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
-  (void)s; (void)positions;
-  return ARPR_ERR_KIND;
+  uint32_t *where = NULL, i, live;
+  arpr_status st;
+  if (!s || !positions) return ARPR_ERR_NULL;
+  /* TODO(issue 12, merge): an instance scene returns ARPR_ERR_KIND here */
+  if ((st = arpr__refit_check(s, positions)) != ARPR_OK) return st;
+  if (s->wide) {
+    where = (uint32_t *)arpr__alloc(&s->alloc, sizeof(uint32_t) * (size_t)s->tri_count);
+    if (!where) return ARPR_ERR_OUT_OF_MEMORY;
+    for (i = 0; i < s->tri_count; i++) where[s->tris[i].id] = i;
+  }
+  if (s->own_positions) {
+    if (positions != s->own_positions)
+      memcpy(s->own_positions, positions, sizeof(float) * 3 * (size_t)s->vertex_count);
+  } else s->positions = positions;
+  live = arpr__refit_tris(s);
+  arpr__refit_binary(s);
+  if (s->wide) arpr__refit_wide(s, where);
+  arpr__free(&s->alloc, where);
+  arpr__fill_geometry(s, live);
+  return ARPR_OK;
 }
 ARPR__DEF arpr_status arpr_scene_create_instances(arpr_scene **out, const arpr_instance *instances,
                                                   uint32_t count, const arpr_scene_options *options) {
@@ -1995,6 +2194,7 @@ typedef struct arpr__rays {
   int32_t k[ARPR__N];   /* kx | ky << 2 | kz << 4 (watertight axes) */
   int32_t idx[ARPR__N]; /* slot in the caller's packet */
   int n, live, occlusion, moller, robust;
+  uint32_t inst; /* the instance being traced (the filter's), ARPR_NO_HIT in a plain scene */
   int careful; /* some ray has an infinite reciprocal (zero or denormal d) */
   float pad_max; /* the largest pad */
   arpr_packet *out;
@@ -2043,9 +2243,11 @@ typedef struct arpr__ray1 {
   float sx, sy, sz;  /* watertight shear constants */
   int kx, ky, kz;    /* watertight axes */
   float pad, slack, tmin, tlo, t, tcull;
-  float u, v;        /* the hit so far: t, tri, u, v */
+  float u, v;        /* the hit so far: t, tri, u, v, front */
   uint32_t tri;
-  int occlusion, moller, robust, careful, hit;
+  uint32_t inst;     /* the instance being traced, ARPR_NO_HIT in a plain scene */
+  int occlusion, moller, robust, careful, hit, front;
+  const arpr_scene *scene; /* its culling and filter (arpr__accept1) */
 } arpr__ray1;
 
 /* Watertight-test axes: kz the largest |d|, kx, ky the others in winding
@@ -2086,8 +2288,9 @@ static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3]
   q->t = tmax;
   q->tcull = arpr__cull(tmax, q->slack);
   q->u = q->v = 0;
-  q->tri = ARPR_NO_HIT;
-  q->hit = 0;
+  q->tri = q->inst = ARPR_NO_HIT;
+  q->hit = q->front = 0;
+  q->scene = s;
 }
 
 /* Record i of the working copy as one ray (its hit so far included). */
@@ -2101,7 +2304,8 @@ static void arpr__ray1_get(const arpr__rays *r, int i, arpr__ray1 *q) {
   q->pad = r->pad[i]; q->slack = r->slack[i]; q->tmin = r->tmin[i]; q->tlo = r->tlo[i];
   q->t = r->t[i]; q->tcull = r->tcull[i];
   q->u = r->out->u[slot]; q->v = r->out->v[slot]; q->tri = r->out->tri[slot];
-  q->hit = r->out->occluded[slot];
+  q->hit = r->out->occluded[slot]; q->front = r->out->front[slot];
+  q->inst = r->inst; q->scene = r->scene;
   q->occlusion = r->occlusion; q->moller = r->moller; q->robust = r->robust;
   q->careful = !arpr__finitef(q->rcp[0]) || !arpr__finitef(q->rcp[1]) || !arpr__finitef(q->rcp[2]);
 }
@@ -2116,6 +2320,7 @@ static void arpr__ray1_put(arpr__rays *r, int i, const arpr__ray1 *q) {
     return;
   }
   r->out->tri[slot] = q->tri; r->out->u[slot] = q->u; r->out->v[slot] = q->v;
+  r->out->front[slot] = (uint8_t)q->front;
 }
 
 /* An inert record: never hits a box or a triangle (padding lanes). */
@@ -2155,6 +2360,7 @@ static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, 
   r->occlusion = occlusion;
   r->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
   r->robust = s->box_test == ARPR_BOX_ROBUST;
+  r->inst = ARPR_NO_HIT;
   r->stats = st;
   for (i = 0; i < p->count; i++) {
     float o[3], d[3];
@@ -2214,7 +2420,12 @@ ARPR__INLINE float arpr__max3a(float a, float b, float c) {
   return arpr__maxf(arpr__maxf(arpr__absf(a), arpr__absf(b)), arpr__absf(c));
 }
 
-static int arpr__tri_wt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v) {
+/* *front: 1 when the ray meets the triangle's front, the side its normal
+   (v1-v0)x(v2-v0) points to (dot(d, n) < 0): det > 0 in both tests (the
+   sheared determinant U+V+W is -dot(d, n)/|d[kz]|, Moller's e1.(d x e2)
+   is -dot(d, n); tests/test_filter.c checks it against dot(d, n) in
+   double). */
+static int arpr__tri_wt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v, int *front) {
   const float *o = q->o;
   int kx = q->kx, ky = q->ky, kz = q->kz;
   float Akz = T->v0[kz] - o[kz], Bkz = T->v1[kz] - o[kz], Ckz = T->v2[kz] - o[kz];
@@ -2244,10 +2455,11 @@ static int arpr__tri_wt1(const arpr__tri *T, const arpr__ray1 *q, float *t, floa
   if (!(arpr__absf(*t) > dt)) return 0;
   *u = arpr__mulx(V, rcp);
   *v = arpr__mulx(W, rcp);
+  *front = det > 0;
   return 1;
 }
 
-static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v) {
+static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v, int *front) {
   float e1x = T->v1[0] - T->v0[0], e1y = T->v1[1] - T->v0[1], e1z = T->v1[2] - T->v0[2];
   float e2x = T->v2[0] - T->v0[0], e2y = T->v2[1] - T->v0[1], e2z = T->v2[2] - T->v0[2];
   float dx = q->d[0], dy = q->d[1], dz = q->d[2];
@@ -2270,6 +2482,7 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, floa
   if (*t == 0) return 0; /* +-0: on the origin, either side */
   *u = uu;
   *v = vv;
+  *front = det > 0;
   return 1;
 }
 
@@ -2280,9 +2493,19 @@ ARPR__INLINE int arpr__wins(float t, uint32_t id, float tmin, float tcur, uint32
   return !(t == tcur && id >= cur);
 }
 
+/* A candidate that would win is accepted unless back-face culling drops
+   it (checked first: a culled back face never hides what lies behind it)
+   or the any-hit filter rejects it; the answer is then the least (t, id)
+   over the accepted candidates, whatever the order they come in, as long
+   as the filter is a pure function. */
+ARPR__INLINE int arpr__filtered(const arpr_scene *s, uint32_t inst, uint32_t id, float t, float u, float v) {
+  return s->filter && !s->filter(s->filter_user, inst, id, t, u, v);
+}
+
 /* Records a candidate of a one-ray path when it wins; returns 1 then. */
-ARPR__INLINE int arpr__accept1(arpr__ray1 *q, uint32_t id, float t, float u, float v) {
-  if (!arpr__wins(t, id, q->tmin, q->t, q->tri)) return 0;
+ARPR__INLINE int arpr__accept1(arpr__ray1 *q, uint32_t id, float t, float u, float v, int front) {
+  if ((q->scene->cull_back && !front) || !arpr__wins(t, id, q->tmin, q->t, q->tri)) return 0;
+  if (arpr__filtered(q->scene, q->inst, id, t, u, v)) return 0;
   q->hit = 1;
   if (q->occlusion) {
     q->tlo = FLT_MAX;
@@ -2294,21 +2517,24 @@ ARPR__INLINE int arpr__accept1(arpr__ray1 *q, uint32_t id, float t, float u, flo
   q->tri = id;
   q->u = u;
   q->v = v;
+  q->front = front;
   return 1;
 }
 
 /* The triangle test of the one-ray paths: 1 when T became the hit. */
 ARPR__INLINE int arpr__tri1(arpr__ray1 *q, const arpr__tri *T) {
   float t, u, v;
-  int hit = q->moller ? arpr__tri_mt1(T, q, &t, &u, &v) : arpr__tri_wt1(T, q, &t, &u, &v);
-  return hit && arpr__accept1(q, T->id, t, u, v);
+  int front, hit = q->moller ? arpr__tri_mt1(T, q, &t, &u, &v, &front) : arpr__tri_wt1(T, q, &t, &u, &v, &front);
+  return hit && arpr__accept1(q, T->id, t, u, v, front);
 }
 
-/* Records a candidate of lane i of the working copy when it wins. */
-static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, float v) {
+/* Records a candidate of lane i of the working copy when it wins (the
+   rules of arpr__accept1). */
+static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, float v, int front) {
   arpr_packet *p = r->out;
   int slot = r->idx[i];
-  if (!arpr__wins(t, id, r->tmin[i], r->t[i], p->tri[slot])) return 0;
+  if ((r->scene->cull_back && !front) || !arpr__wins(t, id, r->tmin[i], r->t[i], p->tri[slot])) return 0;
+  if (arpr__filtered(r->scene, r->inst, id, t, u, v)) return 0;
   if (r->occlusion) {
     p->occluded[slot] = 1;
     r->tlo[i] = FLT_MAX;
@@ -2321,6 +2547,7 @@ static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, flo
   p->tri[slot] = id;
   p->u[slot] = u;
   p->v[slot] = v;
+  p->front[slot] = (uint8_t)front;
   return 1;
 }
 
@@ -2389,9 +2616,10 @@ ARPR__NOINLINE void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__v
   *U = arpr__vld(u); *V = arpr__vld(v); *W = arpr__vld(w);
 }
 
-/* Hands the lanes that passed to arpr__accept; returns the recorded ones. */
+/* Hands the lanes that passed to arpr__accept (front: the lanes that
+   met the front face); returns the recorded ones. */
 static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, arpr__vf t,
-                              arpr__vf u, arpr__vf v) {
+                              arpr__vf u, arpr__vf v, int front) {
   float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
   int got = 0;
   ok &= arpr__vbits(arpr__vand(arpr__vle(arpr__vld(r->tmin + p), t), arpr__vle(t, arpr__vld(r->t + p))));
@@ -2400,7 +2628,7 @@ static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, 
   while (ok) {
     int l = arpr__ctz((unsigned)ok);
     ok &= ok - 1;
-    if (arpr__accept(r, p + l, T->id, tt[l], uu[l], vv[l])) got |= 1 << l;
+    if (arpr__accept(r, p + l, T->id, tt[l], uu[l], vv[l], (front >> l) & 1)) got |= 1 << l;
   }
   return got;
 }
@@ -2426,7 +2654,7 @@ ARPR__INLINE arpr__vf arpr__vmax3a(arpr__vf a, arpr__vf b, arpr__vf c) {
    the lanes of mask that hit, with t, u, v in *out (arpr__tri_wt1's
    operations, lane by lane; shared by the W-ray kernel and the leaf
    blocks, so their bits cannot diverge). */
-typedef struct arpr__bwt { arpr__vf t, u, v; } arpr__bwt;
+typedef struct arpr__bwt { arpr__vf t, u, v; int front; } arpr__bwt; /* front: lanes with det > 0 */
 
 ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy,
                                 arpr__vf Akz, arpr__vf Bkz, arpr__vf Ckz, arpr__vf sz, int mask, arpr__bwt *out) {
@@ -2450,6 +2678,7 @@ ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf 
   ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(out->t)));
   out->u = arpr__vmulx(V, rcp);
   out->v = arpr__vmulx(W, rcp);
+  out->front = arpr__vbits(arpr__vlt(zero, det));
   return ok;
 }
 
@@ -2463,7 +2692,7 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
                       arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)), arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz)),
                       arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)), arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz)),
                       w.akz, w.bkz, w.ckz, sz, mask, &h);
-  return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v) : 0;
+  return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v, h.front) : 0;
 }
 
 ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
@@ -2496,7 +2725,7 @@ static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   if (!ok) return 0;
   tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
   ok &= ~arpr__vbits(arpr__veq(tx, zero));
-  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v) : 0;
+  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v, arpr__vbits(arpr__vlt(zero, det))) : 0;
 }
 
 ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
@@ -2542,7 +2771,8 @@ static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr_
     while (ok) {
       int l = arpr__ctz((unsigned)ok);
       ok &= ok - 1;
-      if (arpr__accept1(q, arpr__block_id(b, stride, c + (uint32_t)l), tt[l], uu[l], vv[l]) && q->occlusion)
+      if (arpr__accept1(q, arpr__block_id(b, stride, c + (uint32_t)l), tt[l], uu[l], vv[l], (r.front >> l) & 1) &&
+          q->occlusion)
         return 1;
     }
   }
@@ -3838,6 +4068,7 @@ ARPR__DEF int arpr_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit
   hit->u = q.u;
   hit->v = q.v;
   hit->tri = q.tri;
+  hit->front = q.front;
   return 1;
 }
 

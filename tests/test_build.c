@@ -15,9 +15,14 @@ static void check_info(const arpr_scene *s, const tmesh *m, int bins, int leaf, 
   if (degenerate >= 0)
     CHECKF(in.degenerate_count == (uint32_t)degenerate, "%s: degenerate_count %u want %d", what,
            in.degenerate_count, degenerate);
-  if (in.degenerate_count == m->nt && in.triangle_count == m->nt) { /* nothing can be hit: empty BVH */
-    CHECKF(in.node_count <= 1 && in.leaf_count <= 1 && in.max_leaf_size <= m->nt && in.max_depth <= 1,
-           "%s: only degenerate triangles: %u nodes %u leaves", what, in.node_count, in.leaf_count);
+  if (in.degenerate_count == m->nt && in.triangle_count == m->nt) {
+    /* nothing can be hit, but every triangle has its leaf (issue 12: a
+       refit may make them real), with empty boxes: bounds 0 */
+    CHECKF(in.leaf_count >= 1 && (uint64_t)in.leaf_count * in.max_leaf_size >= m->nt,
+           "%s: only degenerate triangles: %u leaves of at most %u", what, in.leaf_count, in.max_leaf_size);
+    for (k = 0; k < 3; k++)
+      CHECKF(in.bounds_min[k] == 0 && in.bounds_max[k] == 0, "%s: only degenerate triangles: bounds axis %d [%g,%g]",
+             what, k, in.bounds_min[k], in.bounds_max[k]);
     CHECKF(arpr_scene_validate(s) == ARPR_OK, "%s: validate", what);
     return;
   }
@@ -25,9 +30,9 @@ static void check_info(const arpr_scene *s, const tmesh *m, int bins, int leaf, 
          "%s: binary BVH with %u nodes and %u leaves", what, in.node_count, in.leaf_count);
   CHECKF(in.leaf_count <= m->nt, "%s: %u leaves for %u triangles", what, in.leaf_count, m->nt);
   CHECKF(in.max_leaf_size >= 1 && in.max_leaf_size <= m->nt, "%s: max_leaf_size %u", what, in.max_leaf_size);
-  CHECKF((uint64_t)in.leaf_count * in.max_leaf_size >= m->nt - in.degenerate_count,
-         "%s: %u leaves of at most %u cannot hold the %u non-degenerate triangles", what, in.leaf_count,
-         in.max_leaf_size, m->nt - in.degenerate_count);
+  CHECKF((uint64_t)in.leaf_count * in.max_leaf_size >= m->nt,
+         "%s: %u leaves of at most %u cannot hold the %u triangles (degenerate ones too)", what, in.leaf_count,
+         in.max_leaf_size, m->nt);
   CHECKF(in.max_depth <= ARPR_STACK_MAX, "%s: max_depth %u > ARPR_STACK_MAX", what, in.max_depth);
   CHECKF(in.max_leaf_size <= want_leaf || in.max_depth >= ARPR_STACK_MAX - 1,
          "%s: leaf of %u > leaf_max %u though max_depth is only %u", what, in.max_leaf_size, want_leaf,

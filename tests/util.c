@@ -381,3 +381,71 @@ arpr_scene *counter_scene(const tmesh *m, arpr_scene_options *o) {
   if (!o->branching) o->branching = 2;
   return tm_scene(m, o);
 }
+
+/* Ray i of packet p as an arpr_ray. */
+static void ray_of(const arpr_packet *p, int i, arpr_ray *q) {
+  q->org[0] = p->ox[i]; q->org[1] = p->oy[i]; q->org[2] = p->oz[i];
+  q->dir[0] = p->dx[i]; q->dir[1] = p->dy[i]; q->dir[2] = p->dz[i];
+  q->tmin = p->tmin[i]; q->tmax = p->tmax[i]; q->mask = 0;
+}
+
+/* One answer (tri, t, u, v, front) against the expected one of ray i. */
+static int same_hit(uint32_t tri, float t, float u, float v, int front, const arpr_packet *e, int i) {
+  if (tri != e->tri[i] || !same_f(t, e->tmax[i])) return 0;
+  return tri == ARPR_NO_HIT || (same_f(u, e->u[i]) && same_f(v, e->v[i]) && front == e->front[i]);
+}
+
+/* Every mode (AUTO too), the one-ray API and the streams (sorted and
+   not, every mode) on scene s against the expected answers ei (intersect,
+   front included) and eo (occluded) of packet in. */
+int check_expected(const arpr_scene *s, const arpr_packet *in, const arpr_packet *ei, const arpr_packet *eo,
+                   const char *what) {
+  arpr_packet *g = pk_new();
+  arpr_ray *q = (arpr_ray *)malloc(sizeof(arpr_ray) * (size_t)in->count);
+  arpr_hit *h = (arpr_hit *)malloc(sizeof(arpr_hit) * (size_t)in->count);
+  uint8_t *o = (uint8_t *)malloc((size_t)in->count);
+  int mi, i, bad = 0, sort;
+  for (i = 0; i < in->count; i++) ray_of(in, i, &q[i]);
+  for (mi = 0; mi < 6; mi++) {
+    arpr_mode m = mi < 5 ? all_modes[mi] : ARPR_MODE_AUTO;
+    *g = *in;
+    CHECK(arpr_intersect(s, g, m, NULL) == ARPR_OK);
+    for (i = 0; i < in->count; i++) {
+      int ok = same_hit(g->tri[i], g->tmax[i], g->u[i], g->v[i], g->front[i], ei, i);
+      CHECKF(ok, "%s: %s ray %d: want tri %u t %a u %a v %a front %d, got tri %u t %a u %a v %a front %d", what,
+             arpr_mode_name(m), i, ei->tri[i], ei->tmax[i], ei->u[i], ei->v[i], ei->front[i], g->tri[i], g->tmax[i],
+             g->u[i], g->v[i], g->front[i]);
+      bad += !ok;
+    }
+    *g = *in;
+    CHECK(arpr_occluded(s, g, m, NULL) == ARPR_OK);
+    for (i = 0; i < in->count; i++) {
+      CHECKF(g->occluded[i] == eo->occluded[i], "%s: %s occluded ray %d: want %d got %d", what, arpr_mode_name(m),
+             i, eo->occluded[i], g->occluded[i]);
+      bad += g->occluded[i] != eo->occluded[i];
+    }
+    for (sort = 0; sort < 2; sort++) {
+      arpr_trace_options opt = arpr_trace_options_default();
+      opt.stream_sort = sort;
+      CHECK(arpr_intersect_stream(s, q, h, (size_t)in->count, m, &opt, NULL) == ARPR_OK);
+      CHECK(arpr_occluded_stream(s, q, o, (size_t)in->count, m, &opt, NULL) == ARPR_OK);
+      for (i = 0; i < in->count; i++) {
+        int ok = same_hit(h[i].tri, h[i].t, h[i].u, h[i].v, h[i].front, ei, i) && o[i] == eo->occluded[i];
+        CHECKF(ok, "%s: stream %s sort %d ray %d: tri %u/%u occ %d/%d", what, arpr_mode_name(m), sort, i, h[i].tri,
+               ei->tri[i], o[i], eo->occluded[i]);
+        bad += !ok;
+      }
+    }
+  }
+  for (i = 0; i < in->count; i++) {
+    arpr_hit one;
+    int got = arpr_intersect1(s, &q[i], &one), occ = arpr_occluded1(s, &q[i]);
+    int ok = got == (ei->tri[i] != ARPR_NO_HIT) && same_hit(one.tri, one.t, one.u, one.v, one.front, ei, i) &&
+             occ == eo->occluded[i];
+    CHECKF(ok, "%s: one-ray ray %d: want tri %u front %d occ %d, got tri %u front %d occ %d", what, i, ei->tri[i],
+           ei->front[i], eo->occluded[i], one.tri, one.front, occ);
+    bad += !ok;
+  }
+  free(g); free(q); free(h); free(o);
+  return bad;
+}

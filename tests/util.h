@@ -74,6 +74,12 @@ int check_modes(const arpr_scene *s, const arpr_packet *in, const char *what,
                 const arpr_trace_options *opt);
 /* Same but only the reference results (out may be NULL) */
 void trace_ref(const arpr_scene *s, const arpr_packet *in, arpr_packet *isect, arpr_packet *occ);
+/* Every mode (AUTO too), arpr_intersect1/arpr_occluded1 and the streams
+   (every mode, sorted and not) on s against expected answers: ei of
+   intersect (tri, t, u, v and front bit for bit), eo of occluded; CHECKs
+   each and returns the mismatches. */
+int check_expected(const arpr_scene *s, const arpr_packet *in, const arpr_packet *ei, const arpr_packet *eo,
+                   const char *what);
 void print_ray(const arpr_packet *p, int i);
 int same_f(float a, float b); /* bitwise equal */
 #endif
