@@ -1886,6 +1886,13 @@ ARPR__INLINE void arpr__grow_vertex(float *lo, float *hi, float x, float y, floa
   hi[0] = arpr__maxf(x, hi[0]); hi[1] = arpr__maxf(y, hi[1]); hi[2] = arpr__maxf(z, hi[2]);
 }
 
+/* lo..hi grows to hold the box clo..chi (an empty one adds nothing). */
+ARPR__INLINE void arpr__grow_box(float *lo, float *hi, float clo0, float clo1, float clo2, float chi0, float chi1,
+                                 float chi2) {
+  lo[0] = arpr__minf(clo0, lo[0]); lo[1] = arpr__minf(clo1, lo[1]); lo[2] = arpr__minf(clo2, lo[2]);
+  hi[0] = arpr__maxf(chi0, hi[0]); hi[1] = arpr__maxf(chi1, hi[1]); hi[2] = arpr__maxf(chi2, hi[2]);
+}
+
 /* The triangle records from the positions; returns the non-degenerate count. */
 static uint32_t arpr__refit_tris(arpr_scene *s) {
   uint32_t i, live = 0;
@@ -1919,8 +1926,7 @@ static void arpr__refit_binary(arpr_scene *s) {
     }
     for (j = 0; j < 2; j++) {
       const arpr__node *c = &s->nodes[n->first + j];
-      arpr__grow_vertex(n->lo, n->hi, c->lo[0], c->lo[1], c->lo[2]);
-      arpr__grow_vertex(n->lo, n->hi, c->hi[0], c->hi[1], c->hi[2]);
+      arpr__grow_box(n->lo, n->hi, c->lo[0], c->lo[1], c->lo[2], c->hi[0], c->hi[1], c->hi[2]);
     }
   }
 }
@@ -1951,8 +1957,7 @@ static void arpr__wide_union(const arpr_scene *s, uint32_t w, float *lo, float *
   const float *nd = arpr__wnode(s, w);
   for (j = 0; j < S; j++) {
     if (arpr__wchild(nd, j, S) == ARPR__EMPTY) continue;
-    arpr__grow_vertex(lo, hi, nd[j], nd[2 * S + j], nd[4 * S + j]);
-    arpr__grow_vertex(lo, hi, nd[S + j], nd[3 * S + j], nd[5 * S + j]);
+    arpr__grow_box(lo, hi, nd[j], nd[2 * S + j], nd[4 * S + j], nd[S + j], nd[3 * S + j], nd[5 * S + j]);
   }
 }
 

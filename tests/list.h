@@ -35,4 +35,5 @@
   X(test_core_block_edges) X(test_core_bad_rays) X(test_core_stack) \
   X(test_stream_counts_modes) X(test_stream_caller_order) X(test_stream_bad_input_and_memory) \
   X(test_stream_auto_hybrid) X(test_stream_auto_rule) X(test_stream_stack) \
-  X(test_filter_front_sign) X(test_filter_cull_back) X(test_filter_any_hit) X(test_filter_ties)
+  X(test_filter_front_sign) X(test_filter_cull_back) X(test_filter_any_hit) X(test_filter_ties) \
+  X(test_refit_matches_build) X(test_refit_degenerate) X(test_refit_errors) X(test_refit_shared)
