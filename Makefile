@@ -4,6 +4,7 @@
 #   make test         the whole test suite (several builds), prints "N passed, N failed"
 #   make bench        the paper's tables on ../shared/scenes (bench-quick: shipped scene)
 #   make bench-one-ray  SINGLE's one-ray core against Embree's rtcIntersect1/rtcOccluded1
+#   make bench-refit    arpr_scene_refit against a rebuild, moving objects (bench/REFIT.md)
 #   make clean
 # CC, CFLAGS and the SIMD back end are selectable:
 #   make CC=clang SIMD=-DARPR_NO_SIMD CFLAGS="-O3 -g"
@@ -129,6 +130,16 @@ bench-one-ray:
 	build-native/bench_embree $(ONE_RAY_RUN) --out-md bench/EMBREE-one-ray-native.md
 
 .PHONY: bench-one-ray
+
+# moving objects: arpr_scene_refit against a rebuild (seconds) and the trace
+# speed of refitted against rebuilt trees (bench/REFIT.md holds a run)
+$(BUILD)/bench_refit: bench/bench_refit.c arpr.h examples/obj.h | $(BUILD)
+	$(CC) $(BENCH_CFLAGS) -o $@ bench/bench_refit.c $(LDLIBS)
+
+bench-refit: $(BUILD)/bench_refit
+	$(BUILD)/bench_refit --scenes-dir $(SCENES_DIR) --scenes sponza,conference --res 512x512 --repeats 3
+
+.PHONY: bench-refit
 
 # ---- accuracy ----------------------------------------------------------------
 # make bench-accuracy: speed against accuracy per knob (markdown on stdout,

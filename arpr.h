@@ -85,7 +85,14 @@
       256 bytes per node) with its leaf blocks (40 bytes per triangle plus
       padding to 4 per leaf): about 78-89 bytes per triangle binary only,
       165-190 with the wide tree (Conference: 77.5 binary, 164 at 4 wide,
-      189 at 8; Sponza 88.7 and 191).
+      189 at 8; Sponza 88.7 and 191). Degenerate triangles count like the
+      others (they keep their place in the tree for arpr_scene_refit).
+      The copy of the positions is 12 bytes per vertex (rounded up to 64):
+      share_positions = 1 drops it (atrium, 44678 triangles, 26172
+      vertices: 200.7 -> 193.7 bytes per triangle at 4 wide; a triangle
+      soup without shared vertices: 36 bytes per triangle; tests/
+      test_refit.c prints the figures). arpr_scene_refit allocates 4 bytes
+      per triangle for the time of the call (none with branching 2).
       The rendering driver allocates one tile buffer and one worker record
       per thread, through the scene's allocator.
       There is no global mutable state.
@@ -95,8 +102,8 @@
       Fallible calls return arpr_status: ARPR_OK (0) or a negative code;
       arpr_status_string() names it. Nothing aborts or exits. Bad scene input
       (NULL, zero counts, index out of range, NaN or Inf coordinate) returns a
-      status and creates nothing. A degenerate (zero area) triangle is kept and
-      never hit. A ray with NaN/Inf in its origin or direction, a zero
+      status and creates nothing. A degenerate (zero area, in double) triangle
+      is kept in the tree and never hit (until a refit gives it an area). A ray with NaN/Inf in its origin or direction, a zero
       direction, or tmin > tmax or NaN t bounds is simply not hit; the other
       rays of the packet are unaffected.
 
@@ -173,6 +180,23 @@
       (p, n) does the same for points whose error is a few ulps of their
       largest coordinate (16 ulps of it, relative: pictures do not change
       with the scene's units).
+      Answers depend only on the triangles and the rays, never on the
+      tree: after arpr_scene_refit every mode gives the bits a fresh
+      arpr_scene_create of the new positions gives (tests/test_refit.c).
+      The front flag comes from the sign of the triangle test's
+      determinant (det > 0: front, in both tests and every kernel), so it
+      is the same in every mode; for a ray nearly in the triangle's plane
+      it may disagree with dot(dir, n) computed exactly, as the hit itself
+      may. Back-face culling (cull_back) drops a candidate by that flag
+      before it can win, so a culled face never hides what lies behind it.
+      Any-hit filter: the answer is the least (t, triangle index) over the
+      candidates the filter accepts, which no traversal order changes, so
+      every mode gives the same bits as long as the filter is a pure
+      function of its arguments; a rejected hit never costs a hit behind
+      it, ties included. The filter is called for every candidate that
+      would otherwise become the hit (for occlusion: every candidate within
+      [tmin, tmax]), possibly more than once for one triangle and ray, in
+      any order, and from every thread that traces the scene at once.
 
    8. SHADING CALLBACK AND RENDERING DRIVER
    ----------------------------------------
@@ -197,9 +221,16 @@
   10. LIMITS
    ----------
       At most 2^31-1 triangles and vertices (ARPR_ERR_TOO_LARGE also when
-      the wide tree would need more than 2^32 slots or leaf-block units). Scenes are static: rebuild to
-      change them. The scene is read-only after creation, so any number of
-      threads may trace it at once, each with its own packets and stats.
+      the wide tree would need more than 2^32 slots or leaf-block units).
+      Vertices move with arpr_scene_refit (same vertex count and indices;
+      the tree's topology stays, its boxes are refitted: 10-20x faster than
+      a rebuild, and trace speed drops when the motion scrambles the tree,
+      bench/REFIT.md); anything else (triangles added or removed, new
+      indices) needs a new scene. Between refits the scene is read-only, so
+      any number of threads may trace it at once, each with its own packets
+      and stats; nothing may trace it while arpr_scene_refit runs. With
+      share_positions the caller's array must not change either, except
+      right before the refit that announces it.
       Coordinates: every vertex coordinate within +-2^40 (1.1e12), and the
       non-degenerate triangles' bounds at least 2^-40 (9.1e-13) across;
       arpr_scene_create returns ARPR_ERR_RANGE otherwise. Within that range
@@ -325,12 +356,17 @@ typedef struct arpr_scene_options {
   int share_positions; /* 1: keep a pointer to the caller's positions
                         instead of a copy (they must stay alive and
                         unchanged, except through arpr_scene_refit) */
-  arpr_filter_fn filter; /* or NULL: any-hit filter (alpha testing) */
+  arpr_filter_fn filter; /* or NULL: any-hit filter (alpha testing); may be
+                            called more than once per triangle and ray, in
+                            any order, from any thread tracing the scene
+                            (section 7) */
   void *filter_user;     /* its first argument */
 } arpr_scene_options;
 
 /* Builds a scene from positions[3*vertex_count] (x,y,z) and
-   indices[3*triangle_count]. The arrays are copied: the caller keeps them.
+   indices[3*triangle_count]. The arrays are copied: the caller keeps them
+   (with options->share_positions the positions are not copied: the scene
+   reads the caller's array until it is destroyed or refitted to another).
    Returns ARPR_OK and *out_scene, or an error and *out_scene = NULL. */
 ARPR_API arpr_status arpr_scene_create(arpr_scene **out_scene,
                                        const float *positions,
@@ -343,8 +379,15 @@ ARPR_API void arpr_scene_destroy(arpr_scene *scene); /* NULL is fine */
 /* Moves the vertices of a plain scene: positions[3*vertex_count], the same
    count and indices as at creation; the boxes are refitted bottom-up (the
    tree's topology stays). Afterwards every mode gives the same answers, bit
-   for bit, as a fresh build of these positions. Nothing may trace the
-   scene, or an instance scene over it, while this runs. */
+   for bit, as a fresh build of these positions (triangles that became
+   degenerate are never hit, degenerate ones that became real are). Nothing
+   may trace the scene, or an instance scene over it, while this runs.
+   positions may be the array the scene shares (share_positions: changed
+   in place by the caller) or another one (shared: the scene keeps that
+   one from now on; else it is copied). Returns ARPR_OK, ARPR_ERR_NULL,
+   ARPR_ERR_NONFINITE (a NaN or Inf coordinate), ARPR_ERR_RANGE (section
+   10's coordinate range) or ARPR_ERR_OUT_OF_MEMORY, and on an error
+   leaves the scene as it was. */
 ARPR_API arpr_status arpr_scene_refit(arpr_scene *scene, const float *positions);
 
 /* Two-level scenes: instances of plain scenes, each with a row-major 3x4
@@ -369,7 +412,7 @@ ARPR_API arpr_status arpr_scene_update_instances(arpr_scene *scene, const arpr_i
 
 typedef struct arpr_scene_info {
   uint32_t triangle_count;
-  uint32_t degenerate_count; /* zero-area triangles (kept, never hit) */
+  uint32_t degenerate_count; /* zero-area triangles (in the tree, never hit) */
   uint32_t node_count;
   uint32_t leaf_count;
   uint32_t max_depth;
