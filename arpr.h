@@ -1633,7 +1633,16 @@ static int arpr__extent_ok(const arpr__box *tb, uint32_t m, uint32_t live) {
   return hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN || hi[2] - lo[2] >= ARPR__EXTENT_MIN;
 }
 
-/* Zero area in double precision: such a triangle is kept but never hit. */
+/* a*b in double, never fused into a multiply-add (-ffp-contract=fast
+   would make e.g. a segment's cross product nonzero) */
+ARPR__INLINE double arpr__muld(double a, double b) {
+  double r = a * b;
+  ARPR__NOFUSE(r);
+  return r;
+}
+
+/* Zero area in double precision: such a triangle is kept but never hit
+   (the same verdict with every compiler flag). */
 static int arpr__degenerate(const float *a, const float *b, const float *c) {
   double e1[3], e2[3], x, y, z;
   int k;
@@ -1641,9 +1650,9 @@ static int arpr__degenerate(const float *a, const float *b, const float *c) {
     e1[k] = (double)b[k] - (double)a[k];
     e2[k] = (double)c[k] - (double)a[k];
   }
-  x = e1[1] * e2[2] - e1[2] * e2[1];
-  y = e1[2] * e2[0] - e1[0] * e2[2];
-  z = e1[0] * e2[1] - e1[1] * e2[0];
+  x = arpr__muld(e1[1], e2[2]) - arpr__muld(e1[2], e2[1]);
+  y = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
+  z = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
   return x == 0 && y == 0 && z == 0;
 }
 

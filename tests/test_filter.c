@@ -232,8 +232,8 @@ void test_filter_cull_back(void) {
     tm_free(&m); tm_free(&keepm); tm_free(&sub);
   }
   CHECKF(hits > 1000 && back_in_front > 50, "%ld hits, %ld with a culled back face in front", hits, back_in_front);
-  printf("  %ld hits with cull_back (%ld behind a culled back face): every mode equals the scene without back faces\n",
-         hits, back_in_front);
+  printf("  %ld hits with cull_back (%ld behind a culled back face): every mode equals the scene without back faces "
+         "(%d mismatches)\n", hits, back_in_front, bad);
   free(p); free(ri); free(ro);
 }
 
