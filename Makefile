@@ -6,6 +6,7 @@
 #   make bench        the paper's tables on ../shared/scenes (bench-quick: shipped scene)
 #   make bench-one-ray  SINGLE's one-ray core against Embree's rtcIntersect1/rtcOccluded1
 #   make bench-instances  two-level scenes against the merged mesh (bench/INSTANCES.md)
+#   make bench-refit    arpr_scene_refit against a rebuild, moving objects (bench/REFIT.md)
 #   make clean
 # CC, CFLAGS and the SIMD back end are selectable:
 #   make CC=clang SIMD=-DARPR_NO_SIMD CFLAGS="-O3 -g"
@@ -147,6 +148,16 @@ bench-instances: $(BUILD)/bench_instances
 	$(BUILD)/bench_instances --scenes-dir $(SCENES_DIR) --res 256 --repeats 3
 
 .PHONY: bench-instances
+
+# moving objects: arpr_scene_refit against a rebuild (seconds) and the trace
+# speed of refitted against rebuilt trees (bench/REFIT.md holds a run)
+$(BUILD)/bench_refit: bench/bench_refit.c arpr.h examples/obj.h | $(BUILD)
+	$(CC) $(BENCH_CFLAGS) -o $@ bench/bench_refit.c $(LDLIBS)
+
+bench-refit: $(BUILD)/bench_refit
+	$(BUILD)/bench_refit --scenes-dir $(SCENES_DIR) --scenes sponza,conference --res 512x512 --repeats 3
+
+.PHONY: bench-refit
 
 # ---- accuracy ----------------------------------------------------------------
 # make bench-accuracy: speed against accuracy per knob (markdown on stdout,

@@ -86,7 +86,14 @@
       256 bytes per node) with its leaf blocks (40 bytes per triangle plus
       padding to 4 per leaf): about 78-89 bytes per triangle binary only,
       165-190 with the wide tree (Conference: 77.5 binary, 164 at 4 wide,
-      189 at 8; Sponza 88.7 and 191).
+      189 at 8; Sponza 88.7 and 191). Degenerate triangles count like the
+      others (they keep their place in the tree for arpr_scene_refit).
+      The copy of the positions is 12 bytes per vertex (rounded up to 64):
+      share_positions = 1 drops it (atrium, 44678 triangles, 26172
+      vertices: 200.7 -> 193.7 bytes per triangle at 4 wide; a triangle
+      soup without shared vertices: 36 bytes per triangle; tests/
+      test_refit.c prints the figures). arpr_scene_refit allocates 4 bytes
+      per triangle for the time of the call (none with branching 2).
       The rendering driver allocates one tile buffer and one worker record
       per thread, through the scene's allocator.
       An instance scene owns one block (through the allocator of its
@@ -109,8 +116,8 @@
       Fallible calls return arpr_status: ARPR_OK (0) or a negative code;
       arpr_status_string() names it. Nothing aborts or exits. Bad scene input
       (NULL, zero counts, index out of range, NaN or Inf coordinate) returns a
-      status and creates nothing. A degenerate (zero area) triangle is kept and
-      never hit. A ray with NaN/Inf in its origin or direction, a zero
+      status and creates nothing. A degenerate (zero area, in double) triangle
+      is kept in the tree and never hit (until a refit gives it an area). A ray with NaN/Inf in its origin or direction, a zero
       direction, or tmin > tmax or NaN t bounds is simply not hit; the other
       rays of the packet are unaffected.
 
@@ -195,6 +202,23 @@
       (p, n) does the same for points whose error is a few ulps of their
       largest coordinate (16 ulps of it, relative: pictures do not change
       with the scene's units).
+      Answers depend only on the triangles and the rays, never on the
+      tree: after arpr_scene_refit every mode gives the bits a fresh
+      arpr_scene_create of the new positions gives (tests/test_refit.c).
+      The front flag comes from the sign of the triangle test's
+      determinant (det > 0: front, in both tests and every kernel), so it
+      is the same in every mode; for a ray nearly in the triangle's plane
+      it may disagree with dot(dir, n) computed exactly, as the hit itself
+      may. Back-face culling (cull_back) drops a candidate by that flag
+      before it can win, so a culled face never hides what lies behind it.
+      Any-hit filter: the answer is the least (t, triangle index) over the
+      candidates the filter accepts, which no traversal order changes, so
+      every mode gives the same bits as long as the filter is a pure
+      function of its arguments; a rejected hit never costs a hit behind
+      it, ties included. The filter is called for every candidate that
+      would otherwise become the hit (for occlusion: every candidate within
+      [tmin, tmax]), possibly more than once for one triangle and ray, in
+      any order, and from every thread that traces the scene at once.
 
    8. SHADING CALLBACK AND RENDERING DRIVER
    ----------------------------------------
@@ -223,11 +247,17 @@
    ----------
       At most 2^31-1 triangles and vertices (ARPR_ERR_TOO_LARGE also when
       the wide tree would need more than 2^32 slots or leaf-block units).
-      Plain scenes are static: rebuild to change them (refit: see
-      arpr_scene_refit). Instance scenes move, swap or re-mask their
-      instances with arpr_scene_update_instances (a rebuild of the small
-      top level). A scene is read-only while traced, so any number of
-      threads may trace it at once, each with its own packets and stats.
+      Vertices move with arpr_scene_refit (same vertex count and indices;
+      the tree's topology stays, its boxes are refitted: 10-20x faster than
+      a rebuild, and trace speed drops when the motion scrambles the tree,
+      bench/REFIT.md); anything else (triangles added or removed, new
+      indices) needs a new scene. Between refits the scene is read-only, so
+      any number of threads may trace it at once, each with its own packets
+      and stats; nothing may trace it while arpr_scene_refit runs. With
+      share_positions the caller's array must not change either, except
+      right before the refit that announces it.
+      Instance scenes move, swap or re-mask their instances with
+      arpr_scene_update_instances (a rebuild of the small top level).
       Instances are one level deep (ARPR_ERR_NESTED). A transform must be
       finite and its 3x3 part's condition number (infinity norm) at most
       2^20; the world box of each instance must be finite. The ray in
@@ -362,12 +392,17 @@ typedef struct arpr_scene_options {
   int share_positions; /* 1: keep a pointer to the caller's positions
                         instead of a copy (they must stay alive and
                         unchanged, except through arpr_scene_refit) */
-  arpr_filter_fn filter; /* or NULL: any-hit filter (alpha testing) */
+  arpr_filter_fn filter; /* or NULL: any-hit filter (alpha testing); may be
+                            called more than once per triangle and ray, in
+                            any order, from any thread tracing the scene
+                            (section 7) */
   void *filter_user;     /* its first argument */
 } arpr_scene_options;
 
 /* Builds a scene from positions[3*vertex_count] (x,y,z) and
-   indices[3*triangle_count]. The arrays are copied: the caller keeps them.
+   indices[3*triangle_count]. The arrays are copied: the caller keeps them
+   (with options->share_positions the positions are not copied: the scene
+   reads the caller's array until it is destroyed or refitted to another).
    Returns ARPR_OK and *out_scene, or an error and *out_scene = NULL. */
 ARPR_API arpr_status arpr_scene_create(arpr_scene **out_scene,
                                        const float *positions,
@@ -380,8 +415,17 @@ ARPR_API void arpr_scene_destroy(arpr_scene *scene); /* NULL is fine */
 /* Moves the vertices of a plain scene: positions[3*vertex_count], the same
    count and indices as at creation; the boxes are refitted bottom-up (the
    tree's topology stays). Afterwards every mode gives the same answers, bit
-   for bit, as a fresh build of these positions. Nothing may trace the
-   scene, or an instance scene over it, while this runs. */
+   for bit, as a fresh build of these positions (triangles that became
+   degenerate are never hit, degenerate ones that became real are). Nothing
+   may trace the scene, or an instance scene over it, while this runs.
+   positions may be the array the scene shares (share_positions: changed
+   in place by the caller) or another one (shared: the scene keeps that
+   one from now on; else it is copied). Returns ARPR_OK, ARPR_ERR_NULL,
+   ARPR_ERR_NONFINITE (a NaN or Inf coordinate), ARPR_ERR_RANGE (section
+   10's coordinate range), ARPR_ERR_KIND (an instance scene: use
+   arpr_scene_update_instances) or ARPR_ERR_OUT_OF_MEMORY, and on an error
+   leaves the scene as it was. An instance scene over this one sees the
+   new vertices only after arpr_scene_update_instances. */
 ARPR_API arpr_status arpr_scene_refit(arpr_scene *scene, const float *positions);
 
 /* Two-level scenes: instances of plain scenes, each with a row-major 3x4
@@ -399,7 +443,11 @@ typedef struct arpr_instance {
    index of its scene in `tri`; t is in world units (the ray is transformed
    into object space without normalising its direction, so t is the same
    parameter). Of options only the allocator, bins and leaf_max (instances
-   per top-level leaf, default 1) are used. Returns ARPR_OK, or and creates
+   per top-level leaf, default 1) are used; cull_back and filter belong to
+   the instances' scenes (each scene's own apply to its triangles, the
+   filter called with the instance's id, and a mirroring transform turns
+   front and culling over so they follow the world's winding): set here
+   they are ARPR_ERR_BAD_OPTION. Returns ARPR_OK, or and creates
    nothing: ARPR_ERR_NULL (out or instances NULL, or an instance's scene
    NULL), ARPR_ERR_EMPTY (count 0), ARPR_ERR_TOO_LARGE (count > 2^31-1),
    ARPR_ERR_NESTED (an instance's scene is an instance scene),
@@ -425,7 +473,7 @@ ARPR_API arpr_status arpr_scene_update_instances(arpr_scene *scene, const arpr_i
 
 typedef struct arpr_scene_info {
   uint32_t triangle_count;
-  uint32_t degenerate_count; /* zero-area triangles (kept, never hit) */
+  uint32_t degenerate_count; /* zero-area triangles (in the tree, never hit) */
   uint32_t node_count;
   uint32_t leaf_count;
   uint32_t max_depth;
@@ -1121,12 +1169,17 @@ struct arpr_scene {
   uint32_t wide_count, wide_slots; /* nodes, slots S per node */
   float *blocks;           /* the wide tree's leaf blocks */
   size_t block_units;      /* their size in 40-float units */
-  arpr__tri *tris;         /* non-degenerate triangles in leaf order */
-  uint32_t tri_count;      /* entries of tris */
-  float *positions;        /* copy of the caller's vertices */
+  arpr__tri *tris;         /* every triangle in leaf order (a degenerate
+                              one: NaN vertices, never hit; its box empty) */
+  uint32_t tri_count;      /* entries of tris (all triangles) */
+  const float *positions;  /* the vertices: own_positions, or the caller's */
+  float *own_positions;    /* the copy (NULL with share_positions) */
   uint32_t *indices;       /* copy of the caller's indices */
-  float maxabs;            /* largest |coordinate| of any vertex */
-  int triangle_test, box_test;
+  uint32_t vertex_count;
+  float maxabs;            /* largest |coordinate| of a non-degenerate triangle */
+  int triangle_test, box_test, cull_back;
+  arpr_filter_fn filter;   /* any-hit filter or NULL, and its argument */
+  void *filter_user;
   arpr_scene_info info;
   /* a two-level scene (>>instances; NULL and 0 in a plain scene): nodes is
      the top-level tree over the instance boxes, its leaves index inst_ids */
@@ -1604,6 +1657,8 @@ static arpr_status arpr__check_options(const arpr_scene_options *o) {
     return ARPR_ERR_BAD_OPTION;
   if (o->box_test != ARPR_BOX_ROBUST && o->box_test != ARPR_BOX_PLAIN) return ARPR_ERR_BAD_OPTION;
   if ((o->allocator.alloc == NULL) != (o->allocator.free == NULL)) return ARPR_ERR_BAD_OPTION;
+  if (o->cull_back < 0 || o->cull_back > 1 || o->share_positions < 0 || o->share_positions > 1)
+    return ARPR_ERR_BAD_OPTION;
   return ARPR_OK;
 }
 
@@ -1656,18 +1711,29 @@ static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
   arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
 }
 
-/* 1 when the non-degenerate triangles' bounds are at least 2^-40 across */
-static int arpr__extent_ok(const arpr__box *tb, uint32_t m) {
+/* 1 when the non-degenerate triangles' bounds are at least 2^-40 across
+   (the degenerate ones' boxes are empty: they add nothing); live: how many
+   are not degenerate. */
+static int arpr__extent_ok(const arpr__box *tb, uint32_t m, uint32_t live) {
   float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
   uint32_t i;
   int k;
-  if (m == 0) return 1;
+  if (live == 0) return 1;
   for (i = 0; i < m; i++)
     for (k = 0; k < 3; k++) { lo[k] = arpr__minf(lo[k], tb[i].lo[k]); hi[k] = arpr__maxf(hi[k], tb[i].hi[k]); }
   return hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN || hi[2] - lo[2] >= ARPR__EXTENT_MIN;
 }
 
-/* Zero area in double precision: such a triangle is kept but never hit. */
+/* a*b in double, never fused into a multiply-add (-ffp-contract=fast
+   would make e.g. a segment's cross product nonzero) */
+ARPR__INLINE double arpr__muld(double a, double b) {
+  double r = a * b;
+  ARPR__NOFUSE(r);
+  return r;
+}
+
+/* Zero area in double precision: such a triangle is kept but never hit
+   (the same verdict with every compiler flag). */
 static int arpr__degenerate(const float *a, const float *b, const float *c) {
   double e1[3], e2[3], x, y, z;
   int k;
@@ -1675,46 +1741,72 @@ static int arpr__degenerate(const float *a, const float *b, const float *c) {
     e1[k] = (double)b[k] - (double)a[k];
     e2[k] = (double)c[k] - (double)a[k];
   }
-  x = e1[1] * e2[2] - e1[2] * e2[1];
-  y = e1[2] * e2[0] - e1[0] * e2[2];
-  z = e1[0] * e2[1] - e1[1] * e2[0];
+  x = arpr__muld(e1[1], e2[2]) - arpr__muld(e1[2], e2[1]);
+  y = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
+  z = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
   return x == 0 && y == 0 && z == 0;
 }
 
 typedef struct arpr__temp {
   arpr__box *tb;
   float *cen;
-  uint32_t *ids, *live; /* live: caller index of each non-degenerate tri */
+  uint32_t *ids;
   arpr__node *nodes;
   arpr__bins *bins;
 } arpr__temp;
 
 static void arpr__temp_free(const arpr_allocator *a, arpr__temp *t) {
   arpr__free(a, t->tb); arpr__free(a, t->cen); arpr__free(a, t->ids);
-  arpr__free(a, t->live); arpr__free(a, t->nodes); arpr__free(a, t->bins);
+  arpr__free(a, t->nodes); arpr__free(a, t->bins);
 }
 
-/* Bounds and centroids of the non-degenerate triangles; returns their count. */
+/* The three vertices of triangle id of (pos, idx). */
+ARPR__INLINE void arpr__tri_verts(const float *pos, const uint32_t *idx, uint32_t id, const float **a,
+                                  const float **b, const float **c) {
+  *a = pos + 3 * (size_t)idx[3 * (size_t)id];
+  *b = pos + 3 * (size_t)idx[3 * (size_t)id + 1];
+  *c = pos + 3 * (size_t)idx[3 * (size_t)id + 2];
+}
+
+/* Bounds and centroids of every triangle. A degenerate one stays in the
+   tree (a refit may make it real) with an empty box, so it adds nothing
+   to any node's bounds, and its vertices' centroid; returns the count of
+   the non-degenerate ones. */
 static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt,
                               arpr__temp *t) {
-  uint32_t i, m = 0;
+  uint32_t i, live = 0;
   int k;
   for (i = 0; i < nt; i++) {
-    const float *a = pos + 3 * (size_t)idx[3 * (size_t)i];
-    const float *b = pos + 3 * (size_t)idx[3 * (size_t)i + 1];
-    const float *c = pos + 3 * (size_t)idx[3 * (size_t)i + 2];
-    if (arpr__degenerate(a, b, c)) continue;
+    const float *a, *b, *c;
+    int deg;
+    arpr__tri_verts(pos, idx, i, &a, &b, &c);
+    deg = arpr__degenerate(a, b, c);
     for (k = 0; k < 3; k++) {
-      t->tb[m].lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
-      t->tb[m].hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
-      t->cen[4 * (size_t)m + k] = (t->tb[m].lo[k] + t->tb[m].hi[k]) * 0.5f;
+      float lo = arpr__minf(a[k], arpr__minf(b[k], c[k])), hi = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
+      t->tb[i].lo[k] = deg ? FLT_MAX : lo;
+      t->tb[i].hi[k] = deg ? -FLT_MAX : hi;
+      t->cen[4 * (size_t)i + k] = (lo + hi) * 0.5f;
     }
-    t->tb[m].lo[3] = t->tb[m].hi[3] = t->cen[4 * (size_t)m + 3] = 0;
-    t->ids[m] = m;
-    t->live[m] = i;
-    m++;
+    t->tb[i].lo[3] = t->tb[i].hi[3] = t->cen[4 * (size_t)i + 3] = 0;
+    t->ids[i] = i;
+    live += !deg;
   }
-  return m;
+  return live;
+}
+
+/* Triangle id of (pos, idx) into T: its vertices, or NaN ones when it is
+   degenerate (live 0): no triangle test ever hits NaN vertices (their
+   determinant is NaN), in any kernel. */
+static void arpr__tri_set(arpr__tri *T, const float *pos, const uint32_t *idx, uint32_t id, int live) {
+  const float *a, *b, *c;
+  int k;
+  arpr__tri_verts(pos, idx, id, &a, &b, &c);
+  for (k = 0; k < 3; k++) {
+    T->v0[k] = live ? a[k] : NAN;
+    T->v1[k] = live ? b[k] : NAN;
+    T->v2[k] = live ? c[k] : NAN;
+  }
+  T->id = id;
 }
 
 /* 1 when every extent and coordinate lies within 1e-15..1e15 in magnitude
@@ -1724,7 +1816,7 @@ static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
   uint32_t i;
   int k;
   for (i = 0; i < m; i++)
-    for (k = 0; k < 3; k++) {
+    for (k = 0; k < 3 && tb[i].lo[0] <= tb[i].hi[0]; k++) { /* empty boxes (degenerate) skipped */
       float a = arpr__maxf(arpr__absf(tb[i].lo[k]), arpr__absf(tb[i].hi[k])), e = tb[i].hi[k] - tb[i].lo[k];
       hi = arpr__maxf(hi, a);
       if (e > 0) lo = arpr__minf(lo, e);
@@ -1735,10 +1827,10 @@ static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
 static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
 
 /* Copies the build into one 64-byte aligned block: scene, nodes, triangles,
-   positions, indices. */
+   positions (unless shared), indices. */
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
                               const arpr__temp *t, const arpr__collapse *c, const float *pos,
-                              uint32_t nv, const uint32_t *idx, uint32_t nt) {
+                              uint32_t nv, const uint32_t *idx, uint32_t nt, int share) {
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
   size_t block_bytes = c ? sizeof(float) * ARPR__UNIT * c->units : 0;
@@ -1746,7 +1838,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   size_t o_blocks = o_wide + arpr__round64(wide_bytes);
   size_t o_tris = o_blocks + arpr__round64(block_bytes);
   size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
-  size_t o_idx = o_pos + arpr__round64(sizeof(float) * 3 * (size_t)nv);
+  size_t o_idx = o_pos + (share ? 0 : arpr__round64(sizeof(float) * 3 * (size_t)nv));
   size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
   char *raw = (char *)arpr__alloc(al, total), *base;
   arpr_scene *s;
@@ -1759,22 +1851,18 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->info.bytes = total;
   s->nodes = (arpr__node *)(void *)(base + o_nodes);
   s->tris = (arpr__tri *)(void *)(base + o_tris);
-  s->positions = (float *)(void *)(base + o_pos);
+  s->own_positions = share ? NULL : (float *)(void *)(base + o_pos);
+  s->positions = share ? pos : s->own_positions;
   s->indices = (uint32_t *)(void *)(base + o_idx);
+  s->vertex_count = nv;
   s->tri_count = m;
   s->info.wide_bytes = wide_bytes + block_bytes;
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
-  memcpy(s->positions, pos, sizeof(float) * 3 * (size_t)nv);
+  if (!share) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
   memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
   for (i = 0; i < m; i++) {
-    uint32_t id = t->live[t->ids[i]];
-    int k;
-    for (k = 0; k < 3; k++) {
-      s->tris[i].v0[k] = pos[3 * (size_t)idx[3 * (size_t)id] + k];
-      s->tris[i].v1[k] = pos[3 * (size_t)idx[3 * (size_t)id + 1] + k];
-      s->tris[i].v2[k] = pos[3 * (size_t)idx[3 * (size_t)id + 2] + k];
-    }
-    s->tris[i].id = id;
+    uint32_t id = t->ids[i];
+    arpr__tri_set(&s->tris[i], pos, idx, id, t->tb[id].lo[0] <= t->tb[id].hi[0]);
   }
   if (c) {
     uint32_t unit = 0;
@@ -1789,35 +1877,55 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   return s;
 }
 
-static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt,
-                            const arpr_scene_options *o, double seconds) {
-  arpr_scene_info *in = &s->info;
+/* The largest |coordinate| of the non-degenerate triangles (NaN vertices
+   of degenerate ones are skipped: arpr__maxf's second operand wins). */
+static float arpr__maxabs(const arpr_scene *s) {
+  float m = 0;
   uint32_t i;
   int k;
+  for (i = 0; i < s->tri_count; i++)
+    for (k = 0; k < 3; k++) {
+      m = arpr__maxf(arpr__absf(s->tris[i].v0[k]), m);
+      m = arpr__maxf(arpr__absf(s->tris[i].v1[k]), m);
+      m = arpr__maxf(arpr__absf(s->tris[i].v2[k]), m);
+    }
+  return m;
+}
+
+/* The info fields that follow from the tree and the triangles (creation
+   and refit): bounds (0 when nothing can be hit), SAH cost, maxabs. */
+static void arpr__fill_geometry(arpr_scene *s, uint32_t live) {
+  arpr_scene_info *in = &s->info;
+  int k;
+  in->degenerate_count = in->triangle_count - live;
+  in->sah_cost = arpr__sah_cost(s->nodes, in->node_count + 1);
+  for (k = 0; k < 3; k++) {
+    in->bounds_min[k] = live ? s->nodes[0].lo[k] : 0;
+    in->bounds_max[k] = live ? s->nodes[0].hi[k] : 0;
+  }
+  s->maxabs = arpr__maxabs(s);
+}
+
+static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt, uint32_t live,
+                            const arpr_scene_options *o, double seconds) {
+  arpr_scene_info *in = &s->info;
   in->triangle_count = nt;
-  in->degenerate_count = nt - s->tri_count;
   in->node_count = b->node_count - 1; /* without the empty slot 1 */
   in->leaf_count = b->leaf_count;
   in->max_depth = b->max_depth;
   in->max_leaf_size = b->max_leaf;
   in->build_seconds = seconds;
-  in->sah_cost = s->tri_count ? arpr__sah_cost(s->nodes, b->node_count) : 0;
   in->bytes_per_triangle = (double)in->bytes / (double)nt;
   in->bins = b->bins;
   in->leaf_max = b->leaf_max;
   in->branching = s->wide ? arpr__branching(o) : 2;
   in->wide_node_count = s->wide_count;
-  for (k = 0; k < 3; k++) {
-    in->bounds_min[k] = s->tri_count ? s->nodes[0].lo[k] : 0;
-    in->bounds_max[k] = s->tri_count ? s->nodes[0].hi[k] : 0;
-  }
-  s->maxabs = 0;
-  for (i = 0; i < 3 * s->tri_count; i++) {
-    const float *v = i % 3 == 0 ? s->tris[i / 3].v0 : (i % 3 == 1 ? s->tris[i / 3].v1 : s->tris[i / 3].v2);
-    for (k = 0; k < 3; k++) s->maxabs = arpr__maxf(s->maxabs, arpr__absf(v[k]));
-  }
+  arpr__fill_geometry(s, live);
   s->triangle_test = o ? (int)o->triangle_test : 0;
   s->box_test = o ? (int)o->box_test : 0;
+  s->cull_back = o ? o->cull_back != 0 : 0;
+  s->filter = o ? o->filter : NULL;
+  s->filter_user = o ? o->filter_user : NULL;
 }
 
 ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint32_t nv,
@@ -1828,7 +1936,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   arpr__builder b;
   arpr__collapse plan;
   arpr_status st;
-  uint32_t m;
+  uint32_t m = nt, live;
   double t0 = arpr__now();
   if (!out) return ARPR_ERR_NULL;
   *out = NULL;
@@ -1840,15 +1948,14 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   t.tb = (arpr__box *)arpr__alloc(&al, sizeof(arpr__box) * (size_t)nt);
   t.cen = (float *)arpr__alloc(&al, sizeof(float) * 4 * (size_t)nt);
   t.ids = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
-  t.live = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
   t.nodes = (arpr__node *)arpr__alloc(&al, sizeof(arpr__node) * 2 * (size_t)nt);
   t.bins = (arpr__bins *)arpr__alloc(&al, sizeof(arpr__bins));
-  if (!t.tb || !t.cen || !t.ids || !t.live || !t.nodes || !t.bins) {
+  if (!t.tb || !t.cen || !t.ids || !t.nodes || !t.bins) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_OUT_OF_MEMORY;
   }
-  m = arpr__prepare(pos, idx, nt, &t);
-  if (!arpr__extent_ok(t.tb, m)) {
+  live = arpr__prepare(pos, idx, nt, &t);
+  if (!arpr__extent_ok(t.tb, m, live)) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_RANGE;
   }
@@ -1866,21 +1973,175 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   else memset(t.nodes, 0, sizeof(arpr__node));
   memset(&t.nodes[1], 0, sizeof(arpr__node));
   st = arpr__plan_wide(&al, &b, m, o, &plan);
-  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt);
+  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
+                                        o && o->share_positions);
   arpr__plan_free(&al, &plan);
   arpr__temp_free(&al, &t);
   if (st != ARPR_OK) return st;
   if (!*out) return ARPR_ERR_OUT_OF_MEMORY;
-  arpr__fill_info(*out, &b, nt, o, arpr__now() - t0);
+  arpr__fill_info(*out, &b, nt, live, o, arpr__now() - t0);
   (*out)->info.build_seconds = arpr__now() - t0;
   return ARPR_OK;
 }
 
-/* TODO(issue 12): a placeholder while refit is written on its branch; it
-   must not reach a release. */
+/* >>refit: new vertex positions, the same tree -------------------------------- */
+/* The positions are checked first (nothing changes on an error); then the
+   triangle records are rewritten from them (NaN vertices for the ones that
+   are degenerate now, real ones for those no longer degenerate: every
+   triangle has its place in the tree since creation), the binary boxes are
+   recomputed bottom-up (children come after their parent), then the wide
+   nodes' child boxes and leaf blocks the same way, and last the info fields
+   and maxabs that follow from the triangles. Every box is the union of its
+   triangles' boxes, as a fresh build's, so the answers are a fresh
+   build's: they depend on the triangles and rays only (section 7). */
+
+/* ARPR_OK when pos can replace the scene's positions (arpr__check_input's
+   rules, the extent rule of section 10 over the non-degenerate triangles). */
+static arpr_status arpr__refit_check(const arpr_scene *s, const float *pos) {
+  size_t i, n = (size_t)s->vertex_count * 3;
+  float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+  uint32_t t, live = 0;
+  int k;
+  for (i = 0; i < n; i++)
+    if (!arpr__finitef(pos[i])) return ARPR_ERR_NONFINITE;
+  for (i = 0; i < n; i++)
+    if (arpr__absf(pos[i]) > ARPR__COORD_MAX) return ARPR_ERR_RANGE;
+  for (t = 0; t < s->info.triangle_count; t++) {
+    const float *a, *b, *c;
+    arpr__tri_verts(pos, s->indices, t, &a, &b, &c);
+    if (arpr__degenerate(a, b, c)) continue;
+    live++;
+    for (k = 0; k < 3; k++) {
+      lo[k] = arpr__minf(lo[k], arpr__minf(a[k], arpr__minf(b[k], c[k])));
+      hi[k] = arpr__maxf(hi[k], arpr__maxf(a[k], arpr__maxf(b[k], c[k])));
+    }
+  }
+  if (live && !(hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN ||
+                hi[2] - lo[2] >= ARPR__EXTENT_MIN))
+    return ARPR_ERR_RANGE;
+  return ARPR_OK;
+}
+
+/* lo..hi grows to hold the vertex (x, y, z); a NaN one (degenerate
+   triangle) adds nothing: the NaN is arpr__minf's first operand. */
+ARPR__INLINE void arpr__grow_vertex(float *lo, float *hi, float x, float y, float z) {
+  lo[0] = arpr__minf(x, lo[0]); lo[1] = arpr__minf(y, lo[1]); lo[2] = arpr__minf(z, lo[2]);
+  hi[0] = arpr__maxf(x, hi[0]); hi[1] = arpr__maxf(y, hi[1]); hi[2] = arpr__maxf(z, hi[2]);
+}
+
+/* lo..hi grows to hold the box clo..chi (an empty one adds nothing). */
+ARPR__INLINE void arpr__grow_box(float *lo, float *hi, float clo0, float clo1, float clo2, float chi0, float chi1,
+                                 float chi2) {
+  lo[0] = arpr__minf(clo0, lo[0]); lo[1] = arpr__minf(clo1, lo[1]); lo[2] = arpr__minf(clo2, lo[2]);
+  hi[0] = arpr__maxf(chi0, hi[0]); hi[1] = arpr__maxf(chi1, hi[1]); hi[2] = arpr__maxf(chi2, hi[2]);
+}
+
+/* The triangle records from the positions; returns the non-degenerate count. */
+static uint32_t arpr__refit_tris(arpr_scene *s) {
+  uint32_t i, live = 0;
+  for (i = 0; i < s->tri_count; i++) {
+    const float *a, *b, *c;
+    int ok;
+    arpr__tri_verts(s->positions, s->indices, s->tris[i].id, &a, &b, &c);
+    ok = !arpr__degenerate(a, b, c);
+    arpr__tri_set(&s->tris[i], s->positions, s->indices, s->tris[i].id, ok);
+    live += (uint32_t)ok;
+  }
+  return live;
+}
+
+/* The binary boxes, bottom-up (slot 1 stays the empty pair filler). */
+static void arpr__refit_binary(arpr_scene *s) {
+  uint32_t i = s->info.node_count + 1, j;
+  while (i-- > 0) {
+    arpr__node *n = &s->nodes[i];
+    int k;
+    if (i == 1) continue;
+    for (k = 0; k < 3; k++) { n->lo[k] = FLT_MAX; n->hi[k] = -FLT_MAX; }
+    if (arpr__node_count(n)) {
+      for (j = n->first; j < n->first + arpr__node_count(n); j++) {
+        const arpr__tri *T = &s->tris[j];
+        arpr__grow_vertex(n->lo, n->hi, T->v0[0], T->v0[1], T->v0[2]);
+        arpr__grow_vertex(n->lo, n->hi, T->v1[0], T->v1[1], T->v1[2]);
+        arpr__grow_vertex(n->lo, n->hi, T->v2[0], T->v2[1], T->v2[2]);
+      }
+      continue;
+    }
+    for (j = 0; j < 2; j++) {
+      const arpr__node *c = &s->nodes[n->first + j];
+      arpr__grow_box(n->lo, n->hi, c->lo[0], c->lo[1], c->lo[2], c->hi[0], c->hi[1], c->hi[2]);
+    }
+  }
+}
+
+/* Leaf block (ref, count) rewritten from the triangle records (where[id]:
+   the record of caller triangle id); its box into lo..hi. */
+static void arpr__refit_block(arpr_scene *s, uint32_t ref, uint32_t count, const uint32_t *where, float *lo,
+                              float *hi) {
+  float *b = s->blocks + (size_t)ref * ARPR__UNIT;
+  uint32_t stride = arpr__block_stride(count), j;
+  int k;
+  for (j = 0; j < count; j++) {
+    const arpr__tri *T = &s->tris[where[arpr__block_id(b, stride, j)]];
+    for (k = 0; k < 3; k++) {
+      b[k * stride + j] = T->v0[k];
+      b[(3 + k) * stride + j] = T->v1[k];
+      b[(6 + k) * stride + j] = T->v2[k];
+    }
+    arpr__grow_vertex(lo, hi, T->v0[0], T->v0[1], T->v0[2]);
+    arpr__grow_vertex(lo, hi, T->v1[0], T->v1[1], T->v1[2]);
+    arpr__grow_vertex(lo, hi, T->v2[0], T->v2[1], T->v2[2]);
+  }
+}
+
+/* The box of all used slots of wide node w into lo..hi. */
+static void arpr__wide_union(const arpr_scene *s, uint32_t w, float *lo, float *hi) {
+  int S = (int)s->wide_slots, j;
+  const float *nd = arpr__wnode(s, w);
+  for (j = 0; j < S; j++) {
+    if (arpr__wchild(nd, j, S) == ARPR__EMPTY) continue;
+    arpr__grow_box(lo, hi, nd[j], nd[2 * S + j], nd[4 * S + j], nd[S + j], nd[3 * S + j], nd[5 * S + j]);
+  }
+}
+
+/* The wide nodes' child boxes and leaf blocks, bottom-up. */
+static void arpr__refit_wide(arpr_scene *s, const uint32_t *where) {
+  int S = (int)s->wide_slots, j, k;
+  uint32_t w = s->wide_count;
+  while (w-- > 0) {
+    float *nd = s->wide + (size_t)w * 8 * (size_t)S;
+    for (j = 0; j < S; j++) {
+      uint32_t ref = arpr__wchild(nd, j, S), cnt = arpr__wcount(nd, j, S);
+      float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+      if (ref == ARPR__EMPTY) continue;
+      if (cnt) arpr__refit_block(s, ref, cnt, where, lo, hi);
+      else arpr__wide_union(s, ref, lo, hi);
+      for (k = 0; k < 3; k++) { nd[(2 * k) * S + j] = lo[k]; nd[(2 * k + 1) * S + j] = hi[k]; }
+    }
+  }
+}
+
 ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
-  (void)s; (void)positions;
-  return ARPR_ERR_KIND;
+  uint32_t *where = NULL, i, live;
+  arpr_status st;
+  if (!s || !positions) return ARPR_ERR_NULL;
+  if (s->inst) return ARPR_ERR_KIND; /* instance scenes: arpr_scene_update_instances */
+  if ((st = arpr__refit_check(s, positions)) != ARPR_OK) return st;
+  if (s->wide) {
+    where = (uint32_t *)arpr__alloc(&s->alloc, sizeof(uint32_t) * (size_t)s->tri_count);
+    if (!where) return ARPR_ERR_OUT_OF_MEMORY;
+    for (i = 0; i < s->tri_count; i++) where[s->tris[i].id] = i;
+  }
+  if (s->own_positions) {
+    if (positions != s->own_positions)
+      memcpy(s->own_positions, positions, sizeof(float) * 3 * (size_t)s->vertex_count);
+  } else s->positions = positions;
+  live = arpr__refit_tris(s);
+  arpr__refit_binary(s);
+  if (s->wide) arpr__refit_wide(s, where);
+  arpr__free(&s->alloc, where);
+  arpr__fill_geometry(s, live);
+  return ARPR_OK;
 }
 /* >>instances: two-level scenes, their instances and top-level tree ------- */
 /* An instance scene owns one block: the scene record, the top-level binary
@@ -2020,7 +2281,7 @@ static arpr_status arpr__inst_prepare_all(const arpr_instance *in, uint32_t coun
 typedef struct arpr__itree {
   arpr__temp t;
   double *grow;
-  uint32_t *order;
+  uint32_t *order, *live; /* live: position of each built (live) instance */
   arpr__builder b;
 } arpr__itree;
 
@@ -2028,6 +2289,7 @@ static void arpr__itree_free(const arpr_allocator *al, arpr__itree *x) {
   arpr__temp_free(al, &x->t);
   arpr__free(al, x->grow);
   arpr__free(al, x->order);
+  arpr__free(al, x->live);
 }
 
 /* Growth of node i: the largest of its instances' or of its children's
@@ -2060,12 +2322,12 @@ static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst 
   x->t.tb = (arpr__box *)arpr__alloc(al, sizeof(arpr__box) * (size_t)n);
   x->t.cen = (float *)arpr__alloc(al, sizeof(float) * 4 * (size_t)n);
   x->t.ids = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
-  x->t.live = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
+  x->live = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
   x->t.nodes = (arpr__node *)arpr__alloc(al, sizeof(arpr__node) * (2 * (size_t)n + 2));
   x->t.bins = (arpr__bins *)arpr__alloc(al, sizeof(arpr__bins));
   x->grow = (double *)arpr__alloc(al, sizeof(double) * 2 * (2 * (size_t)n + 2));
   x->order = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
-  if (!x->t.tb || !x->t.cen || !x->t.ids || !x->t.live || !x->t.nodes || !x->t.bins || !x->grow || !x->order)
+  if (!x->t.tb || !x->t.cen || !x->t.ids || !x->live || !x->t.nodes || !x->t.bins || !x->grow || !x->order)
     return ARPR_ERR_OUT_OF_MEMORY;
   for (i = 0; i < count; i++) {
     if (!recs[i].live) continue;
@@ -2075,7 +2337,7 @@ static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst 
     }
     x->t.tb[m].lo[3] = x->t.tb[m].hi[3] = x->t.cen[4 * (size_t)m + 3] = 0;
     x->t.ids[m] = m;
-    x->t.live[m++] = i;
+    x->live[m++] = i;
   }
   x->b.tb = x->t.tb; x->b.cen = x->t.cen; x->b.ids = x->t.ids; x->b.nodes = x->t.nodes; x->b.bs = x->t.bins;
   x->b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
@@ -2088,7 +2350,7 @@ static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst 
     arpr__range_bounds(&x->b, 0, m, &box, &cb);
     arpr__build_node(&x->b, 0, 0, m, 0, &box, &cb);
   }
-  for (i = 0; i < m; i++) x->order[i] = x->t.live[x->t.ids[i]];
+  for (i = 0; i < m; i++) x->order[i] = x->live[x->t.ids[i]];
   x->b.leaf_count += m == 0; /* an empty tree: one empty leaf */
   arpr__itree_grow(x, recs);
   return ARPR_OK;
@@ -2168,6 +2430,8 @@ ARPR__DEF arpr_status arpr_scene_create_instances(arpr_scene **out, const arpr_i
   if (!out) return ARPR_ERR_NULL;
   *out = NULL;
   if ((st = arpr__check_options(o)) != ARPR_OK) return st;
+  /* culling and filters belong to the instances' scenes (their triangles) */
+  if (o && (o->cull_back || o->filter)) return ARPR_ERR_BAD_OPTION;
   memset(&al, 0, sizeof(al));
   if (o) al = o->allocator;
   st = arpr__inst_plan(&al, instances, count, o, &recs, &x);
@@ -2458,9 +2722,10 @@ typedef struct arpr__rays {
   int32_t k[ARPR__N];   /* kx | ky << 2 | kz << 4 (watertight axes) */
   int32_t idx[ARPR__N]; /* slot in the caller's packet */
   int n, live, occlusion, moller, robust;
+  uint32_t inst; /* the instance being traced (the filter's), ARPR_NO_HIT in a plain scene */
+  int flip;      /* 1: that instance mirrors (front and culling turn over) */
   int careful; /* some ray has an infinite reciprocal (zero or denormal d) */
   float pad_max; /* the largest pad */
-  uint32_t inst;  /* id of the instance whose scene is traced, else ARPR_NO_HIT */
   arpr_packet *out;
   const arpr_scene *scene;
   arpr_stats *stats;
@@ -2507,10 +2772,12 @@ typedef struct arpr__ray1 {
   float sx, sy, sz;  /* watertight shear constants */
   int kx, ky, kz;    /* watertight axes */
   float pad, slack, tmin, tlo, t, tcull;
-  float u, v;        /* the hit so far: t, tri, u, v */
+  float u, v;        /* the hit so far: t, tri, u, v, front */
   uint32_t tri;
-  uint32_t inst;     /* id of the instance whose scene is traced, else ARPR_NO_HIT */
-  int occlusion, moller, robust, careful, hit;
+  uint32_t inst;     /* the instance being traced, ARPR_NO_HIT in a plain scene */
+  int flip;          /* 1: that instance mirrors (front and culling turn over) */
+  int occlusion, moller, robust, careful, hit, front;
+  const arpr_scene *scene; /* its culling and filter (arpr__accept1) */
 } arpr__ray1;
 
 /* Watertight-test axes: kz the largest |d|, kx, ky the others in winding
@@ -2551,9 +2818,9 @@ static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3]
   q->t = tmax;
   q->tcull = arpr__cull(tmax, q->slack);
   q->u = q->v = 0;
-  q->tri = ARPR_NO_HIT;
-  q->inst = ARPR_NO_HIT;
-  q->hit = 0;
+  q->tri = q->inst = ARPR_NO_HIT;
+  q->hit = q->front = q->flip = 0;
+  q->scene = s;
 }
 
 /* Record i of the working copy as one ray (its hit so far included). */
@@ -2567,9 +2834,9 @@ static void arpr__ray1_get(const arpr__rays *r, int i, arpr__ray1 *q) {
   q->pad = r->pad[i]; q->slack = r->slack[i]; q->tmin = r->tmin[i]; q->tlo = r->tlo[i];
   q->t = r->t[i]; q->tcull = r->tcull[i];
   q->u = r->out->u[slot]; q->v = r->out->v[slot]; q->tri = r->out->tri[slot];
-  q->hit = r->out->occluded[slot];
+  q->hit = r->out->occluded[slot]; q->front = r->out->front[slot];
+  q->inst = r->inst; q->flip = r->flip; q->scene = r->scene;
   q->occlusion = r->occlusion; q->moller = r->moller; q->robust = r->robust;
-  q->inst = r->inst;
   q->careful = !arpr__finitef(q->rcp[0]) || !arpr__finitef(q->rcp[1]) || !arpr__finitef(q->rcp[2]);
 }
 
@@ -2583,6 +2850,7 @@ static void arpr__ray1_put(arpr__rays *r, int i, const arpr__ray1 *q) {
     return;
   }
   r->out->tri[slot] = q->tri; r->out->u[slot] = q->u; r->out->v[slot] = q->v;
+  r->out->front[slot] = (uint8_t)q->front;
 }
 
 /* An inert record: never hits a box or a triangle (padding lanes). */
@@ -2622,8 +2890,9 @@ static void arpr__rays_begin(arpr__rays *r, const arpr_scene *s, arpr_packet *p,
   r->occlusion = occlusion;
   r->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
   r->robust = s->box_test == ARPR_BOX_ROBUST;
-  r->stats = st;
   r->inst = ARPR_NO_HIT;
+  r->flip = 0;
+  r->stats = st;
 }
 
 /* Pads the added rays with inert lanes; the packet-wide flags. */
@@ -2700,7 +2969,12 @@ ARPR__INLINE float arpr__max3a(float a, float b, float c) {
   return arpr__maxf(arpr__maxf(arpr__absf(a), arpr__absf(b)), arpr__absf(c));
 }
 
-static int arpr__tri_wt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v) {
+/* *front: 1 when the ray meets the triangle's front, the side its normal
+   (v1-v0)x(v2-v0) points to (dot(d, n) < 0): det > 0 in both tests (the
+   sheared determinant U+V+W is -dot(d, n)/|d[kz]|, Moller's e1.(d x e2)
+   is -dot(d, n); tests/test_filter.c checks it against dot(d, n) in
+   double). */
+static int arpr__tri_wt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v, int *front) {
   const float *o = q->o;
   int kx = q->kx, ky = q->ky, kz = q->kz;
   float Akz = T->v0[kz] - o[kz], Bkz = T->v1[kz] - o[kz], Ckz = T->v2[kz] - o[kz];
@@ -2730,10 +3004,11 @@ static int arpr__tri_wt1(const arpr__tri *T, const arpr__ray1 *q, float *t, floa
   if (!(arpr__absf(*t) > dt)) return 0;
   *u = arpr__mulx(V, rcp);
   *v = arpr__mulx(W, rcp);
+  *front = det > 0;
   return 1;
 }
 
-static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v) {
+static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, float *u, float *v, int *front) {
   float e1x = T->v1[0] - T->v0[0], e1y = T->v1[1] - T->v0[1], e1z = T->v1[2] - T->v0[2];
   float e2x = T->v2[0] - T->v0[0], e2y = T->v2[1] - T->v0[1], e2z = T->v2[2] - T->v0[2];
   float dx = q->d[0], dy = q->d[1], dz = q->d[2];
@@ -2756,6 +3031,7 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, floa
   if (*t == 0) return 0; /* +-0: on the origin, either side */
   *u = uu;
   *v = vv;
+  *front = det > 0;
   return 1;
 }
 
@@ -2766,9 +3042,20 @@ ARPR__INLINE int arpr__wins(float t, uint32_t id, float tmin, float tcur, uint32
   return !(t == tcur && id >= cur);
 }
 
+/* A candidate that would win is accepted unless back-face culling drops
+   it (checked first: a culled back face never hides what lies behind it)
+   or the any-hit filter rejects it; the answer is then the least (t, id)
+   over the accepted candidates, whatever the order they come in, as long
+   as the filter is a pure function. */
+ARPR__INLINE int arpr__filtered(const arpr_scene *s, uint32_t inst, uint32_t id, float t, float u, float v) {
+  return s->filter && !s->filter(s->filter_user, inst, id, t, u, v);
+}
+
 /* Records a candidate of a one-ray path when it wins; returns 1 then. */
-ARPR__INLINE int arpr__accept1(arpr__ray1 *q, uint32_t id, float t, float u, float v) {
-  if (!arpr__wins(t, id, q->tmin, q->t, q->tri)) return 0;
+ARPR__INLINE int arpr__accept1(arpr__ray1 *q, uint32_t id, float t, float u, float v, int front) {
+  front ^= q->flip; /* the world's front: a mirroring instance turns it over */
+  if ((q->scene->cull_back && !front) || !arpr__wins(t, id, q->tmin, q->t, q->tri)) return 0;
+  if (arpr__filtered(q->scene, q->inst, id, t, u, v)) return 0;
   q->hit = 1;
   if (q->occlusion) {
     q->tlo = FLT_MAX;
@@ -2780,21 +3067,25 @@ ARPR__INLINE int arpr__accept1(arpr__ray1 *q, uint32_t id, float t, float u, flo
   q->tri = id;
   q->u = u;
   q->v = v;
+  q->front = front;
   return 1;
 }
 
 /* The triangle test of the one-ray paths: 1 when T became the hit. */
 ARPR__INLINE int arpr__tri1(arpr__ray1 *q, const arpr__tri *T) {
   float t, u, v;
-  int hit = q->moller ? arpr__tri_mt1(T, q, &t, &u, &v) : arpr__tri_wt1(T, q, &t, &u, &v);
-  return hit && arpr__accept1(q, T->id, t, u, v);
+  int front, hit = q->moller ? arpr__tri_mt1(T, q, &t, &u, &v, &front) : arpr__tri_wt1(T, q, &t, &u, &v, &front);
+  return hit && arpr__accept1(q, T->id, t, u, v, front);
 }
 
-/* Records a candidate of lane i of the working copy when it wins. */
-static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, float v) {
+/* Records a candidate of lane i of the working copy when it wins (the
+   rules of arpr__accept1). */
+static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, float v, int front) {
   arpr_packet *p = r->out;
   int slot = r->idx[i];
-  if (!arpr__wins(t, id, r->tmin[i], r->t[i], p->tri[slot])) return 0;
+  front ^= r->flip; /* the world's front: a mirroring instance turns it over */
+  if ((r->scene->cull_back && !front) || !arpr__wins(t, id, r->tmin[i], r->t[i], p->tri[slot])) return 0;
+  if (arpr__filtered(r->scene, r->inst, id, t, u, v)) return 0;
   if (r->occlusion) {
     p->occluded[slot] = 1;
     r->tlo[i] = FLT_MAX;
@@ -2807,6 +3098,7 @@ static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, flo
   p->tri[slot] = id;
   p->u[slot] = u;
   p->v[slot] = v;
+  p->front[slot] = (uint8_t)front;
   return 1;
 }
 
@@ -2875,9 +3167,10 @@ ARPR__NOINLINE void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__v
   *U = arpr__vld(u); *V = arpr__vld(v); *W = arpr__vld(w);
 }
 
-/* Hands the lanes that passed to arpr__accept; returns the recorded ones. */
+/* Hands the lanes that passed to arpr__accept (front: the lanes that
+   met the front face); returns the recorded ones. */
 static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, arpr__vf t,
-                              arpr__vf u, arpr__vf v) {
+                              arpr__vf u, arpr__vf v, int front) {
   float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
   int got = 0;
   ok &= arpr__vbits(arpr__vand(arpr__vle(arpr__vld(r->tmin + p), t), arpr__vle(t, arpr__vld(r->t + p))));
@@ -2886,7 +3179,7 @@ static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, 
   while (ok) {
     int l = arpr__ctz((unsigned)ok);
     ok &= ok - 1;
-    if (arpr__accept(r, p + l, T->id, tt[l], uu[l], vv[l])) got |= 1 << l;
+    if (arpr__accept(r, p + l, T->id, tt[l], uu[l], vv[l], (front >> l) & 1)) got |= 1 << l;
   }
   return got;
 }
@@ -2912,7 +3205,7 @@ ARPR__INLINE arpr__vf arpr__vmax3a(arpr__vf a, arpr__vf b, arpr__vf c) {
    the lanes of mask that hit, with t, u, v in *out (arpr__tri_wt1's
    operations, lane by lane; shared by the W-ray kernel and the leaf
    blocks, so their bits cannot diverge). */
-typedef struct arpr__bwt { arpr__vf t, u, v; } arpr__bwt;
+typedef struct arpr__bwt { arpr__vf t, u, v; int front; } arpr__bwt; /* front: lanes with det > 0 */
 
 ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy,
                                 arpr__vf Akz, arpr__vf Bkz, arpr__vf Ckz, arpr__vf sz, int mask, arpr__bwt *out) {
@@ -2936,6 +3229,7 @@ ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf 
   ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(out->t)));
   out->u = arpr__vmulx(V, rcp);
   out->v = arpr__vmulx(W, rcp);
+  out->front = arpr__vbits(arpr__vlt(zero, det));
   return ok;
 }
 
@@ -2949,7 +3243,7 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
                       arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)), arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz)),
                       arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)), arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz)),
                       w.akz, w.bkz, w.ckz, sz, mask, &h);
-  return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v) : 0;
+  return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v, h.front) : 0;
 }
 
 ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
@@ -2982,7 +3276,7 @@ static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   if (!ok) return 0;
   tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
   ok &= ~arpr__vbits(arpr__veq(tx, zero));
-  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v) : 0;
+  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v, arpr__vbits(arpr__vlt(zero, det))) : 0;
 }
 
 ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
@@ -3028,7 +3322,8 @@ static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr_
     while (ok) {
       int l = arpr__ctz((unsigned)ok);
       ok &= ok - 1;
-      if (arpr__accept1(q, arpr__block_id(b, stride, c + (uint32_t)l), tt[l], uu[l], vv[l]) && q->occlusion)
+      if (arpr__accept1(q, arpr__block_id(b, stride, c + (uint32_t)l), tt[l], uu[l], vv[l], (r.front >> l) & 1) &&
+          q->occlusion)
         return 1;
     }
   }
@@ -4310,7 +4605,7 @@ typedef struct arpr__iray {
   int occlusion, reference;
   float t, u, v;                        /* the best hit: t, u, v, ... */
   uint32_t tri, pos;                    /* ... tri, instance position */
-  int hit;
+  int hit, front;
 } arpr__iray;
 
 static void arpr__iray_init(arpr__iray *w, const float o[3], const float d[3], float tmin, float tmax,
@@ -4322,7 +4617,7 @@ static void arpr__iray_init(arpr__iray *w, const float o[3], const float d[3], f
   w->occlusion = occlusion; w->reference = reference;
   w->u = w->v = 0;
   w->tri = w->pos = ARPR_NO_HIT;
-  w->hit = 0;
+  w->hit = w->front = 0;
 }
 
 /* Instance `pos` for one ray: mask, box (unless the caller's leaf test was
@@ -4337,12 +4632,13 @@ static void arpr__inst_ray1(const arpr_scene *s, uint32_t pos, arpr__iray *w, in
   if (!arpr__inst_xform(I, w->o, w->d, oo, dd)) return;
   arpr__ray1_init(&q, I->scene, oo, dd, w->tmin, w->t, w->occlusion);
   q.inst = I->id;
+  q.flip = I->flip;
   ARPR__STAT(st, rays, 1);
   if (w->reference) arpr__leaf1(I->scene, &q, 0, I->scene->tri_count);
   else arpr__trace1(I->scene, &q, st);
   if (w->occlusion) { w->hit |= q.hit; return; }
   if (q.tri == ARPR_NO_HIT || !arpr__inst_wins(q.t, pos, w->t, w->pos)) return;
-  w->t = q.t; w->u = q.u; w->v = q.v; w->tri = q.tri; w->pos = pos; w->hit = 1;
+  w->t = q.t; w->u = q.u; w->v = q.v; w->tri = q.tri; w->pos = pos; w->hit = 1; w->front = q.front;
 }
 
 /* One ray through the top level, near child first (by the direction's sign
@@ -4388,6 +4684,7 @@ static void arpr__inst_packet1(const arpr_scene *s, arpr_packet *p, int i, int o
   if (occlusion) { p->occluded[i] = (uint8_t)w.hit; return; }
   if (!w.hit) return;
   p->tmax[i] = w.t; p->u[i] = w.u; p->v[i] = w.v; p->tri[i] = w.tri; p->inst[i] = s->inst[w.pos].id;
+  p->front[i] = (uint8_t)w.front;
 }
 
 /* The packet paths: the top level per packet, a bit set of the rays per
@@ -4403,6 +4700,7 @@ typedef struct arpr__iwork {
   float rcp[3][ARPR_PACKET_MAX], tmax[ARPR_PACKET_MAX]; /* the caller's tmax */
   float t[ARPR_PACKET_MAX], u[ARPR_PACKET_MAX], v[ARPR_PACKET_MAX]; /* best hit, saved */
   uint32_t tri[ARPR_PACKET_MAX], pos[ARPR_PACKET_MAX];
+  uint8_t front[ARPR_PACKET_MAX];
 } arpr__iwork;
 
 /* Everything a packet trace of an instance scene needs (the working copy
@@ -4440,8 +4738,10 @@ static int arpr__inst_add(const arpr__ictx *c, const arpr__inst *I, int i, int b
   if (!arpr__inst_xform(I, o, d, oo, dd)) return 0;
   if (!c->occlusion) { /* the kernels' tie rule looks at this instance's hits only */
     c->w->t[i] = p->tmax[i]; c->w->u[i] = p->u[i]; c->w->v[i] = p->v[i]; c->w->tri[i] = p->tri[i];
+    c->w->front[i] = p->front[i];
     p->tri[i] = ARPR_NO_HIT;
     p->u[i] = p->v[i] = 0;
+    p->front[i] = 0;
   }
   arpr__ray_add(c->r, i, oo, dd, p->tmin[i], p->tmax[i]);
   return 1;
@@ -4460,6 +4760,7 @@ static void arpr__inst_merge(const arpr__ictx *c, uint32_t pos) {
       continue;
     }
     p->tmax[i] = w->t[i]; p->u[i] = w->u[i]; p->v[i] = w->v[i]; p->tri[i] = w->tri[i];
+    p->front[i] = w->front[i];
   }
 }
 
@@ -4470,6 +4771,7 @@ static void arpr__inst_packet_one(const arpr__ictx *c, uint32_t pos, const uint3
   if (!I->live) return;
   arpr__rays_begin(c->r, I->scene, c->p, c->occlusion, c->st);
   c->r->inst = I->id;
+  c->r->flip = I->flip;
   for (j = 0; j < ARPR__IWORDS; j++) {
     uint32_t b = bits[j];
     while (b) {
@@ -4655,7 +4957,7 @@ static int arpr__inst_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_
   arpr__iray_init(&w, ray->org, ray->dir, ray->tmin, ray->tmax, ray->mask, 0, 0);
   arpr__inst_trace1(s, &w, NULL);
   if (!w.hit) return 0;
-  hit->t = w.t; hit->u = w.u; hit->v = w.v; hit->tri = w.tri; hit->inst = s->inst[w.pos].id;
+  hit->t = w.t; hit->u = w.u; hit->v = w.v; hit->tri = w.tri; hit->inst = s->inst[w.pos].id; hit->front = w.front;
   return 1;
 }
 
@@ -4674,6 +4976,7 @@ ARPR__DEF int arpr_intersect1(const arpr_scene *s, const arpr_ray *ray, arpr_hit
   hit->u = q.u;
   hit->v = q.v;
   hit->tri = q.tri;
+  hit->front = q.front;
   return 1;
 }
 

@@ -37,4 +37,6 @@
   X(test_stream_auto_hybrid) X(test_stream_auto_rule) X(test_stream_stack) \
   X(test_instances_modes_identical) X(test_instances_tie_lower_position) X(test_instances_vs_merged) X(test_instances_translation_exact) \
   X(test_instances_masks) X(test_instances_update) X(test_instances_bad_input) \
-  X(test_instances_empty_scene) X(test_instances_hit_origin) X(test_instances_stack)
+  X(test_instances_empty_scene) X(test_instances_hit_origin) X(test_instances_stack) X(test_instances_front_cull_filter) \
+  X(test_filter_front_sign) X(test_filter_cull_back) X(test_filter_any_hit) X(test_filter_ties) \
+  X(test_refit_matches_build) X(test_refit_degenerate) X(test_refit_errors) X(test_refit_shared)

@@ -77,11 +77,13 @@ typedef struct iworld {
   int nb, ni;
 } iworld;
 
-static void iw_make(iworld *w, rng *r, int nb, int ni, int br, int maxkind, float off) {
+static void iw_make_o(iworld *w, rng *r, int nb, int ni, int br, int maxkind, float off,
+                      const arpr_scene_options *base) {
   arpr_scene_options o;
   int b, i;
   memset(w, 0, sizeof *w);
-  memset(&o, 0, sizeof o);
+  if (base) o = *base;
+  else memset(&o, 0, sizeof o);
   o.branching = br;
   w->nb = nb; w->ni = ni;
   for (b = 0; b < nb; b++) {
@@ -98,6 +100,10 @@ static void iw_make(iworld *w, rng *r, int nb, int ni, int br, int maxkind, floa
     i_append(&w->merged, &w->base[b2], w->in[i].transform);
   }
   w->first[ni] = w->merged.nt;
+}
+
+static void iw_make(iworld *w, rng *r, int nb, int ni, int br, int maxkind, float off) {
+  iw_make_o(w, r, nb, ni, br, maxkind, off, NULL);
 }
 
 static void iw_free(iworld *w) {
@@ -125,7 +131,8 @@ static void i_masks(arpr_packet *p, rng *r) {
 /* ---- bit identity of every path ---- */
 
 static int i_same(const arpr_packet *a, const arpr_packet *b, int i) {
-  return a->tri[i] == b->tri[i] && a->inst[i] == b->inst[i] && same_f(a->tmax[i], b->tmax[i]) &&
+  return a->tri[i] == b->tri[i] && a->inst[i] == b->inst[i] && a->front[i] == b->front[i] &&
+         same_f(a->tmax[i], b->tmax[i]) &&
          same_f(a->u[i], b->u[i]) && same_f(a->v[i], b->v[i]);
 }
 
@@ -172,6 +179,7 @@ static int i_all_paths(const arpr_scene *s, const arpr_packet *in, const char *w
     q->tmin = in->tmin[i]; q->tmax = in->tmax[i]; q->mask = in->mask[i];
     got = arpr_intersect1(s, q, &h);
     bad += got != (ri->tri[i] != ARPR_NO_HIT) || h.tri != ri->tri[i] || h.inst != ri->inst[i] ||
+           h.front != ri->front[i] ||
            !same_f(h.t, ri->tmax[i]) || !same_f(h.u, ri->u[i]) || !same_f(h.v, ri->v[i]);
     bad += arpr_occluded1(s, q) != ro->occluded[i];
   }
@@ -183,7 +191,8 @@ static int i_all_paths(const arpr_scene *s, const arpr_packet *in, const char *w
       CHECK(arpr_intersect_stream(s, rays, hs, (size_t)in->count, m, &opt, NULL) == ARPR_OK);
       CHECK(arpr_occluded_stream(s, rays, occ, (size_t)in->count, m, &opt, NULL) == ARPR_OK);
       for (i = 0; i < in->count; i++)
-        bad += hs[i].tri != ri->tri[i] || hs[i].inst != ri->inst[i] || !same_f(hs[i].t, ri->tmax[i]) ||
+        bad += hs[i].tri != ri->tri[i] || hs[i].inst != ri->inst[i] || hs[i].front != ri->front[i] ||
+               !same_f(hs[i].t, ri->tmax[i]) ||
                !same_f(hs[i].u, ri->u[i]) || !same_f(hs[i].v, ri->v[i]) || occ[i] != ro->occluded[i];
     }
   }
@@ -810,4 +819,131 @@ void test_instances_stack(void) {
   iw_free(&W);
   free(stack);
   free(p);
+}
+
+/* ---- front, back-face culling and filters through instances ---- */
+
+/* A pure filter: rejects a quarter of the (instance, triangle) pairs. The
+   merged scene's filter maps its triangle back to (instance id, triangle)
+   and asks the same question. */
+typedef struct i_flt { const iworld *w; long calls, rejected; } i_flt;
+static int i_reject(uint32_t inst, uint32_t tri) { return ((inst * 2654435761u) ^ (tri * 40503u)) % 4u == 1u; }
+static int i_filter_inst(void *user, uint32_t inst, uint32_t tri, float t, float u, float v) {
+  i_flt *f = (i_flt *)user;
+  (void)t; (void)u; (void)v;
+  f->calls++;
+  f->rejected += i_reject(inst, tri);
+  return !i_reject(inst, tri);
+}
+static int i_filter_merged(void *user, uint32_t inst, uint32_t tri, float t, float u, float v) {
+  i_flt *f = (i_flt *)user;
+  int j;
+  (void)t; (void)u; (void)v; (void)inst;
+  for (j = 0; j < f->w->ni; j++)
+    if (tri >= f->w->first[j] && tri < f->w->first[j + 1]) return !i_reject(f->w->in[j].id, tri - f->w->first[j]);
+  return 1;
+}
+
+/* Instances of scenes made with cull_back and a filter, mirrored ones
+   among them, against the same meshes transformed and merged into a plain
+   scene with culling and the same filter (by the merged triangle's
+   instance): the same instance, triangle and front flag where the answer
+   is unambiguous; front is the world's winding, (v1-v0)x(v2-v0) of the
+   transformed vertices (for a mirroring transform the opposite of the
+   object's normal carried over); every path gives the same bits.
+   An instance scene's own options refuse cull_back and filter. */
+void test_instances_front_cull_filter(void) {
+  arpr_packet *p = pk_new(), *ri = pk_new(), *rm = pk_new(), *rn = pk_new();
+  rng r = { 12011 };
+  long hits = 0, agree = 0, amb = 0, culled = 0, backs = 0, flipped = 0, frontchk = 0, allhits = 0, nrays = 0;
+  int w, k, i, worlds = scaled(6, 3);
+  static i_flt fi, fm;
+  for (w = 0; w < worlds; w++) {
+    iworld W;
+    arpr_scene_options o, om;
+    arpr_scene *s, *ms, *plain;
+    memset(&o, 0, sizeof o);
+    o.cull_back = 1;
+    o.filter = i_filter_inst;
+    o.filter_user = &fi;
+    iw_make_o(&W, &r, 1 + w % 3, 3 + rng_int(&r, 6), w % 2 ? 2 : 0, 3, 3.0f, &o);
+    for (i = 0; i < W.ni; i++) {
+      const float *m = W.in[i].transform;
+      double det = m[0] * ((double)m[5] * m[10] - (double)m[6] * m[9]) - m[1] * ((double)m[4] * m[10] - (double)m[6] * m[8]) +
+                   m[2] * ((double)m[4] * m[9] - (double)m[5] * m[8]);
+      flipped += det < 0;
+    }
+    fi.w = fm.w = &W;
+    s = iw_scene(&W);
+    memset(&om, 0, sizeof om);
+    om.cull_back = 1;
+    om.filter = i_filter_merged;
+    om.filter_user = &fm;
+    ms = tm_scene(&W.merged, &om);
+    plain = tm_scene(&W.merged, NULL);
+    for (k = 0; s && ms && plain && k < RK_COUNT; k++) {
+      pk_fill(p, &r, ARPR_PACKET_MAX, k, &W.merged, 0);
+      nrays += p->count;
+      i_all_paths(s, p, "cull+filter", &allhits);
+      trace_ref(s, p, ri, NULL);
+      trace_ref(ms, p, rm, NULL);
+      trace_ref(plain, p, rn, NULL);
+      for (i = 0; i < p->count; i++) {
+        uint32_t mi = ARPR_NO_HIT, mt = ARPR_NO_HIT, j;
+        if (rn->tri[i] != ARPR_NO_HIT && !rn->front[i]) backs++;
+        if (rn->tri[i] != ARPR_NO_HIT && !rn->front[i] && rm->tri[i] != rn->tri[i]) culled++;
+        if (rm->tri[i] != ARPR_NO_HIT)
+          for (j = 0; j < (uint32_t)W.ni; j++)
+            if (rm->tri[i] >= W.first[j] && rm->tri[i] < W.first[j + 1]) { mi = W.in[j].id; mt = rm->tri[i] - W.first[j]; }
+        hits += ri->tri[i] != ARPR_NO_HIT;
+        CHECKF(ri->tri[i] == ARPR_NO_HIT || ri->front[i], "world %d ray %d: a back face hit with culling", w, i);
+        if (mi == ri->inst[i] && mt == ri->tri[i]) {
+          if (mt != ARPR_NO_HIT) {
+            double o3[3], d3[3], c;
+            agree++;
+            o3[0] = p->ox[i]; o3[1] = p->oy[i]; o3[2] = p->oz[i];
+            d3[0] = p->dx[i]; d3[1] = p->dy[i]; d3[2] = p->dz[i];
+            i_plane_t(&W.merged, rm->tri[i], o3, d3, &c);
+            CHECKF(ri->front[i] == rm->front[i], "world %d ray %d: front %d, merged %d", w, i, ri->front[i], rm->front[i]);
+            frontchk += c > 0.05;
+          }
+          continue;
+        }
+        if ((rm->tri[i] != ARPR_NO_HIT && i_ambiguous(ms, p, i, rm->tmax[i], rm->tri[i], rm->u[i], rm->v[i])) ||
+            (ri->tri[i] != ARPR_NO_HIT && fminf(fminf(ri->u[i], ri->v[i]), 1 - ri->u[i] - ri->v[i]) < 1e-4f) ||
+            (rm->tri[i] != ARPR_NO_HIT && ri->tri[i] != ARPR_NO_HIT &&
+             fabsf(rm->tmax[i] - ri->tmax[i]) <= 1e-4f * (fabsf(rm->tmax[i]) + 1e-3f))) {
+          amb++;
+          continue;
+        }
+        CHECKF(0, "world %d ray %d: merged inst %u tri %u, instances inst %u tri %u", w, i, mi, mt, ri->inst[i],
+               ri->tri[i]);
+      }
+    }
+    arpr_scene_destroy(s);
+    arpr_scene_destroy(ms);
+    arpr_scene_destroy(plain);
+    iw_free(&W);
+  }
+  printf("  %ld hits (%ld agree with the merged scene, %ld ambiguous), %ld back faces culled of %ld behind them, "
+         "%ld mirrored instances, filter %ld calls %ld rejections\n",
+         hits, agree, amb, culled, backs, flipped, fi.calls, fi.rejected);
+  CHECK(hits > 500 && agree > hits / 2 && frontchk > agree / 2);
+  CHECKF(culled > 50, "only %ld rays lost a back-face hit to culling", culled);
+  CHECKF(flipped > 0 && fi.rejected > 50, "%ld mirrored instances, %ld rejections", flipped, fi.rejected);
+  CHECKF(amb * 100 <= nrays, "%ld ambiguous of %ld rays", amb, nrays);
+  { /* the instance scene's own options refuse culling and filters */
+    iworld W;
+    arpr_scene_options o;
+    arpr_scene *s = (arpr_scene *)&W;
+    iw_make(&W, &r, 1, 2, 0, 3, 1.0f);
+    memset(&o, 0, sizeof o);
+    o.cull_back = 1;
+    CHECK(arpr_scene_create_instances(&s, W.in, 2, &o) == ARPR_ERR_BAD_OPTION && s == NULL);
+    o.cull_back = 0;
+    o.filter = i_filter_inst;
+    CHECK(arpr_scene_create_instances(&s, W.in, 2, &o) == ARPR_ERR_BAD_OPTION && s == NULL);
+    iw_free(&W);
+  }
+  free(p); free(ri); free(rm); free(rn);
 }
