@@ -20,7 +20,7 @@ LDLIBS  = -lm -lpthread
 BUILD   = build
 ALL_CFLAGS = $(CFLAGS) $(WARN) $(SIMD) $(INC)
 
-EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace $(BUILD)/pathtrace_stats
+EXAMPLES = $(BUILD)/minimal $(BUILD)/pathtrace $(BUILD)/pathtrace_stats $(BUILD)/instances
 TOOLS    = $(BUILD)/gen_scenes
 EXAMPLE_HEADERS = examples/obj.h examples/png.h examples/workloads.h
 

@@ -63,6 +63,10 @@ typedef struct app {
 
 /* ---- the cut-out filter ----------------------------------------------------- */
 
+static int is_glass(const obj_material *q) {
+  return q->kd[0] + q->kd[1] + q->kd[2] == 0 && q->ke[0] + q->ke[1] + q->ke[2] > 0;
+}
+
 static uint32_t hash32(uint32_t x) {
   x ^= x >> 16; x *= 0x7feb352du;
   x ^= x >> 15; x *= 0x846ca68bu;
@@ -72,21 +76,24 @@ static uint32_t hash32(uint32_t x) {
 /* Rejects a hit on a material with opacity d < 1 in a fraction 1 - d of
    the cells of an 8x8 grid over the triangle's barycentrics: a pure
    function of (tri, u, v), like a texture lookup, so answers do not depend
-   on the mode or the order of traversal. */
+   on the mode or the order of traversal. An emitter without diffuse
+   colour (the atrium's skylight) is glass: every ray passes it. */
 static int cutout(void *user, uint32_t inst, uint32_t tri, float t, float u, float v) {
   const mesh *m = (const mesh *)user;
   int mat = m->obj.tri_material ? m->obj.tri_material[tri] : -1;
-  float d = mat >= 0 ? m->obj.materials[mat].d : 1.0f;
+  const obj_material *q = mat >= 0 ? &m->obj.materials[mat] : NULL;
+  float d = !q ? 1.0f : is_glass(q) ? 0.0f : q->d;
   uint32_t cell = (uint32_t)(u * 8.0f) | (uint32_t)(v * 8.0f) << 3;
   (void)inst; (void)t;
   if (d >= 1.0f) return 1;
+  if (d <= 0.0f) return 0;
   return (hash32(tri * 64u + cell) >> 8) < (uint32_t)(d * 16777216.0f);
 }
 
 static int has_cutout(const obj_mesh *m) {
   int i;
   for (i = 0; i < m->material_count; i++)
-    if (m->materials[i].d < 1.0f) return 1;
+    if (m->materials[i].d < 1.0f || is_glass(&m->materials[i])) return 1;
   return 0;
 }
 
@@ -142,8 +149,9 @@ static void animate(app *a, int f, int frames, uint32_t mover) {
     p[3 * i + 2] = q[3 * i + 2] / sqrtf(squash);
   }
   a->placed[mover].transform[0] = a->placed[mover].transform[5] = a->placed[mover].transform[10] = r;
-  a->placed[mover].transform[3] = -6.0f + 12.0f * ph;
+  a->placed[mover].transform[3] = -7.0f + 9.0f * ph;
   a->placed[mover].transform[7] = r * squash + 2.0f * h;
+  a->placed[mover].transform[11] = -2.0f;
 }
 
 /* ---- camera and shading -------------------------------------------------------- */
@@ -197,10 +205,13 @@ static void world_normal(const app *a, uint32_t inst, uint32_t tri, const float 
   if (n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2] > 0) { n[0] = -n[0]; n[1] = -n[1]; n[2] = -n[2]; }
 }
 
+/* diffuse colour (a mirror, which this shader does not reflect, shows its
+   specular colour dimmed) */
 static void albedo(const mesh *m, uint32_t tri, float c[3]) {
   int mat = m->obj.tri_material ? m->obj.tri_material[tri] : -1;
-  int k;
-  for (k = 0; k < 3; k++) c[k] = mat >= 0 ? m->obj.materials[mat].kd[k] : 0.7f;
+  const obj_material *q = mat >= 0 ? &m->obj.materials[mat] : NULL;
+  int k, mirror = q && q->kd[0] + q->kd[1] + q->kd[2] == 0;
+  for (k = 0; k < 3; k++) c[k] = !q ? 0.7f : mirror ? 0.5f * q->ks[k] : q->kd[k];
 }
 
 /* One shadow ray per hit towards the sun, traced as one packet; colour =

@@ -73,6 +73,7 @@ compile_checks() {
   check compile_gcc_c99_no_threads compile_run gcc -std=c99 $WARN -O2 -DARPR_NO_THREADS -- tests/compile/impl.c
   check compile_gpp_cxx11 compile_run g++ -x c++ -std=c++11 $WARN -O2 -- tests/compile/impl.c
   check compile_examples_gpp_cxx11 compile_run g++ -x c++ -std=c++11 $WARN -O1 -Iexamples -- tests/compile/examples_cpp.c
+  check compile_instances_gpp_cxx11 g++ -x c++ -std=c++11 $WARN -fsyntax-only -I. -Iexamples examples/instances.c
   check compile_static_two_tus compile_run gcc -std=c99 $WARN -O2 -- tests/compile/static_a.c tests/compile/static_b.c tests/compile/static_main.c
   check compile_static_two_tus_link compile_run gcc -std=c99 -w -O2 -- tests/compile/static_a.c tests/compile/static_b.c tests/compile/static_main.c
   check compile_included_twice compile_run gcc -std=c99 $WARN -O2 -- tests/compile/twice.c
@@ -186,6 +187,31 @@ pathtrace_missing_file() {
   [ "$rc" -ne 0 ] && [ "$(wc -l < "$T/missing.out")" -eq 1 ] && grep -q "does-not-exist.obj" "$T/missing.out"
 }
 
+instances_golden() { # build/instances: every mode, threads 1 and 2, the same PNGs; the frames differ
+  first=""
+  status=0
+  for mode in single simd packet adaptive exact auto; do
+    for th in 1 2; do
+      out="$T/inst_${mode}_$th"
+      rm -f "${out}_00.png" "${out}_01.png"
+      if ! build/instances --frames 2 --res 64x48 --mode "$mode" --threads "$th" --out "$out" \
+        > "$T/inst.out" 2> "$T/inst.err" < /dev/null; then
+        echo "$mode threads $th: exit status $?"; cat "$T/inst.err"; status=1; continue
+      fi
+      if [ "$(grep -c '^frame [01]: refit' "$T/inst.out")" -ne 2 ]; then echo "$mode threads $th: output"; cat "$T/inst.out"; status=1; fi
+      if [ -z "$first" ]; then
+        first=$out
+        if cmp -s "${out}_00.png" "${out}_01.png"; then echo "frames 0 and 1 are the same picture: nothing moved"; status=1; fi
+      else
+        for f in 00 01; do
+          cmp "${first}_$f.png" "${out}_$f.png" || { echo "${out}_$f.png differs from ${first}_$f.png"; status=1; }
+        done
+      fi
+    done
+  done
+  return $status
+}
+
 pathtrace_golden() { # scene res extra...: all six modes, threads 1 and 2, byte-identical PNGs
   scene=$1
   res=$2
@@ -275,6 +301,11 @@ if [ -x build/pathtrace ]; then
   check pathtrace_cli pathtrace_cli
   check pathtrace_cornell_identical pathtrace_golden scenes/cornell.obj 64x64 --spp 2 --workload diffuse --bounces 2
   check pathtrace_atrium_identical pathtrace_golden scenes/atrium.obj 48x32 --spp 1 --workload material --bounces 2
+  if make -s build/instances > "$T/instances_build.log" 2>&1; then
+    check instances_identical instances_golden
+  else
+    result instances_build 1 "$T/instances_build.log"
+  fi
 else
   result pathtrace_build 1 "$T/pathtrace_build.log"
 fi
