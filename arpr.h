@@ -1662,17 +1662,26 @@ static arpr_status arpr__check_options(const arpr_scene_options *o) {
   return ARPR_OK;
 }
 
-static arpr_status arpr__check_input(const float *pos, uint32_t nv, const uint32_t *idx,
-                                     uint32_t nt) {
-  size_t i, n = (size_t)nv * 3;
-  if (!pos || !idx) return ARPR_ERR_NULL;
-  if (nv == 0 || nt == 0) return ARPR_ERR_EMPTY;
-  if (nv > 0x7fffffffu || nt > 0x7fffffffu) return ARPR_ERR_TOO_LARGE;
-  if ((double)nt * 128.0 > (double)(size_t)-1) return ARPR_ERR_TOO_LARGE;
+/* n coordinates: finite (else ARPR_ERR_NONFINITE) and within section 10's
+   range (else ARPR_ERR_RANGE); creation and refit. */
+static arpr_status arpr__check_coords(const float *pos, size_t n) {
+  size_t i;
   for (i = 0; i < n; i++)
     if (!arpr__finitef(pos[i])) return ARPR_ERR_NONFINITE;
   for (i = 0; i < n; i++)
     if (arpr__absf(pos[i]) > ARPR__COORD_MAX) return ARPR_ERR_RANGE;
+  return ARPR_OK;
+}
+
+static arpr_status arpr__check_input(const float *pos, uint32_t nv, const uint32_t *idx,
+                                     uint32_t nt) {
+  size_t i, n;
+  arpr_status st;
+  if (!pos || !idx) return ARPR_ERR_NULL;
+  if (nv == 0 || nt == 0) return ARPR_ERR_EMPTY;
+  if (nv > 0x7fffffffu || nt > 0x7fffffffu) return ARPR_ERR_TOO_LARGE;
+  if ((double)nt * 128.0 > (double)(size_t)-1) return ARPR_ERR_TOO_LARGE;
+  if ((st = arpr__check_coords(pos, (size_t)nv * 3)) != ARPR_OK) return st;
   n = (size_t)nt * 3;
   for (i = 0; i < n; i++)
     if (idx[i] >= nv) return ARPR_ERR_INDEX_RANGE;
@@ -1998,14 +2007,11 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
 /* ARPR_OK when pos can replace the scene's positions (arpr__check_input's
    rules, the extent rule of section 10 over the non-degenerate triangles). */
 static arpr_status arpr__refit_check(const arpr_scene *s, const float *pos) {
-  size_t i, n = (size_t)s->vertex_count * 3;
   float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
   uint32_t t, live = 0;
   int k;
-  for (i = 0; i < n; i++)
-    if (!arpr__finitef(pos[i])) return ARPR_ERR_NONFINITE;
-  for (i = 0; i < n; i++)
-    if (arpr__absf(pos[i]) > ARPR__COORD_MAX) return ARPR_ERR_RANGE;
+  arpr_status st = arpr__check_coords(pos, (size_t)s->vertex_count * 3);
+  if (st != ARPR_OK) return st;
   for (t = 0; t < s->info.triangle_count; t++) {
     const float *a, *b, *c;
     arpr__tri_verts(pos, s->indices, t, &a, &b, &c);
