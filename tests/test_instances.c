@@ -308,6 +308,16 @@ static int i_ambiguous(const arpr_scene *ms, const arpr_packet *in, int i, float
   return amb;
 }
 
+/* A disagreement of the instance scene (ri) and the merged one (rm) on
+   ray i is allowed only where either answer is ambiguous. */
+static int i_disagree_ok(const arpr_scene *ms, const arpr_packet *p, const arpr_packet *ri, const arpr_packet *rm,
+                         int i) {
+  return (rm->tri[i] != ARPR_NO_HIT && i_ambiguous(ms, p, i, rm->tmax[i], rm->tri[i], rm->u[i], rm->v[i])) ||
+         (ri->tri[i] != ARPR_NO_HIT && fminf(fminf(ri->u[i], ri->v[i]), 1 - ri->u[i] - ri->v[i]) < 1e-4f) ||
+         (rm->tri[i] != ARPR_NO_HIT && ri->tri[i] != ARPR_NO_HIT &&
+          fabsf(rm->tmax[i] - ri->tmax[i]) <= 1e-4f * (fabsf(rm->tmax[i]) + 1e-3f));
+}
+
 /* The bound on t: the instance path transforms the ray (rounding 2^-24
    relative per coordinate, times the condition number, here < 20), the
    merged mesh its vertices (the same); the plane t of the exact
@@ -356,10 +366,7 @@ void test_instances_vs_merged(void) {
           continue;
         }
         /* disagreement: allowed only where either answer is ambiguous */
-        if ((rm->tri[i] != ARPR_NO_HIT && i_ambiguous(ms, p, i, rm->tmax[i], rm->tri[i], rm->u[i], rm->v[i])) ||
-            (ri->tri[i] != ARPR_NO_HIT && fminf(fminf(ri->u[i], ri->v[i]), 1 - ri->u[i] - ri->v[i]) < 1e-4f) ||
-            (rm->tri[i] != ARPR_NO_HIT && ri->tri[i] != ARPR_NO_HIT &&
-             fabsf(rm->tmax[i] - ri->tmax[i]) <= 1e-4f * (fabsf(rm->tmax[i]) + 1e-3f))) {
+        if (i_disagree_ok(ms, p, ri, rm, i)) {
           amb++;
           continue;
         }
@@ -909,10 +916,7 @@ void test_instances_front_cull_filter(void) {
           }
           continue;
         }
-        if ((rm->tri[i] != ARPR_NO_HIT && i_ambiguous(ms, p, i, rm->tmax[i], rm->tri[i], rm->u[i], rm->v[i])) ||
-            (ri->tri[i] != ARPR_NO_HIT && fminf(fminf(ri->u[i], ri->v[i]), 1 - ri->u[i] - ri->v[i]) < 1e-4f) ||
-            (rm->tri[i] != ARPR_NO_HIT && ri->tri[i] != ARPR_NO_HIT &&
-             fabsf(rm->tmax[i] - ri->tmax[i]) <= 1e-4f * (fabsf(rm->tmax[i]) + 1e-3f))) {
+        if (i_disagree_ok(ms, p, ri, rm, i)) {
           amb++;
           continue;
         }
