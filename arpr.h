@@ -1483,6 +1483,78 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint
   arpr__build_node(b, child + 1, mid, end, depth + 1, &cbox[1], &ccen[1]);
 }
 
+/* The degenerate triangles (empty boxes: never hit, nothing to bin) in
+   index order under node ni: a balanced tree of leaves of leaf_max, built
+   without binning, whose boxes stay empty until a refit makes some of
+   them real triangles. */
+static void arpr__build_index(arpr__builder *b, uint32_t ni, uint32_t begin, uint32_t end, uint32_t depth) {
+  arpr__node *n = &b->nodes[ni];
+  uint32_t child, mid = begin + (end - begin) / 2;
+  int k;
+  for (k = 0; k < 3; k++) { n->lo[k] = FLT_MAX; n->hi[k] = -FLT_MAX; }
+  if (end - begin <= (uint32_t)b->leaf_max || depth + 1 >= ARPR_STACK_MAX) {
+    arpr__make_leaf(b, n, begin, end, depth);
+    return;
+  }
+  child = b->node_count;
+  b->node_count += 2;
+  n->first = child;
+  n->meta = 0;
+  arpr__build_index(b, child, begin, mid, depth + 1);
+  arpr__build_index(b, child + 1, mid, end, depth + 1);
+}
+
+/* The leaf of the tree under construction with the smallest box (the one
+   rays reach least), not deeper than `limit`; its depth in *depth. */
+static uint32_t arpr__quiet_leaf(const arpr__builder *b, uint32_t limit, uint32_t *depth) {
+  uint32_t stack[ARPR_STACK_MAX + 1][2], best = 0, sp = 1;
+  double ba = DBL_MAX;
+  stack[0][0] = 0; stack[0][1] = 0;
+  *depth = 0;
+  while (sp) {
+    uint32_t ni = stack[--sp][0], d = stack[sp][1];
+    const arpr__node *n = &b->nodes[ni];
+    if (arpr__node_count(n)) {
+      arpr__box bx;
+      double a;
+      int k;
+      for (k = 0; k < 3; k++) { bx.lo[k] = n->lo[k]; bx.hi[k] = n->hi[k]; }
+      a = arpr__box_area(&bx);
+      if (d <= limit && a < ba) { ba = a; best = ni; *depth = d; }
+      continue;
+    }
+    stack[sp][0] = n->first; stack[sp++][1] = d + 1;
+    stack[sp][0] = n->first + 1; stack[sp++][1] = d + 1;
+  }
+  return best;
+}
+
+/* The tree of the m triangles: the SAH tree of the real ones; the
+   degenerate ones (zero area, kept for refit) hang in their index-order
+   tree beside the real leaf with the smallest box, so they cost the build
+   no binning and the traversal nothing (empty boxes) and take no slot of
+   the busy top of the wide tree. */
+static void arpr__build_tree(arpr__builder *b, uint32_t m) {
+  uint32_t i, nl = 0, j, leaf, depth, p;
+  arpr__box box, cb;
+  for (i = 0; i < m; i++)
+    if (b->tb[i].lo[0] <= b->tb[i].hi[0]) b->ids[nl++] = i;
+  for (i = 0, j = nl; i < m; i++)
+    if (!(b->tb[i].lo[0] <= b->tb[i].hi[0])) b->ids[j++] = i;
+  if (nl == 0) nl = m; /* nothing real: one tree of them all */
+  arpr__range_bounds(b, 0, nl, &box, &cb);
+  arpr__build_node(b, 0, 0, nl, 0, &box, &cb);
+  if (nl == m) return;
+  leaf = arpr__quiet_leaf(b, ARPR_STACK_MAX / 2, &depth);
+  p = b->node_count;
+  b->node_count += 2;
+  b->nodes[p] = b->nodes[leaf];
+  b->nodes[leaf].first = p;
+  b->nodes[leaf].meta = 0;
+  if (depth + 1 > b->max_depth) b->max_depth = depth + 1;
+  arpr__build_index(b, p + 1, nl, m, depth + 1);
+}
+
 static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
   arpr__box root;
   double total = 0, ra;
@@ -1974,11 +2046,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
   b.in_float = arpr__float_areas(t.tb, m);
   b.node_count = 2; /* slot 1 stays empty: child pairs start at even slots */
-  if (m) {
-    arpr__box box, cb;
-    arpr__range_bounds(&b, 0, m, &box, &cb);
-    arpr__build_node(&b, 0, 0, m, 0, &box, &cb);
-  }
+  if (m) arpr__build_tree(&b, m);
   else memset(t.nodes, 0, sizeof(arpr__node));
   memset(&t.nodes[1], 0, sizeof(arpr__node));
   st = arpr__plan_wide(&al, &b, m, o, &plan);
