@@ -31,7 +31,7 @@
       arpr_packet p;                        (large: keep it static or heap)
       p.count = 1;
       p.ox[0]=.2f; p.oy[0]=.2f; p.oz[0]=-1; p.dx[0]=0; p.dy[0]=0; p.dz[0]=1;
-      p.tmin[0]=0; p.tmax[0]=INFINITY;
+      p.tmin[0]=0; p.tmax[0]=INFINITY; p.mask[0]=0; (0: all instances)
       arpr_intersect(scene, &p, ARPR_MODE_ADAPTIVE, NULL);
       if (p.tri[0] != ARPR_NO_HIT) ... p.tmax[0] is the distance, p.u[0], p.v[0]
 
@@ -98,7 +98,7 @@
       per thread, through the scene's allocator.
       An instance scene owns one block (through the allocator of its
       options): the top-level tree (32 bytes per node plus 16 for its
-      growth, 2 nodes per instance), about 128 bytes per instance, and the
+      growth, 2 nodes per instance), the instance records (160 bytes each), and the
       leaf order; the instanced scenes stay the caller's. Its creation and
       update allocate temporary build arrays (about 100 bytes per instance
       and the 7 KB of bins) and free them before they return. Tracing it
@@ -424,7 +424,9 @@ ARPR_API void arpr_scene_destroy(arpr_scene *scene); /* NULL is fine */
    ARPR_ERR_NONFINITE (a NaN or Inf coordinate), ARPR_ERR_RANGE (section
    10's coordinate range), ARPR_ERR_KIND (an instance scene: use
    arpr_scene_update_instances) or ARPR_ERR_OUT_OF_MEMORY, and on an error
-   leaves the scene as it was. An instance scene over this one sees the
+   leaves the tree as it was (with share_positions the shared array is the
+   caller's: arpr_scene_get_triangle and the hit-origin calls read what it
+   holds now). An instance scene over this one sees the
    new vertices only after arpr_scene_update_instances. */
 ARPR_API arpr_status arpr_scene_refit(arpr_scene *scene, const float *positions);
 
@@ -499,7 +501,9 @@ typedef struct arpr_scene_info {
 ARPR_API arpr_status arpr_scene_get_info(const arpr_scene *scene,
                                          arpr_scene_info *info);
 
-/* The three vertices of triangle `id` (as given), for normals and shading. */
+/* The three vertices of triangle `id` (as given), for normals and shading.
+   ARPR_ERR_NULL, ARPR_ERR_INDEX_RANGE, or ARPR_ERR_KIND for an instance
+   scene (ask the instance's scene). */
 ARPR_API arpr_status arpr_scene_get_triangle(const arpr_scene *scene,
                                              uint32_t id, float v0[3],
                                              float v1[3], float v2[3]);
@@ -681,7 +685,8 @@ ARPR_API arpr_status arpr_intersect_reference(const arpr_scene *scene,
 ARPR_API arpr_status arpr_occluded_reference(const arpr_scene *scene,
                                              arpr_packet *packet);
 
-/* Geometric unit normal of triangle id (v1-v0 x v2-v0), zero if degenerate. */
+/* Geometric unit normal of triangle id (v1-v0 x v2-v0), zero if degenerate;
+   the statuses of arpr_scene_get_triangle. */
 ARPR_API arpr_status arpr_scene_get_normal(const arpr_scene *scene,
                                            uint32_t id, float n[3]);
 
@@ -692,7 +697,8 @@ ARPR_API arpr_status arpr_scene_get_normal(const arpr_scene *scene,
    coplanar neighbour), at any scale and distance from the origin, because
    the triangle test rejects hits within its own error bound of the origin.
    The best origin for secondary rays. Returns ARPR_OK, ARPR_ERR_NULL,
-   ARPR_ERR_INDEX_RANGE or ARPR_ERR_NONFINITE (out untouched then). */
+   ARPR_ERR_INDEX_RANGE, ARPR_ERR_NONFINITE or ARPR_ERR_KIND (an instance
+   scene: use arpr_instance_hit_origin) (out untouched then). */
 ARPR_API arpr_status arpr_hit_origin(const arpr_scene *scene, uint32_t tri,
                                      float u, float v, const float dir[3],
                                      float out[3]);
@@ -1198,6 +1204,10 @@ ARPR__INLINE const float *arpr__node_lo(const arpr__node *n) { return n->lo; }
 ARPR__INLINE const float *arpr__node_hi(const arpr__node *n) { return n->hi; }
 ARPR__INLINE uint32_t arpr__node_child(const arpr__node *n, int k) { return n->first + (uint32_t)k; }
 ARPR__INLINE uint32_t arpr__node_first(const arpr__node *n) { return n->first; } /* leaf: first triangle */
+/* An empty box (lo > hi: only degenerate triangles below) is never hit;
+   the slab tests that take min and max of each axis's distances would see
+   it as the whole ray, so they ask this first. */
+ARPR__INLINE int arpr__node_empty(const arpr__node *n) { return !(n->lo[0] <= n->hi[0]); }
 
 /* The accessors of a wide node of S slots: plane 0..5 of its child boxes
    (lo x, hi x, lo y, hi y, lo z, hi z: S floats each), child reference and
@@ -1505,9 +1515,10 @@ static void arpr__build_index(arpr__builder *b, uint32_t ni, uint32_t begin, uin
 }
 
 /* The leaf of the tree under construction with the smallest box (the one
-   rays reach least), not deeper than `limit`; its depth in *depth. */
+   rays reach least), not deeper than `limit` (else the shallowest leaf);
+   its depth in *depth. */
 static uint32_t arpr__quiet_leaf(const arpr__builder *b, uint32_t limit, uint32_t *depth) {
-  uint32_t stack[ARPR_STACK_MAX + 1][2], best = 0, sp = 1;
+  uint32_t stack[ARPR_STACK_MAX + 1][2], best = 0, sp = 1, top = 0, top_depth = UINT32_MAX;
   double ba = DBL_MAX;
   stack[0][0] = 0; stack[0][1] = 0;
   *depth = 0;
@@ -1521,19 +1532,22 @@ static uint32_t arpr__quiet_leaf(const arpr__builder *b, uint32_t limit, uint32_
       for (k = 0; k < 3; k++) { bx.lo[k] = n->lo[k]; bx.hi[k] = n->hi[k]; }
       a = arpr__box_area(&bx);
       if (d <= limit && a < ba) { ba = a; best = ni; *depth = d; }
+      if (d < top_depth) { top = ni; top_depth = d; }
       continue;
     }
     stack[sp][0] = n->first; stack[sp++][1] = d + 1;
     stack[sp][0] = n->first + 1; stack[sp++][1] = d + 1;
   }
+  if (ba == DBL_MAX) { best = top; *depth = top_depth; } /* none that shallow: the shallowest */
   return best;
 }
 
 /* The tree of the m triangles: the SAH tree of the real ones; the
    degenerate ones (zero area, kept for refit) hang in their index-order
    tree beside the real leaf with the smallest box, so they cost the build
-   no binning and the traversal nothing (empty boxes) and take no slot of
-   the busy top of the wide tree. */
+   no binning and the traversal nothing (empty boxes, which every box test
+   rejects: arpr__node_empty; the wide test by its near/far planes) and
+   take no slot of the busy top of the wide tree. */
 static void arpr__build_tree(arpr__builder *b, uint32_t m) {
   uint32_t i, nl = 0, j, leaf, depth, p;
   arpr__box box, cb;
@@ -2264,16 +2278,28 @@ static float arpr__round_out(double x, int up) {
   return f;
 }
 
+/* (a0*b0 + a1*b1) + a2*b2 in double, unfused */
+ARPR__INLINE double arpr__dot3d(double a0, double a1, double a2, double b0, double b1, double b2) {
+  return (arpr__muld(a0, b0) + arpr__muld(a1, b1)) + arpr__muld(a2, b2);
+}
+
+/* a[i]*a[j] - a[k]*a[l], unfused (every double product of the instance
+   code goes through arpr__muld: -ffp-contract/-mfma must not change the
+   object-space ray, hence the answers). */
+ARPR__INLINE double arpr__cof(const double *a, int i, int j, int k, int l) {
+  return arpr__muld(a[i], a[j]) - arpr__muld(a[k], a[l]);
+}
+
 /* The inverse of the 3x3 part a (row-major) by its adjugate; 0 when it is
    singular or not finite. */
 static int arpr__inv3(const double a[9], double inv[9]) {
-  double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
-  double det = a[0] * c0 + a[1] * c1 + a[2] * c2;
+  double c0 = arpr__cof(a, 4, 8, 5, 7), c1 = arpr__cof(a, 5, 6, 3, 8), c2 = arpr__cof(a, 3, 7, 4, 6);
+  double det = (arpr__muld(a[0], c0) + arpr__muld(a[1], c1)) + arpr__muld(a[2], c2);
   int k;
   if (!(det != 0) || det - det != 0) return 0;
-  inv[0] = c0 / det; inv[1] = (a[2] * a[7] - a[1] * a[8]) / det; inv[2] = (a[1] * a[5] - a[2] * a[4]) / det;
-  inv[3] = c1 / det; inv[4] = (a[0] * a[8] - a[2] * a[6]) / det; inv[5] = (a[2] * a[3] - a[0] * a[5]) / det;
-  inv[6] = c2 / det; inv[7] = (a[1] * a[6] - a[0] * a[7]) / det; inv[8] = (a[0] * a[4] - a[1] * a[3]) / det;
+  inv[0] = c0 / det; inv[1] = arpr__cof(a, 2, 7, 1, 8) / det; inv[2] = arpr__cof(a, 1, 5, 2, 4) / det;
+  inv[3] = c1 / det; inv[4] = arpr__cof(a, 0, 8, 2, 6) / det; inv[5] = arpr__cof(a, 2, 3, 0, 5) / det;
+  inv[6] = c2 / det; inv[7] = arpr__cof(a, 1, 6, 0, 7) / det; inv[8] = arpr__cof(a, 0, 4, 1, 3) / det;
   for (k = 0; k < 9; k++)
     if (inv[k] - inv[k] != 0) return 0;
   return 1;
@@ -2299,7 +2325,7 @@ static arpr_status arpr__inst_box_of(arpr__inst *I, const float *M, const double
   for (r = 0; r < 3; r++) {
     double l = M[4 * r + 3], h = M[4 * r + 3];
     for (c = 0; c < 3; c++) {
-      double x = a[3 * r + c] * lo[c], y = a[3 * r + c] * hi[c];
+      double x = arpr__muld(a[3 * r + c], lo[c]), y = arpr__muld(a[3 * r + c], hi[c]);
       l += x < y ? x : y;
       h += x < y ? y : x;
     }
@@ -2309,8 +2335,8 @@ static arpr_status arpr__inst_box_of(arpr__inst *I, const float *M, const double
     w = arpr__maxf(w, arpr__maxf(arpr__absf(I->lo[r]), arpr__absf(I->hi[r])));
     bmag = fabs((double)M[4 * r + 3]) > bmag ? fabs((double)M[4 * r + 3]) : bmag;
   }
-  I->grow[0] = ARPR__INST_GROW * kappa * (w + bmag + arpr__norm3(a) * I->scene->maxabs);
-  I->grow[1] = ARPR__INST_GROW * kappa;
+  I->grow[0] = arpr__muld(arpr__muld(ARPR__INST_GROW, kappa), (w + bmag) + arpr__muld(arpr__norm3(a), I->scene->maxabs));
+  I->grow[1] = arpr__muld(ARPR__INST_GROW, kappa);
   return ARPR_OK;
 }
 
@@ -2327,18 +2353,19 @@ static arpr_status arpr__inst_prepare(const arpr_instance *in, arpr__inst *I) {
   for (r = 0; r < 3; r++)
     for (c = 0; c < 3; c++) a[3 * r + c] = M[4 * r + c];
   if (!arpr__inv3(a, inv)) return ARPR_ERR_TRANSFORM;
-  kappa = arpr__norm3(a) * arpr__norm3(inv);
+  kappa = arpr__muld(arpr__norm3(a), arpr__norm3(inv));
   if (!(kappa <= ARPR__INST_KAPPA)) return ARPR_ERR_TRANSFORM;
   for (r = 0; r < 3; r++) {
     for (c = 0; c < 3; c++) I->inv[4 * r + c] = inv[3 * r + c];
-    I->inv[4 * r + 3] = -((inv[3 * r] * M[3] + inv[3 * r + 1] * M[7]) + inv[3 * r + 2] * M[11]);
+    I->inv[4 * r + 3] = -((arpr__muld(inv[3 * r], M[3]) + arpr__muld(inv[3 * r + 1], M[7])) + arpr__muld(inv[3 * r + 2], M[11]));
   }
   I->scene = in->scene;
   I->mask = in->mask;
   I->id = in->id;
-  I->flip = a[0] * (a[4] * a[8] - a[5] * a[7]) + a[1] * (a[5] * a[6] - a[3] * a[8]) +
-            a[2] * (a[3] * a[7] - a[4] * a[6]) < 0;
-  I->live = in->scene->tri_count > 0;
+  I->flip = (arpr__muld(a[0], arpr__cof(a, 4, 8, 5, 7)) + arpr__muld(a[1], arpr__cof(a, 5, 6, 3, 8))) +
+            arpr__muld(a[2], arpr__cof(a, 3, 7, 4, 6)) < 0;
+  /* live: some triangle can be hit (all-degenerate scenes have empty boxes) */
+  I->live = in->scene->info.degenerate_count < in->scene->info.triangle_count;
   return I->live ? arpr__inst_box_of(I, M, a, kappa) : ARPR_OK;
 }
 
@@ -2485,6 +2512,7 @@ static arpr_status arpr__inst_plan(const arpr_allocator *al, const arpr_instance
   if (count == 0) return ARPR_ERR_EMPTY;
   if (!instances) return ARPR_ERR_NULL;
   if (count > 0x7fffffffu) return ARPR_ERR_TOO_LARGE;
+  if ((double)count * 1024.0 > (double)(size_t)-1) return ARPR_ERR_TOO_LARGE; /* 32-bit size_t */
   *recs = (arpr__inst *)arpr__alloc(al, sizeof(arpr__inst) * (size_t)count);
   if (!*recs) return ARPR_ERR_OUT_OF_MEMORY;
   if ((st = arpr__inst_prepare_all(instances, count, *recs)) != ARPR_OK) return st;
@@ -3444,6 +3472,8 @@ ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__ray1 *q, float *tne
   const float *lo = arpr__node_lo(n), *hi = arpr__node_hi(n);
   float tn = q->tlo, tf = INFINITY, pad = q->pad;
   int k;
+  *tnear = INFINITY;
+  if (arpr__node_empty(n)) return 0;
   for (k = 0; k < 3; k++)
     arpr__slab1((lo[k] - (q->o[k] + pad)) * q->rcp[k], (hi[k] - (q->o[k] - pad)) * q->rcp[k], &tn, &tf);
   if (q->robust) tf = arpr__robust_exit(tf);
@@ -3503,6 +3533,7 @@ ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr
                                   arpr__vf *tnear) {
   arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
   int careful = v->flags & 2;
+  if (arpr__node_empty(n)) { *tnear = tf; return arpr__vlt(tf, tf); }
   arpr__slabv(arpr__v1(arpr__node_lo(n)[0]), arpr__v1(arpr__node_hi(n)[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
   arpr__slabv(arpr__v1(arpr__node_lo(n)[1]), arpr__v1(arpr__node_hi(n)[1]), v->ay, v->by, v->ry, careful, &tn, &tf);
   arpr__slabv(arpr__v1(arpr__node_lo(n)[2]), arpr__v1(arpr__node_hi(n)[2]), v->az, v->bz, v->rz, careful, &tn, &tf);
@@ -3520,13 +3551,14 @@ ARPR__INLINE void arpr__vbox_load(arpr__vbox *b, const arpr__node *n, const arpr
     b->lo[k] = arpr__v1(arpr__node_lo(n)[k] - r->pad_max);
     b->hi[k] = arpr__v1(arpr__node_hi(n)[k] + r->pad_max);
   }
-  b->flags = r->robust | r->careful << 1;
+  b->flags = r->robust | r->careful << 1 | arpr__node_empty(n) << 2;
 }
 
 ARPR__INLINE arpr__vm arpr__boxg(const arpr__vbox *b, const arpr__rays *r, int p, arpr__vf *tnear) {
   arpr__vf tn = arpr__vld(r->tlo + p), tf = arpr__v1(INFINITY), ox = arpr__vld(r->ox + p);
   arpr__vf oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
   int careful = b->flags & 2;
+  if (b->flags & 4) { *tnear = tf; return arpr__vlt(tf, tf); } /* empty */
   arpr__slabv(b->lo[0], b->hi[0], ox, ox, arpr__vld(r->rx + p), careful, &tn, &tf);
   arpr__slabv(b->lo[1], b->hi[1], oy, oy, arpr__vld(r->ry + p), careful, &tn, &tf);
   arpr__slabv(b->lo[2], b->hi[2], oz, oz, arpr__vld(r->rz + p), careful, &tn, &tf);
@@ -4016,6 +4048,7 @@ static void arpr__ia_plane(const arpr__ia *I, int a, float plane, float *lo, flo
 static int arpr__ia_all_miss(const arpr__ia *I, const arpr__node *n) {
   float tn = I->s0lo, tf = I->s1hi, lo, hi;
   int a;
+  if (arpr__node_empty(n)) return 1;
   for (a = 0; a < 3; a++) {
     if (!I->sgn[a]) continue;
     arpr__ia_plane(I, a, I->sgn[a] > 0 ? arpr__node_lo(n)[a] : arpr__node_hi(n)[a], &lo, &hi);
@@ -4032,6 +4065,7 @@ static int arpr__ia_all_miss(const arpr__ia *I, const arpr__node *n) {
 static int arpr__ia_all_hit(const arpr__ia *I, const arpr__node *n) {
   float enter = I->s0hi, leave = I->s1lo, lo, hi, s;
   int a;
+  if (arpr__node_empty(n)) return 0;
   for (a = 0; a < 3; a++) {
     if (!I->sgn[a]) continue;
     arpr__ia_plane(I, a, I->sgn[a] > 0 ? arpr__node_lo(n)[a] : arpr__node_hi(n)[a], &lo, &hi);
@@ -4631,8 +4665,8 @@ ARPR__NOINLINE int arpr__inst_xform(const arpr__inst *I, const float o[3], const
   const double *m = I->inv;
   int r;
   for (r = 0; r < 3; r++, m += 4) {
-    oo[r] = (float)(((m[0] * o[0] + m[1] * o[1]) + m[2] * o[2]) + m[3]);
-    dd[r] = (float)((m[0] * d[0] + m[1] * d[1]) + m[2] * d[2]);
+    oo[r] = (float)(((arpr__muld(m[0], o[0]) + arpr__muld(m[1], o[1])) + arpr__muld(m[2], o[2])) + m[3]);
+    dd[r] = (float)((arpr__muld(m[0], d[0]) + arpr__muld(m[1], d[1])) + arpr__muld(m[2], d[2]));
   }
   return arpr__ray_valid(oo, dd, 0.0f, 0.0f);
 }
@@ -4645,7 +4679,7 @@ ARPR__NOINLINE int arpr__inst_xform(const arpr__inst *I, const float o[3], const
 ARPR__NOINLINE int arpr__inst_box(const float lo[3], const float hi[3], const double g[2], const float o[3],
                                   const float d[3], const float rcp[3], float tmin, float tmax) {
   double om = arpr__maxf(arpr__absf(o[0]), arpr__maxf(arpr__absf(o[1]), arpr__absf(o[2])));
-  double grow = g[0] + g[1] * om, tn = tmin, tf = tmax;
+  double grow = g[0] + arpr__muld(g[1], om), tn = tmin, tf = tmax;
   int k;
   for (k = 0; k < 3; k++) {
     double a = ((double)lo[k] - grow) - (double)o[k], b = ((double)hi[k] + grow) - (double)o[k], t0, t1;
@@ -5345,7 +5379,7 @@ static float arpr__ulp(float x) {
 static void arpr__step_off(const float p[3], const double n[3], double step, float out[3]) {
   int k;
   for (k = 0; k < 3; k++) {
-    float q = (float)((double)p[k] + step * n[k]);
+    float q = (float)((double)p[k] + arpr__muld(step, n[k]));
     if (n[k] > 0 && !(q > p[k])) q = nextafterf(p[k], INFINITY);
     if (n[k] < 0 && !(q < p[k])) q = nextafterf(p[k], -INFINITY);
     out[k] = q;
@@ -5353,7 +5387,7 @@ static void arpr__step_off(const float p[3], const double n[3], double step, flo
 }
 
 ARPR__DEF void arpr_offset_origin(const float p[3], const float n[3], float out[3]) {
-  double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]), nn[3];
+  double len = sqrt(arpr__dot3d(n[0], n[1], n[2], n[0], n[1], n[2])), nn[3];
   float m = arpr__maxf(arpr__absf(p[0]), arpr__maxf(arpr__absf(p[1]), arpr__absf(p[2])));
   int k;
   if (!(len > 0) || !(len < INFINITY) || !arpr__finitef(m)) {
@@ -5376,24 +5410,24 @@ ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u
       !arpr__finitef(dir[2]))
     return ARPR_ERR_NONFINITE;
   for (k = 0; k < 3; k++) {
-    p[k] = (float)(w * a[k] + (double)u * b[k] + (double)v * c[k]);
+    p[k] = (float)((arpr__muld(w, a[k]) + arpr__muld(u, b[k])) + arpr__muld(v, c[k]));
     e1[k] = (double)b[k] - a[k];
     e2[k] = (double)c[k] - a[k];
     out[k] = p[k];
   }
-  n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-  n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-  n[2] = e1[0] * e2[1] - e1[1] * e2[0];
-  len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  n[0] = arpr__muld(e1[1], e2[2]) - arpr__muld(e1[2], e2[1]);
+  n[1] = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
+  n[2] = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
+  len = sqrt(arpr__dot3d(n[0], n[1], n[2], n[0], n[1], n[2]));
   if (!(len > 0) || !(len < INFINITY)) return ARPR_OK; /* degenerate: no plane to leave */
-  dn = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
+  dn = arpr__dot3d(n[0], n[1], n[2], dir[0], dir[1], dir[2]);
   for (k = 0; k < 3; k++) {
-    double terms = fabs(w * a[k]) + fabs((double)u * b[k]) + fabs((double)v * c[k]);
+    double terms = (fabs(arpr__muld(w, a[k])) + fabs(arpr__muld(u, b[k]))) + fabs(arpr__muld(v, c[k]));
     n[k] = (dn < 0 ? -n[k] : n[k]) / len;
     /* one ulp of p (its rounding to float, twice over) plus the double
        evaluation's error (a few 2^-53 of the terms; 2^-49 is generous) */
-    err += fabs(n[k]) * ((double)arpr__ulp(arpr__absf(p[k]) > FLT_MIN ? arpr__absf(p[k]) : FLT_MIN) +
-                         terms * 1.7763568394002505e-15);
+    err += arpr__muld(fabs(n[k]), (double)arpr__ulp(arpr__absf(p[k]) > FLT_MIN ? arpr__absf(p[k]) : FLT_MIN) +
+                                      arpr__muld(terms, 1.7763568394002505e-15));
   }
   arpr__step_off(p, n, 2.0 * err, out);
   return ARPR_OK;
@@ -5410,8 +5444,8 @@ static int arpr__plane_side_ok(const double n[3], const float a[3], const float 
   double dist = 0, terms = 0;
   int k;
   for (k = 0; k < 3; k++) {
-    dist += n[k] * ((double)oo[k] - (double)a[k]);
-    terms += fabs(n[k]) * (fabs((double)oo[k]) + fabs((double)a[k]));
+    dist += arpr__muld(n[k], (double)oo[k] - (double)a[k]);
+    terms += arpr__muld(fabs(n[k]), fabs((double)oo[k]) + fabs((double)a[k]));
   }
   return dist * side > terms * 9.094947017729282e-13;
 }
@@ -5421,7 +5455,7 @@ static int arpr__plane_side_ok(const double n[3], const float a[3], const float 
 static void arpr__step_off_d(const double pw[3], const double nw[3], double step, float out[3]) {
   int k;
   for (k = 0; k < 3; k++) {
-    float p = (float)pw[k], q = (float)(pw[k] + step * nw[k]);
+    float p = (float)pw[k], q = (float)(pw[k] + arpr__muld(step, nw[k]));
     if (nw[k] > 0 && !(q > p)) q = nextafterf(p, INFINITY);
     if (nw[k] < 0 && !(q < p)) q = nextafterf(p, -INFINITY);
     out[k] = q;
@@ -5441,15 +5475,15 @@ ARPR__DEF arpr_status arpr_instance_hit_origin(const arpr_instance *in, uint32_t
   if ((st = arpr__inst_prepare(in, &I)) != ARPR_OK) return st == ARPR_ERR_RANGE ? ARPR_ERR_NONFINITE : st;
   if ((st = arpr_scene_get_triangle(in->scene, tri, a, b, c)) != ARPR_OK) return st;
   if (!arpr__finitef(u) || !arpr__finitef(v) || !arpr__ray_valid(dir, dir, 0, 0)) return ARPR_ERR_NONFINITE;
-  for (k = 0; k < 3; k++) po[k] = w * a[k] + (double)u * b[k] + (double)v * c[k];
-  no[0] = ((double)b[1] - a[1]) * ((double)c[2] - a[2]) - ((double)b[2] - a[2]) * ((double)c[1] - a[1]);
-  no[1] = ((double)b[2] - a[2]) * ((double)c[0] - a[0]) - ((double)b[0] - a[0]) * ((double)c[2] - a[2]);
-  no[2] = ((double)b[0] - a[0]) * ((double)c[1] - a[1]) - ((double)b[1] - a[1]) * ((double)c[0] - a[0]);
+  for (k = 0; k < 3; k++) po[k] = (arpr__muld(w, a[k]) + arpr__muld(u, b[k])) + arpr__muld(v, c[k]);
+  no[0] = arpr__muld((double)b[1] - a[1], (double)c[2] - a[2]) - arpr__muld((double)b[2] - a[2], (double)c[1] - a[1]);
+  no[1] = arpr__muld((double)b[2] - a[2], (double)c[0] - a[0]) - arpr__muld((double)b[0] - a[0], (double)c[2] - a[2]);
+  no[2] = arpr__muld((double)b[0] - a[0], (double)c[1] - a[1]) - arpr__muld((double)b[1] - a[1], (double)c[0] - a[0]);
   for (r = 0; r < 3; r++) { /* world point M*po and normal inv^T*no */
     const float *M = in->transform + 4 * r;
-    pw[r] = ((M[0] * po[0] + M[1] * po[1]) + M[2] * po[2]) + M[3];
-    nw[r] = (I.inv[r] * no[0] + I.inv[4 + r] * no[1]) + I.inv[8 + r] * no[2];
-    len += nw[r] * nw[r];
+    pw[r] = arpr__dot3d(M[0], M[1], M[2], po[0], po[1], po[2]) + M[3];
+    nw[r] = arpr__dot3d(I.inv[r], I.inv[4 + r], I.inv[8 + r], no[0], no[1], no[2]);
+    len += arpr__muld(nw[r], nw[r]);
   }
   len = sqrt(len);
   for (k = 0; k < 3; k++) res[k] = (float)pw[k];
@@ -5460,10 +5494,10 @@ ARPR__DEF arpr_status arpr_instance_hit_origin(const arpr_instance *in, uint32_t
   }
   if (!arpr__inst_xform(&I, res, dir, oo, dd)) return ARPR_ERR_NONFINITE;
   /* the side the traced ray leaves to: its object direction as traced */
-  side = (no[0] * dd[0] + no[1] * dd[1]) + no[2] * dd[2] < 0 ? -1.0 : 1.0;
+  side = arpr__dot3d(no[0], no[1], no[2], dd[0], dd[1], dd[2]) < 0 ? -1.0 : 1.0;
   for (k = 0; k < 3; k++) {
     nw[k] = side * nw[k] / len;
-    step += fabs(nw[k]) * (double)arpr__ulp(arpr__absf(res[k]) > FLT_MIN ? arpr__absf(res[k]) : FLT_MIN);
+    step += arpr__muld(fabs(nw[k]), (double)arpr__ulp(arpr__absf(res[k]) > FLT_MIN ? arpr__absf(res[k]) : FLT_MIN));
   }
   for (tries = 0; tries < 200; tries++, step *= 2) {
     arpr__step_off_d(pw, nw, step, res);

@@ -83,7 +83,7 @@ static int cutout(void *user, uint32_t inst, uint32_t tri, float t, float u, flo
   int mat = m->obj.tri_material ? m->obj.tri_material[tri] : -1;
   const obj_material *q = mat >= 0 ? &m->obj.materials[mat] : NULL;
   float d = !q ? 1.0f : is_glass(q) ? 0.0f : q->d;
-  uint32_t cell = (uint32_t)(u * 8.0f) | (uint32_t)(v * 8.0f) << 3;
+  uint32_t cell = (uint32_t)(u * 7.999f) | (uint32_t)(v * 7.999f) << 3;
   (void)inst; (void)t;
   if (d >= 1.0f) return 1;
   if (d <= 0.0f) return 0;

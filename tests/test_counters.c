@@ -423,3 +423,49 @@ void test_decision_switch_floor(void) {
   tm_free(&m);
   free(p); free(out);
 }
+
+/* Degenerate triangles (kept for refit) hang in their own tree of empty
+   boxes beside the real leaf with the smallest box: no ray enters it. A
+   floor (two big triangles), one small triangle and 20000 degenerate
+   ones; 64 rays at the small triangle: every mode (both branchings) tests
+   at most the real triangles' leaves, a few per ray, never the 20000. */
+void test_counters_degenerate_tree(void) {
+  tmesh m;
+  arpr_packet *p = pk_new(), *out = pk_new();
+  int i, b, mi;
+  if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
+  memset(&m, 0, sizeof m);
+  tm_tri(&m, tm_vert(&m, -100, 0, -100), tm_vert(&m, 100, 0, -100), tm_vert(&m, 100, 0, 100));
+  tm_tri(&m, tm_vert(&m, -100, 0, -100), tm_vert(&m, 100, 0, 100), tm_vert(&m, -100, 0, 100));
+  tm_tri(&m, tm_vert(&m, 0, 1, 0), tm_vert(&m, 0.1f, 1, 0), tm_vert(&m, 0, 1, 0.1f));
+  for (i = 0; i < 20000; i++) { /* segments: zero area */
+    uint32_t a = tm_vert(&m, (float)(i % 100) - 50, 2, (float)(i / 100) - 100);
+    tm_tri(&m, a, tm_vert(&m, (float)(i % 100) - 49, 2, (float)(i / 100) - 100), a);
+  }
+  p->count = 64;
+  for (i = 0; i < 64; i++) {
+    float o[3] = { 0.01f + 0.001f * (float)(i % 8), 5, 0.01f + 0.001f * (float)(i / 8) }, d[3] = { 0, -1, 0 };
+    pk_ray(p, i, o, d, 0, INFINITY);
+  }
+  for (b = 0; b < 2; b++) {
+    arpr_scene_options o;
+    arpr_scene *s;
+    arpr_scene_info in;
+    memset(&o, 0, sizeof o);
+    o.branching = b ? 2 : 0;
+    s = tm_scene(&m, &o);
+    if (!s) break;
+    arpr_scene_get_info(s, &in);
+    CHECK(in.degenerate_count == 20000 && arpr_scene_validate(s) == ARPR_OK);
+    for (mi = 0; mi < 6; mi++) {
+      arpr_mode md = mi < 5 ? all_modes[mi] : ARPR_MODE_AUTO;
+      arpr_stats st = trace(s, p, md, NULL, 0, out);
+      for (i = 0; i < 64; i++) CHECKF(out->tri[i] == 2, "%s ray %d: tri %u, want the small triangle", arpr_mode_name(md), i, out->tri[i]);
+      CHECKF(st.triangle_tests > 0 && st.triangle_tests <= 64 * 4, "branching %d, %s: %lu triangle tests for 64 rays",
+             o.branching, arpr_mode_name(md), (unsigned long)st.triangle_tests);
+    }
+    arpr_scene_destroy(s);
+  }
+  tm_free(&m);
+  free(p); free(out);
+}

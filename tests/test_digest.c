@@ -6,6 +6,7 @@
 #include "util.h"
 
 typedef struct fnv { uint64_t h; } fnv;
+uint64_t whitebox_xform_digest(void); /* tests/test_whitebox.c */
 static void fnv_add(fnv *f, const void *p, size_t n) {
   const unsigned char *b = (const unsigned char *)p;
   size_t i;
@@ -68,8 +69,61 @@ static void d_shade(void *user, const arpr_shade_batch *b) {
   }
 }
 
+/* Instances of an integer scene under fixed rotations, scales, a mirror and
+   large translations (the object-space ray and hit origins must not depend
+   on -ffp-contract/-mfma): every mode and the reference, hits with front
+   and inst, and arpr_instance_hit_origin of each hit. */
+static void digest_instances(fnv *f, rng *r, arpr_packet *p, arpr_packet *g) {
+  static const float M[4][12] = {
+    { 0.8253356f, 0, 0.5646425f, 3.0e6f, 0, 1, 0, -2.0e6f, -0.5646425f, 0, 0.8253356f, 1.0e6f },
+    { 1.5f, 0.25f, 0, 7.125f, -0.25f, 1.5f, 0, 0.5f, 0, 0, 1.75f, -3 },
+    { -1, 0, 0, 40, 0, 1, 0, 0, 0, 0, 1, 0 },
+    { 0.6f, -0.8f, 0, -17, 0.8f, 0.6f, 0, 9, 0, 0, 1, 123456.5f } };
+  tmesh m = { 0 };
+  arpr_scene *s = NULL, *w = NULL;
+  arpr_instance in[4];
+  int j, it, mi, i;
+  int_scene(&m, r, 2000);
+  if (arpr_scene_create(&s, m.p, m.nv, m.ix, m.nt, NULL) != ARPR_OK) { printf("digest: no scene\n"); return; }
+  for (j = 0; j < 4; j++) {
+    in[j].scene = s;
+    memcpy(in[j].transform, M[j], sizeof M[j]);
+    in[j].mask = 1u << j;
+    in[j].id = 10 + (uint32_t)j;
+  }
+  for (j = 0; j < 4; j++) {
+    if (arpr_scene_create_instances(&w, in + j, 1, NULL) != ARPR_OK) { printf("digest: no instance scene\n"); break; }
+    for (it = 0; it < 6; it++) {
+      int_rays(p, r, it % 3);
+      for (i = 0; i < p->count; i++) { /* moved to the instance: exact sums of integers */
+        p->ox[i] += M[j][3];
+        p->oy[i] += M[j][7];
+        p->oz[i] += M[j][11];
+      }
+      for (mi = 0; mi < 6; mi++) {
+        *g = *p;
+        if (mi == 5) arpr_intersect_reference(w, g); else arpr_intersect(w, g, all_modes[mi], NULL);
+        for (i = 0; i < g->count; i++) {
+          fnv_add(f, &g->tri[i], 4);
+          fnv_add(f, &g->tmax[i], 4);
+          if (g->tri[i] == ARPR_NO_HIT) continue;
+          fnv_add(f, &g->u[i], 4); fnv_add(f, &g->v[i], 4); fnv_add(f, &g->inst[i], 4); fnv_add(f, &g->front[i], 1);
+          if (mi == 0) {
+            float d[3] = { -g->dx[i], -g->dy[i], -g->dz[i] }, o[3];
+            if (arpr_instance_hit_origin(&in[j], g->tri[i], g->u[i], g->v[i], d, o) == ARPR_OK) fnv_add(f, o, sizeof o);
+          }
+        }
+      }
+    }
+    arpr_scene_destroy(w);
+    w = NULL;
+  }
+  arpr_scene_destroy(s);
+  tm_free(&m);
+}
+
 int digest_write(const char *path) {
-  fnv fi = { 1469598103934665603ull }, fo = fi, ff = fi, fr = fi;
+  fnv fi = { 1469598103934665603ull }, fo = fi, ff = fi, fr = fi, fn = fi;
   rng r = { 7001 };
   int v, it, mi, i, k;
   arpr_packet *p = pk_new(), *g = pk_new();
@@ -120,11 +174,14 @@ int digest_write(const char *path) {
     arpr_offset_origin(q, n, out);
     fnv_add(&ff, out, sizeof out);
   }
+  digest_instances(&fn, &r, p, g);
+  { uint64_t x = whitebox_xform_digest(); fnv_add(&fn, &x, sizeof x); }
   free(p); free(g);
   f = fopen(path, "w");
   if (!f) return 1;
-  fprintf(f, "intersect %016llx occluded %016llx offset %016llx render %016llx\n", (unsigned long long)fi.h,
-          (unsigned long long)fo.h, (unsigned long long)ff.h, (unsigned long long)fr.h);
+  fprintf(f, "intersect %016llx occluded %016llx offset %016llx render %016llx instances %016llx\n",
+          (unsigned long long)fi.h, (unsigned long long)fo.h, (unsigned long long)ff.h, (unsigned long long)fr.h,
+          (unsigned long long)fn.h);
   fclose(f);
   return 0;
 }

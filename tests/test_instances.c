@@ -690,6 +690,19 @@ void test_instances_empty_scene(void) {
   pk_fill(p, &r, ARPR_PACKET_MAX, RK_TOWARD, &W.merged, 0);
   CHECK(arpr_intersect(s, p, ARPR_MODE_PACKET, NULL) == ARPR_OK);
   for (i = 0; i < p->count; i++) CHECK(p->tri[i] == ARPR_NO_HIT);
+  { /* scaled and turned (the empty box must not become a huge world box) */
+    static const float turn[12] = { 0, 0, 2, 5, 0, 2, 0, -1, -2, 0, 0, 3 };
+    arpr_scene_info info;
+    memcpy(in[0].transform, turn, sizeof turn);
+    memcpy(in[1].transform, turn, sizeof turn);
+    CHECK(arpr_scene_update_instances(s, in, 2) == ARPR_OK);
+    CHECK(arpr_scene_get_info(s, &info) == ARPR_OK && arpr_scene_validate(s) == ARPR_OK);
+    CHECKF(!(info.bounds_max[0] > 1e30f) && !(info.bounds_min[0] < -1e30f), "bounds %g..%g", info.bounds_min[0],
+           info.bounds_max[0]);
+    arpr_scene_destroy(s);
+    s = NULL;
+    CHECK(arpr_scene_create_instances(&s, in, 2, NULL) == ARPR_OK && s);
+  }
   arpr_scene_destroy(s);
   arpr_scene_destroy(flat);
   iw_free(&W);

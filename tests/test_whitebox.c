@@ -286,3 +286,41 @@ void test_whitebox_interval_ulps(void) {
   free(tn);
   free(p);
 }
+
+/* For the cross-configuration digest (tests/test_digest.c): a hash of the
+   object-space rays arpr__inst_xform makes for 200000 world rays near a
+   rotated instance 3e6 from the origin (integer origins and directions, so
+   the inputs are the same bits in every configuration). Its double
+   products go through arpr__muld: -ffp-contract/-mfma must not change a
+   bit of them (the cancellation against the translation makes a fused
+   multiply-add visible in the float result). */
+uint64_t whitebox_xform_digest(void) {
+  static const float M[12] = { 0.8253356f, 0, 0.5646425f, 3.0e6f, 0, 1, 0, -2.0e6f, -0.5646425f, 0, 0.8253356f, 1.0e6f };
+  float pos[9] = { 0, 0, 0, 1, 0, 0, 0, 1, 0 };
+  uint32_t idx[3] = { 0, 1, 2 };
+  uint64_t h = 1469598103934665603ull;
+  arpr_scene *s = NULL;
+  arpr_instance in;
+  arpr__inst I;
+  rng r = { 4242 };
+  int i, k;
+  if (arpr_scene_create(&s, pos, 3, idx, 1, NULL) != ARPR_OK) return 0;
+  in.scene = s;
+  memcpy(in.transform, M, sizeof M);
+  in.mask = 1; in.id = 0;
+  if (arpr__inst_prepare(&in, &I) != ARPR_OK) { arpr_scene_destroy(s); return 1; }
+  for (i = 0; i < 200000; i++) {
+    float o[3], d[3], oo[3], dd[3];
+    const unsigned char *b = (const unsigned char *)oo;
+    for (k = 0; k < 3; k++) {
+      o[k] = M[4 * k + 3] + (float)(rng_int(&r, 2001) - 1000) * 0.125f;
+      d[k] = (float)(rng_int(&r, 65) - 32);
+    }
+    if (!arpr__inst_xform(&I, o, d, oo, dd)) continue;
+    for (k = 0; k < 12; k++) { h ^= b[k]; h *= 1099511628211ull; }
+    b = (const unsigned char *)dd;
+    for (k = 0; k < 12; k++) { h ^= b[k]; h *= 1099511628211ull; }
+  }
+  arpr_scene_destroy(s);
+  return h;
+}
