@@ -248,7 +248,7 @@
       At most 2^31-1 triangles and vertices (ARPR_ERR_TOO_LARGE also when
       the wide tree would need more than 2^32 slots or leaf-block units).
       Vertices move with arpr_scene_refit (same vertex count and indices;
-      the tree's topology stays, its boxes are refitted: 10-20x faster than
+      the tree's topology stays, its boxes are refitted: 6-14x faster than
       a rebuild, and trace speed drops when the motion scrambles the tree,
       bench/REFIT.md); anything else (triangles added or removed, new
       indices) needs a new scene. Between refits the scene is read-only, so
