@@ -2641,21 +2641,27 @@ static int arpr__validate_leaf(const arpr_scene *s, uint32_t first, uint32_t cou
   return 1;
 }
 
+/* 1 when inner node n's child pair lies in the node array and child k's
+   box inside n's (binary tree and instance top level). */
+static int arpr__child_inside(const arpr_scene *s, const arpr__node *n, uint32_t k) {
+  const arpr__node *ch;
+  int a;
+  if (n->first < 2 || n->first + 1 > s->info.node_count) return 0;
+  ch = &s->nodes[n->first + k];
+  for (a = 0; a < 3; a++)
+    if (ch->lo[a] < n->lo[a] || ch->hi[a] > n->hi[a]) return 0;
+  return 1;
+}
+
 /* Walks the tree: child boxes inside parents, triangles inside leaves, every
    triangle slot in exactly one leaf, leaf sizes and depth within limits. */
 static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth, uint8_t *seen) {
   const arpr__node *n = &s->nodes[ni];
   uint32_t c = arpr__node_count(n), i;
-  int k;
   if (depth >= ARPR_STACK_MAX) return 0;
   if (c == 0) {
-    if (n->first < 2 || n->first + 1 > s->info.node_count) return 0;
-    for (i = 0; i < 2; i++) {
-      const arpr__node *ch = &s->nodes[n->first + i];
-      for (k = 0; k < 3; k++)
-        if (ch->lo[k] < n->lo[k] || ch->hi[k] > n->hi[k]) return 0;
-      if (!arpr__validate_node(s, n->first + i, depth + 1, seen)) return 0;
-    }
+    for (i = 0; i < 2; i++)
+      if (!arpr__child_inside(s, n, i) || !arpr__validate_node(s, n->first + i, depth + 1, seen)) return 0;
     return 1;
   }
   if (c > (uint32_t)s->info.leaf_max && depth + 1 < ARPR_STACK_MAX) return 0;
@@ -2733,12 +2739,10 @@ static int arpr__validate_top(const arpr_scene *s, uint32_t ni, uint32_t depth, 
   int k;
   if (depth >= ARPR_STACK_MAX) return 0;
   if (c == 0) {
-    if (n->first < 2 || n->first + 1 > s->info.node_count) return 0;
     for (i = 0; i < 2; i++) {
-      const arpr__node *ch = &s->nodes[n->first + i];
-      const double *cg = s->inst_grow + 2 * (size_t)(n->first + i);
-      for (k = 0; k < 3; k++)
-        if (ch->lo[k] < n->lo[k] || ch->hi[k] > n->hi[k]) return 0;
+      const double *cg;
+      if (!arpr__child_inside(s, n, i)) return 0;
+      cg = s->inst_grow + 2 * (size_t)(n->first + i);
       if (cg[0] > g[0] || cg[1] > g[1] || !arpr__validate_top(s, n->first + i, depth + 1, seen)) return 0;
     }
     return 1;
@@ -3472,8 +3476,7 @@ ARPR__INLINE int arpr__box1(const arpr__node *n, const arpr__ray1 *q, float *tne
   const float *lo = arpr__node_lo(n), *hi = arpr__node_hi(n);
   float tn = q->tlo, tf = INFINITY, pad = q->pad;
   int k;
-  *tnear = INFINITY;
-  if (arpr__node_empty(n)) return 0;
+  if (arpr__node_empty(n)) { *tnear = INFINITY; return 0; }
   for (k = 0; k < 3; k++)
     arpr__slab1((lo[k] - (q->o[k] + pad)) * q->rcp[k], (hi[k] - (q->o[k] - pad)) * q->rcp[k], &tn, &tf);
   if (q->robust) tf = arpr__robust_exit(tf);

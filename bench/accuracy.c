@@ -24,23 +24,16 @@
    Knobs: 1 triangle test, 2 box test, 3 SAH bins x leaf_max, 4 samples per
    pixel against a high-sample reference image, 5 reorder threshold and
    packet size. */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime (bench/timing.h) */
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
+#include "timing.h"
 #include "obj.h"
 #include "workloads.h"
 #include <stdio.h>
 
 /* ---- options, timing ---- */
 static int g_quick, g_reps = 5;
-static double now_s(void) { return wl_now(); }
-static int cmp_d(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return x < y ? -1 : x > y;
-}
-static double median(double *v, int n) {
-  qsort(v, (size_t)n, sizeof *v, cmp_d);
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 /* ---- captured rays ---- */
 typedef struct capture { arpr_packet *p; int *occ; int n, cap; long rays; } capture;
@@ -102,7 +95,7 @@ static double time_pass(const arpr_scene *s, const capture *c, const arpr_trace_
 static double trace_all(const arpr_scene *s, const capture *c, const arpr_trace_options *opt, uint64_t *digest) {
   static arpr_packet g;
   uint64_t h = 1469598103934665603ull;
-  double t0 = now_s(), t;
+  double t0 = bench_now(), t;
   int i, j;
   for (i = 0; i < c->n; i++) {
     g = c->p[i];
@@ -114,7 +107,7 @@ static double trace_all(const arpr_scene *s, const capture *c, const arpr_trace_
         h = (h ^ v) * 1099511628211ull;
       }
   }
-  t = now_s() - t0;
+  t = bench_now() - t0;
   if (digest) *digest = h;
   return t;
 }
@@ -421,7 +414,7 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
       arpr_scene_options o;
       memset(&o, 0, sizeof o);
       o.triangle_test = (arpr_triangle_test)cfg[c].tri; o.box_test = (arpr_box_test)cfg[c].box;
-      med[c] = median(times[c], g_reps);
+      med[c] = bench_median(times[c], g_reps);
       e[c] = measure_errors(ws[c].scene, &ws[c].mesh, &smp);
       leak[c] = 0;
       for (k = 0; k < 2; k++) {
@@ -459,12 +452,12 @@ static void knob_builder(const char *path, const char *name) {
   for (i = 0; i < 25; i++) {
     arpr_scene_options o;
     arpr_scene_info in;
-    double t0 = now_s();
+    double t0 = bench_now();
     memset(&o, 0, sizeof o);
     memset(&in, 0, sizeof in);
     o.bins = bins[i / 5]; o.leaf_max = leaves[i % 5];
     arpr_scene_create(&sc[i], ws.mesh.positions, ws.mesh.vertex_count, ws.mesh.indices, ws.mesh.triangle_count, &o);
-    bt[i] = now_s() - t0;
+    bt[i] = bench_now() - t0;
     arpr_scene_get_info(sc[i], &in);
     sah[i] = in.sah_cost; nodes[i] = (int)in.node_count;
     trace_all(sc[i], &cr, NULL, &dg[i]);
@@ -476,7 +469,7 @@ static void knob_builder(const char *path, const char *name) {
          "against trace time only. Trace: ADAPTIVE, one thread, median of %d.\n\n", g_reps);
   printf("| bins | leaf_max | build (ms) | nodes | SAH cost | trace (ms) | vs 16/4 | same answers |\n|--:|--:|--:|--:|--:|--:|--:|---|\n");
   for (i = 0; i < 25; i++) {
-    double m = median(tt[i], g_reps), ref = median(tt[2 * 5 + 2], g_reps);
+    double m = bench_median(tt[i], g_reps), ref = bench_median(tt[2 * 5 + 2], g_reps);
     printf("| %d | %d | %.1f | %d | %.2f | %.1f | %+.1f%% | %s |\n", bins[i / 5], leaves[i % 5], 1e3 * bt[i], nodes[i], sah[i],
            1e3 * m, 100 * (m / ref - 1), dg[i] == dg[12] ? "yes" : "NO");
     snprintf(lab, sizeof lab, "%d/%d", bins[i / 5], leaves[i % 5]);
@@ -514,9 +507,9 @@ static void knob_spp(const char *path, const char *name) {
     for (rep = 0; rep < reps; rep++) { wl_render(&ws, &cfg, img, &res); ts[rep] = res.seconds; }
     for (i = 0; i < n; i++) se += ((double)img[i] - ref[i]) * ((double)img[i] - ref[i]);
     rm = sqrt(se / n);
-    printf("| %d | %.3f | %lu | %.4f | %.3f |\n", spp, median(ts, reps), (unsigned long)res.rays, rm, rm * sqrt((double)spp));
+    printf("| %d | %.3f | %lu | %.4f | %.3f |\n", spp, bench_median(ts, reps), (unsigned long)res.rays, rm, rm * sqrt((double)spp));
     snprintf(lab, sizeof lab, "%d spp", spp);
-    add_pt(p, median(ts, reps), rm, lab);
+    add_pt(p, bench_median(ts, reps), rm, lab);
   }
   free(ref); free(img);
   wl_scene_free(&ws);
@@ -554,7 +547,7 @@ static void knob_reorder(const char *path, const char *name) {
   for (a = 0; a < 5; a++) {
     printf("| %.2f |", th[a]);
     for (b = 0; b < 4; b++) {
-      double m = median(tt[a][b], g_reps);
+      double m = bench_median(tt[a][b], g_reps);
       printf(" %.1f%s |", 1e3 * m, dg[a][b] == dg[0][3] ? "" : " (DIFFERENT ANSWERS)");
       if (b == 3 || b == 0) { snprintf(lab, sizeof lab, "%d rays", sizes[b]); add_pt(p, th[a], 1e3 * m, a == 4 ? lab : ""); }
     }
@@ -576,7 +569,7 @@ int main(int argc, char **argv) {
   const char *paths[4], *names[4];
   char conf[1024], sponza[1024];
   int i, n = 0;
-  double t0 = now_s();
+  double t0 = bench_now();
   for (i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--scenes-dir") && i + 1 < argc) dir = argv[++i];
     else if (!strcmp(argv[i], "--quick")) g_quick = 1;
@@ -602,6 +595,6 @@ int main(int argc, char **argv) {
   knob_spp(paths[0], names[0]);
   knob_reorder(n > 2 ? paths[2] : paths[1], n > 2 ? names[2] : names[1]);
   write_svg(svg);
-  printf("\n(wrote %s; %.0f s in all)\n", svg, now_s() - t0);
+  printf("\n(wrote %s; %.0f s in all)\n", svg, bench_now() - t0);
   return 0;
 }

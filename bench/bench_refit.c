@@ -21,6 +21,7 @@
 #define _POSIX_C_SOURCE 200809L
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
+#include "timing.h"
 #include "obj.h"
 #include <math.h>
 #include <stdio.h>
@@ -28,20 +29,7 @@
 #include <string.h>
 #include <time.h>
 
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
-static int cmp_d(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return x < y ? -1 : x > y;
-}
-static double median(double *v, int n) {
-  qsort(v, (size_t)n, sizeof *v, cmp_d);
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 typedef struct rscene { const char *name, *file; float camera[7]; } rscene;
 static const rscene defs[] = {
@@ -134,11 +122,11 @@ static double trace_speed(const arpr_scene *s, const arpr_ray *r, arpr_hit *h, s
   double t[16];
   int i;
   for (i = 0; i < reps; i++) {
-    double t0 = now();
+    double t0 = bench_now();
     arpr_intersect_stream(s, r, h, n, m, NULL, NULL);
-    t[i] = now() - t0;
+    t[i] = bench_now() - t0;
   }
-  return (double)n / median(t, reps) * 1e-6;
+  return (double)n / bench_median(t, reps) * 1e-6;
 }
 
 static int same_hits(const arpr_hit *a, const arpr_hit *b, size_t n) {
@@ -178,15 +166,15 @@ static int run_scene(const rscene *d, const char *path, int w, int hgt, int reps
     arpr_scene *fresh = NULL, *fit = NULL;
     move(om.positions, moved, om.vertex_count, motion);
     for (k = 0; k < reps; k++) {
-      double t0 = now();
+      double t0 = bench_now();
       arpr_scene_destroy(fresh);
       arpr_scene_create(&fresh, moved, om.vertex_count, om.indices, om.triangle_count, NULL);
-      tb[k] = now() - t0;
+      tb[k] = bench_now() - t0;
       arpr_scene_destroy(fit);
       arpr_scene_create(&fit, om.positions, om.vertex_count, om.indices, om.triangle_count, NULL);
-      t0 = now();
+      t0 = bench_now();
       arpr_scene_refit(fit, moved);
-      tr[k] = now() - t0;
+      tr[k] = bench_now() - t0;
     }
     if (!fresh || !fit) { fprintf(stderr, "bench_refit: build failed\n"); return 0; }
     arpr_intersect_stream(fresh, prim, h, n, ARPR_MODE_AUTO, NULL, NULL);
@@ -205,7 +193,7 @@ static int run_scene(const rscene *d, const char *path, int w, int hgt, int reps
     arpr_scene_get_info(fresh, &info); sah_b = info.sah_cost;
     arpr_scene_get_info(fit, &info); sah_r = info.sah_cost;
     {
-      double mb = median(tb, reps), mr = median(tr, reps);
+      double mb = bench_median(tb, reps), mr = bench_median(tr, reps);
       printf("| %s | %.3f | %.4f | %.0fx | %.2f | %.2f (%+.0f%%) | %.2f | %.2f (%+.0f%%) | %.1f | %.1f |\n",
              motion_names[motion], mb, mr, mb / mr, ab, ar, 100 * (ar / ab - 1), sb, sr, 100 * (sr / sb - 1), sah_b,
              sah_r);

@@ -6,6 +6,7 @@
 #define _POSIX_C_SOURCE 200809L
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
+#include "timing.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,11 +14,6 @@
 #include <sys/resource.h>
 #include <time.h>
 
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 static double peak_mb(void) {
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
@@ -67,9 +63,9 @@ int main(int argc, char **argv) {
   }
   printf("big_scene: %ld triangles, %ld vertices (input arrays %.0f MB), peak RSS before build %.0f MB\n", nt, nv,
          (12.0 * (double)nv + 12.0 * (double)nt) / 1048576.0, peak_mb());
-  t0 = now();
+  t0 = bench_now();
   st = arpr_scene_create(&s, pos, (uint32_t)nv, ix, (uint32_t)nt, NULL);
-  tb = now() - t0;
+  tb = bench_now() - t0;
   if (st != ARPR_OK) { fprintf(stderr, "arpr_scene_create: %s\n", arpr_status_string(st)); return 1; }
   memset(&in, 0, sizeof in);
   arpr_scene_get_info(s, &in);
@@ -78,7 +74,7 @@ int main(int argc, char **argv) {
          in.bytes_per_triangle, in.node_count, in.max_depth, in.sah_cost,
          arpr_scene_validate(s) == ARPR_OK ? "ok" : "FAILED", peak_mb());
   free(pos); free(ix);
-  t0 = now();
+  t0 = bench_now();
   for (k = 0; k < 64; k++) {
     p.count = ARPR_PACKET_MAX;
     for (i = 0; i < p.count; i++) {
@@ -90,7 +86,7 @@ int main(int argc, char **argv) {
     for (i = 0; i < p.count; i++) hits += p.tri[i] != ARPR_NO_HIT;
     rays += p.count;
   }
-  tt = now() - t0;
+  tt = bench_now() - t0;
   printf("trace: %ld rays, %ld hits, %.2f Mrays/s\n", rays, hits, (double)rays / tt / 1e6);
   arpr_scene_destroy(s);
   return hits > 0 ? 0 : 1;

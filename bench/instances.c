@@ -16,6 +16,7 @@
 #define _POSIX_C_SOURCE 200809L
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
+#include "timing.h"
 #include "obj.h"
 #include <math.h>
 #include <stdio.h>
@@ -23,11 +24,6 @@
 #include <string.h>
 #include <time.h>
 
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static uint64_t rng_s = 0x1234567;
 static float frand(void) {
@@ -168,7 +164,7 @@ static double time_set(const arpr_scene *s, const rayset *rs, int mode, int rep,
   double best = 1e30;
   int r, t, i;
   for (r = 0; r < rep; r++) {
-    double t0 = now();
+    double t0 = bench_now();
     long h = 0;
     for (t = 0; t < rs->npk; t++) {
       const arpr_packet *in = &rs->pk[t];
@@ -187,7 +183,7 @@ static double time_set(const arpr_scene *s, const rayset *rs, int mode, int rep,
       if (rs->occl) arpr_occluded(s, &p, modes[mode], NULL); else arpr_intersect(s, &p, modes[mode], NULL);
       for (i = 0; i < p.count; i++) h += rs->occl ? p.occluded[i] : p.tri[i] != ARPR_NO_HIT;
     }
-    best = fmin(best, now() - t0);
+    best = fmin(best, bench_now() - t0);
     *hits = h;
   }
   return best;
@@ -222,12 +218,12 @@ static void bench_world(const char *label, const char *path, int n, int res, int
   if (!world_make(w, path, n)) { printf("%s: could not load %s\n", label, path); free(w); return; }
   arpr_scene_get_info(w->inst, &ii);
   arpr_scene_get_info(w->merged, &mi);
-  t0 = now();
+  t0 = bench_now();
   for (k = 0; k < 20; k++) { arpr_scene *s; arpr_scene_create_instances(&s, w->in, (uint32_t)n, NULL); arpr_scene_destroy(s); }
-  tc = (now() - t0) / 20;
-  t0 = now();
+  tc = (bench_now() - t0) / 20;
+  t0 = bench_now();
   for (k = 0; k < 20; k++) arpr_scene_update_instances(w->inst, w->in, (uint32_t)n);
-  tu = (now() - t0) / 20;
+  tu = (bench_now() - t0) / 20;
   printf("\n### %s: %d instances of %u triangles (%u triangles merged)\n\n", label, n, w->mesh.triangle_count,
          mi.triangle_count);
   printf("memory: instance scene %.1f KB + the instanced scene %.1f MB; merged scene %.1f MB. "
@@ -278,9 +274,9 @@ int main(int argc, char **argv) {
     double t0;
     int k;
     if (world_make(w, "scenes/cornell.obj", 1024)) {
-      t0 = now();
+      t0 = bench_now();
       for (k = 0; k < 20; k++) arpr_scene_update_instances(w->inst, w->in, 1024);
-      printf("update_instances of 1024 instances: %.1f us\n", (now() - t0) / 20 * 1e6);
+      printf("update_instances of 1024 instances: %.1f us\n", (bench_now() - t0) / 20 * 1e6);
     }
     world_free(w);
     free(w);

@@ -94,22 +94,7 @@ compile_checks() {
 }
 
 # ---- runner configurations --------------------------------------------------
-cfg_cc() {
-  case $1 in
-  d) echo clang ;;
-  *) echo gcc ;;
-  esac
-}
-cfg_flags() {
-  case $1 in
-  a) echo "-std=c99 -O2 -g -msse2" ;;
-  b) echo "-std=c99 -O2 -g -DARPR_NO_SIMD" ;;
-  c) echo "-std=c99 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" ;;
-  d) echo "-std=c99 -O3 -mavx2 -mfma -ffp-contract=fast" ;;
-  e) echo "-std=c99 -O2 -g -DARPR_STATS" ;;
-  f) echo "-std=c99 -O2 -g -mavx512f -mfma" ;;
-  esac
-}
+. tests/configs.sh # cfg_cc, cfg_flags
 cfg_args() {
   case $1 in
   a) echo "--big" ;;

@@ -58,18 +58,7 @@ START=$(date +%s)
 rm -rf "$OUT"
 mkdir -p "$OUT/m"
 
-cfg_cc() { case $1 in d) echo clang ;; *) echo gcc ;; esac; }
-cfg_flags() {
-  case $1 in
-  a) echo "-std=c99 -O2 -g -msse2" ;;
-  b) echo "-std=c99 -O2 -g -DARPR_NO_SIMD" ;;
-  c) echo "-std=c99 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" ;;
-  d) echo "-std=c99 -O3 -mavx2 -mfma -ffp-contract=fast" ;;
-  e) echo "-std=c99 -O2 -g -DARPR_STATS" ;;
-  f) echo "-std=c99 -O2 -g -mavx512f -mfma" ;;
-  *) return 1 ;;
-  esac
-}
+. tests/configs.sh # cfg_cc, cfg_flags: the configurations of tests/run.sh
 cfg_args() { case $1 in c) echo "--scale 0.3" ;; *) echo "" ;; esac; }
 
 # ---- parse the list into build/mutate/m/NNN/{id,config,tests,find,repl,equiv}
