@@ -934,7 +934,7 @@ ARPR__INLINE float arpr__mulx(float a, float b) {
   return r;
 }
 ARPR__INLINE int arpr__finitef(float x) { return x - x == 0.0f; }
-ARPR__INLINE float arpr__absf(float x) { return x < 0 ? -x : x; }
+ARPR__INLINE float arpr__absf(float x) { return fabsf(x); } /* the sign bit cleared (-0 -> +0) */
 
 /* Rounding outward without changing the rounding mode: every interval bound
    is computed in round-to-nearest and then widened by a relative 2^-20 (far
@@ -1164,7 +1164,7 @@ typedef struct arpr__tri {
 /* Entries of the wide traversal stack: the build keeps every path's sum of
    (children - 1) within this, so a one-ray trace never overflows. At least
    the binary tree's height (< ARPR_STACK_MAX), which the collapse needs;
-   64 (8 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
+   64 (12 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
 #define ARPR__WSTACK ARPR_STACK_MAX
 
 struct arpr_scene {
@@ -3321,9 +3321,10 @@ ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf 
   arpr__vf det, T_, rcp, dt, zero = arpr__v1(0);
   int ok = arpr__vbits(arpr__vor(arpr__vor(arpr__veq(U, zero), arpr__veq(V, zero)), arpr__veq(W, zero))) & mask;
   if (ARPR__UNLIKELY(ok)) arpr__wt_double(ok, &U, &V, &W, Ax, Ay, Bx, By, Cx, Cy);
-  ok = arpr__vbits(arpr__vand(
-      arpr__vor(arpr__vor(arpr__vlt(U, zero), arpr__vlt(V, zero)), arpr__vlt(W, zero)),
-      arpr__vor(arpr__vor(arpr__vlt(zero, U), arpr__vlt(zero, V)), arpr__vlt(zero, W))));
+  /* mixed signs: the least below 0 and the largest above (a NaN lane is
+     dropped by the det check below whatever this says) */
+  ok = arpr__vbits(arpr__vand(arpr__vlt(arpr__vmin(arpr__vmin(U, V), W), zero),
+                              arpr__vlt(zero, arpr__vmax(arpr__vmax(U, V), W))));
   det = arpr__vadd(arpr__vadd(U, V), W);
   ok = mask & ~ok & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
   if (!ok) return 0;
@@ -3396,12 +3397,19 @@ ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) 
    by arpr__wt_dtv: the same bits as arpr__tri_wt1 on each triangle. The
    lanes that pass go through arpr__accept1 in lane order (the winner does
    not depend on the order). Returns the lanes that hit; t, u, v in *out. */
-static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
-                          arpr__bwt *out) {
+/* One ray's constants of the block test, broadcast once per ray. */
+typedef struct arpr__bray { arpr__vf okx, oky, okz, sx, sy, sz; } arpr__bray;
+
+static void arpr__bray_init(arpr__bray *w, const arpr__ray1 *q) {
+  w->okx = arpr__v1(q->o[q->kx]); w->oky = arpr__v1(q->o[q->ky]); w->okz = arpr__v1(q->o[q->kz]);
+  w->sx = arpr__v1(q->sx); w->sy = arpr__v1(q->sy); w->sz = arpr__v1(q->sz);
+}
+
+ARPR__INLINE int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
+                                const arpr__bray *w, arpr__bwt *out) {
   const float *p0 = b + c, *p1 = b + 3 * stride + c, *p2 = b + 6 * stride + c;
   size_t sx_ = q->kx * (size_t)stride, sy_ = q->ky * (size_t)stride, sz_ = q->kz * (size_t)stride;
-  arpr__vf okx = arpr__v1(q->o[q->kx]), oky = arpr__v1(q->o[q->ky]), okz = arpr__v1(q->o[q->kz]);
-  arpr__vf sx = arpr__v1(q->sx), sy = arpr__v1(q->sy), sz = arpr__v1(q->sz);
+  arpr__vf okx = w->okx, oky = w->oky, okz = w->okz, sx = w->sx, sy = w->sy, sz = w->sz;
   arpr__vf Akz = arpr__vsub(arpr__vldn(p0 + sz_, n), okz), Bkz = arpr__vsub(arpr__vldn(p1 + sz_, n), okz);
   arpr__vf Ckz = arpr__vsub(arpr__vldn(p2 + sz_, n), okz);
   arpr__vf Ax = arpr__vsub(arpr__vsub(arpr__vldn(p0 + sx_, n), okx), arpr__vmulx(sx, Akz));
@@ -3415,14 +3423,14 @@ static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, co
 
 /* The whole block (ref, count) against ray q (watertight); 1 when an
    occlusion ray is done. */
-static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q) {
+static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q, const arpr__bray *w) {
   const float *b = arpr__block(s, ref);
   uint32_t stride = arpr__block_stride(count), c;
   for (c = 0; c < count; c += ARPR__W) {
     arpr__bwt r;
     float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
     int n = count - c < ARPR__W ? (int)(count - c) : ARPR__W;
-    int ok = arpr__block_wt(b, stride, c, n, q, &r);
+    int ok = arpr__block_wt(b, stride, c, n, q, w, &r);
     if (!ok) continue;
     arpr__vst(tt, r.t); arpr__vst(uu, r.u); arpr__vst(vv, r.v);
     while (ok) {
@@ -3666,22 +3674,29 @@ ARPR__INLINE arpr__nf arpr__nsel(arpr__nm m, arpr__nf a, arpr__nf b) { return ar
 ARPR__INLINE int arpr__nle_bits(arpr__nf a, arpr__nf b) { return arpr__vbits(arpr__vle(a, b)); }
 #endif
 
-/* One ray's constants for the child tests, broadcast once per ray. */
+/* One ray's constants for the child tests, broadcast once per ray; tcull
+   follows the ray's culling distance (set again after each leaf). */
 typedef struct arpr__wray {
   arpr__nf on[3], of[3], rcp[3]; /* origins of the near and far planes */
-  int near[3];                   /* plane index of each axis's near plane */
+  arpr__nf tlo, tcull, up, down; /* up, down: the robust exit's factors */
+  size_t pn[3], pf[3];           /* byte offsets of each axis's near and far plane */
 } arpr__wray;
 
-static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q) {
+static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
   int k;
   for (k = 0; k < 3; k++) {
     int neg = q->rcp[k] < 0;
     float a = q->o[k] + q->pad, b = q->o[k] - q->pad; /* lo planes use a, hi planes b */
-    w->near[k] = 2 * k + neg;
+    w->pn[k] = (size_t)(2 * k + neg) * (size_t)S * sizeof(float);
+    w->pf[k] = (size_t)(2 * k + !neg) * (size_t)S * sizeof(float);
     w->on[k] = arpr__n1(neg ? b : a);
     w->of[k] = arpr__n1(neg ? a : b);
     w->rcp[k] = arpr__n1(q->rcp[k]);
   }
+  w->tlo = arpr__n1(q->tlo);
+  w->tcull = arpr__n1(q->tcull);
+  w->up = arpr__n1(ARPR__ROBUST_SCALE);
+  w->down = arpr__n1(1.0f / ARPR__ROBUST_SCALE);
 }
 
 /* Slots c..c+NL-1 of node nd: the hit mask, entry distances into tn[c..]. */
@@ -3690,39 +3705,38 @@ static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q) {
 #define ARPR__WCAREFUL 2
 #define ARPR__WOCCLUSION 4
 
-ARPR__INLINE int arpr__wide_test(const float *nd, int S, int c, const arpr__wray *w,
-                                 const arpr__ray1 *q, int flags, float *tn) {
-  arpr__nf tnear = arpr__n1(q->tlo), tfar = arpr__n1(INFINITY);
+ARPR__INLINE int arpr__wide_test(const float *nd, int c, const arpr__wray *w, int flags, float *tn) {
+  const char *base = (const char *)(nd + c);
+  arpr__nf tnear = w->tlo, tfar = w->tcull, t0[3], t1[3];
   int k;
   for (k = 0; k < 3; k++) {
-    arpr__nf t0 = arpr__nmul(arpr__nsub(arpr__nld(nd + w->near[k] * S + c), w->on[k]), w->rcp[k]);
-    arpr__nf t1 = arpr__nmul(arpr__nsub(arpr__nld(nd + (w->near[k] ^ 1) * S + c), w->of[k]), w->rcp[k]);
+    t0[k] = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pn[k])), w->on[k]), w->rcp[k]);
+    t1[k] = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pf[k])), w->of[k]), w->rcp[k]);
     if (flags & ARPR__WCAREFUL) {
-      arpr__nm nan = arpr__nunord(t0, t1);
-      t0 = arpr__nsel(nan, arpr__n1(-INFINITY), t0);
-      t1 = arpr__nsel(nan, arpr__n1(INFINITY), t1);
+      arpr__nm nan = arpr__nunord(t0[k], t1[k]);
+      t0[k] = arpr__nsel(nan, arpr__n1(-INFINITY), t0[k]);
+      t1[k] = arpr__nsel(nan, arpr__n1(INFINITY), t1[k]);
     }
-    tnear = arpr__nmax(t0, tnear);
-    tfar = arpr__nmin(t1, tfar);
   }
-  if (flags & ARPR__WROBUST)
-    tfar = arpr__nmax(arpr__nmul(tfar, arpr__n1(ARPR__ROBUST_SCALE)),
-                      arpr__nmul(tfar, arpr__n1(1.0f / ARPR__ROBUST_SCALE)));
+  tnear = arpr__nmax(arpr__nmax(t0[0], tnear), arpr__nmax(t0[1], t0[2]));
+  if (flags & ARPR__WROBUST) { /* min(exit, tcull) with the exit moved outward */
+    arpr__nf f = arpr__nmin(t1[0], arpr__nmin(t1[1], t1[2]));
+    f = arpr__nmax(arpr__nmul(f, w->up), arpr__nmul(f, w->down));
+    tfar = arpr__nmin(f, tfar);
+  } else {
+    tfar = arpr__nmin(arpr__nmin(t1[0], tfar), arpr__nmin(t1[1], t1[2]));
+  }
   arpr__nst(tn + c, tnear);
-  return arpr__nle_bits(tnear, arpr__nmin(tfar, arpr__n1(q->tcull)));
+  return arpr__nle_bits(tnear, tfar);
 }
 
-/* A stack entry names a slot of a node (node * S + slot, 8 bytes with the
-   distance); the slot's reference and size are read when it is popped. */
-typedef struct arpr__wentry { uint32_t slot; float tnear; } arpr__wentry;
+/* A stack entry holds a child's reference and leaf size (0: inner) and its
+   entry distance, 12 bytes. */
+typedef struct arpr__wentry { uint32_t ref, count; float tnear; } arpr__wentry;
 
-/* Sorts stack[0..n) so that the nearest entry is on top (last). */
+/* Sorts e[0..n) so that the nearest entry is on top (last). */
 ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
   int i, j;
-  if (n == 2) { /* the common case */
-    if (e[0].tnear < e[1].tnear) { arpr__wentry x = e[0]; e[0] = e[1]; e[1] = x; }
-    return;
-  }
   for (i = 1; i < n; i++) {
     arpr__wentry x = e[i];
     for (j = i; j > 0 && e[j - 1].tnear < x.tnear; j--) e[j] = e[j - 1];
@@ -3730,17 +3744,17 @@ ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
   }
 }
 
-/* Pushes the hit children of node `node` (mask m, distances tn); returns
-   the entries pushed. */
-ARPR__INLINE int arpr__wpush(const float *nd, uint32_t node, int S, int m, const float *tn,
-                             arpr__wentry *top) {
+/* Pushes the hit children of node nd (mask m, distances tn); returns the
+   entries pushed. */
+ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arpr__wentry *top) {
   int n = 0;
   while (m) {
     int j = arpr__ctz((unsigned)m);
     m &= m - 1;
-    if (arpr__wchild(nd, j, S) == ARPR__EMPTY) continue; /* only with flush-to-zero directions */
-    top[n].slot = node * (uint32_t)S + (uint32_t)j;
-    top[n++].tnear = tn[j];
+    top[n].ref = arpr__wchild(nd, j, S);
+    top[n].count = arpr__wcount(nd, j, S);
+    top[n].tnear = tn[j];
+    n += top[n].ref != ARPR__EMPTY;
   }
   return n;
 }
@@ -3750,61 +3764,66 @@ ARPR__INLINE const float *arpr__wnode_s(const arpr_scene *s, uint32_t i, int S) 
   return s->wide + (size_t)i * 8 * (size_t)S;
 }
 
-/* The reference and size of the slot an entry names. */
-ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_t *ref, uint32_t *count) {
-  const float *nd = arpr__wnode_s(s, slot / (uint32_t)S, S);
-  *ref = arpr__wchild(nd, (int)(slot % (uint32_t)S), S);
-  *count = arpr__wcount(nd, (int)(slot % (uint32_t)S), S);
-}
-
+/* The loop visits inner nodes until it holds a leaf: one hit child is
+   taken at once, two are ordered (the farther pushed), more are pushed and
+   sorted; an empty slot (reference ARPR__EMPTY: planes +-inf, hit only by
+   a ray whose direction flushed to zero) is never pushed and ends the
+   descent when it is the one taken. */
 ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags) {
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
+  arpr__bray bw;
   float tn[8];
   uint32_t ref = 0, count = 0; /* the root */
-  int sp = 0, c, m, m2, n;
-  arpr__wray_init(&w, q);
+  int sp = 0, c, m, n;
+  arpr__wray_init(&w, q, S);
+  arpr__bray_init(&bw, q);
   for (;;) {
-    ARPR__STAT(st, traversal_steps, 1);
-    if (count) {
-      ARPR__STAT(st, primitive_visits, 1);
-      ARPR__STAT(st, triangle_tests, count);
-      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q)) return;
-    } else {
+    while (!count && ref != ARPR__EMPTY) {
       const float *nd = arpr__wnode_s(s, ref, S);
-      for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, S, c, &w, q, flags, tn) << c;
+      ARPR__STAT(st, traversal_steps, 1);
+      for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, c, &w, flags, tn) << c;
       ARPR__STAT(st, box_tests, S / ARPR__NL);
-      m2 = m & (m - 1);
-      if (m && !m2) { /* one child hit: straight there */
-        c = arpr__ctz((unsigned)m);
+      if (!m) goto pop;
+      c = arpr__ctz((unsigned)m);
+      m &= m - 1;
+      if (!m) { /* one child hit: straight there */
         ref = arpr__wchild(nd, c, S);
         count = arpr__wcount(nd, c, S);
-        if (ref != ARPR__EMPTY) continue;
-        m = 0;
-      } else if (m2 && !(m2 & (m2 - 1))) { /* two: the farther pushed, on to the nearer */
-        int a = arpr__ctz((unsigned)m), b = arpr__ctz((unsigned)m2), t;
-        if (arpr__wchild(nd, a, S) != ARPR__EMPTY && arpr__wchild(nd, b, S) != ARPR__EMPTY) {
-          if (!(flags & ARPR__WOCCLUSION) && tn[b] < tn[a]) { t = a; a = b; b = t; }
-          stack[sp].slot = ref * (uint32_t)S + (uint32_t)b;
-          stack[sp++].tnear = tn[b];
-          ref = arpr__wchild(nd, a, S);
-          count = arpr__wcount(nd, a, S);
-          continue;
-        }
-      }
-      n = m ? arpr__wpush(nd, ref, S, m, tn, stack + sp) : 0;
-      if (n > 1 && !(flags & ARPR__WOCCLUSION)) arpr__wsort(stack + sp, n);
-      if (n) {
-        sp += n - 1;
-        arpr__wslot(s, stack[sp].slot, S, &ref, &count);
         continue;
       }
+      if (!(m & (m - 1))) { /* two: the farther pushed, on to the nearer */
+        int b = arpr__ctz((unsigned)m), t;
+        if (!(flags & ARPR__WOCCLUSION) && tn[b] < tn[c]) { t = c; c = b; b = t; }
+        stack[sp].ref = arpr__wchild(nd, b, S);
+        stack[sp].count = arpr__wcount(nd, b, S);
+        stack[sp].tnear = tn[b];
+        sp += stack[sp].ref != ARPR__EMPTY;
+        ref = arpr__wchild(nd, c, S);
+        count = arpr__wcount(nd, c, S);
+        continue;
+      }
+      n = arpr__wpush(nd, S, m | (1 << c), tn, stack + sp);
+      if (!n) goto pop;
+      if (!(flags & ARPR__WOCCLUSION)) arpr__wsort(stack + sp, n);
+      sp += n - 1;
+      ref = stack[sp].ref;
+      count = stack[sp].count;
     }
+    if (count) {
+      ARPR__STAT(st, traversal_steps, 1);
+      ARPR__STAT(st, primitive_visits, 1);
+      ARPR__STAT(st, triangle_tests, count);
+      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q, &bw)) return;
+      w.tcull = arpr__n1(q->tcull);
+    }
+  pop:
     do {
       if (!sp) return;
       sp--;
     } while (stack[sp].tnear > q->tcull);
-    arpr__wslot(s, stack[sp].slot, S, &ref, &count);
+    ref = stack[sp].ref;
+    count = stack[sp].count;
   }
 }
 
