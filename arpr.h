@@ -1149,9 +1149,11 @@ typedef struct arpr__tri {
    and empty when the reference is ARPR__EMPTY (box +inf..-inf: never hit).
    Children come after their parent; node 0 is the root.
    A leaf of the wide tree is a block of its triangles' vertices as a
-   structure of arrays (10 planes of `stride` = size rounded up to 4
-   floats: x, y, z of v0, of v1, of v2, then the triangle ids; padding
-   lanes 0); its reference counts 40-float units from s->blocks. */
+   structure of arrays (10 planes of `stride` = size floats: x, y, z of
+   v0, of v1, of v2, then the triangle ids, no padding); its reference
+   counts 10-float units (one triangle) from s->blocks. A vector load of a
+   plane may read past its end (into the next plane, or the ARPR__W zero
+   floats after the last block): those lanes are masked. */
 #if ARPR__BACKEND >= 8
 #define ARPR__NL 8 /* lanes of the child test */
 #elif ARPR__BACKEND == 4
@@ -1164,7 +1166,7 @@ typedef struct arpr__tri {
 /* Entries of the wide traversal stack: the build keeps every path's sum of
    (children - 1) within this, so a one-ray trace never overflows. At least
    the binary tree's height (< ARPR_STACK_MAX), which the collapse needs;
-   64 (12 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
+   64 (8 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
 #define ARPR__WSTACK ARPR_STACK_MAX
 
 struct arpr_scene {
@@ -1174,7 +1176,7 @@ struct arpr_scene {
   float *wide;             /* wide nodes (NULL when branching is 2) */
   uint32_t wide_count, wide_slots; /* nodes, slots S per node */
   float *blocks;           /* the wide tree's leaf blocks */
-  size_t block_units;      /* their size in 40-float units */
+  size_t block_units;      /* their size in 10-float units (triangles) */
   arpr__tri *tris;         /* every triangle in leaf order (a degenerate
                               one: NaN vertices, never hit; its box empty) */
   uint32_t tri_count;      /* entries of tris (all triangles) */
@@ -1227,9 +1229,9 @@ ARPR__INLINE uint32_t arpr__wcount(const float *nd, int j, int S) {
   return v;
 }
 /* The accessors of a leaf block: its first float and plane stride. */
-#define ARPR__UNIT 40
+#define ARPR__UNIT 10
 ARPR__INLINE const float *arpr__block(const arpr_scene *s, uint32_t ref) { return s->blocks + (size_t)ref * ARPR__UNIT; }
-ARPR__INLINE uint32_t arpr__block_stride(uint32_t count) { return (count + 3) & ~3u; }
+ARPR__INLINE uint32_t arpr__block_stride(uint32_t count) { return count; }
 ARPR__INLINE uint32_t arpr__block_id(const float *b, uint32_t stride, uint32_t j) {
   uint32_t v;
   memcpy(&v, b + 9 * stride + j, sizeof v);
@@ -1601,7 +1603,7 @@ typedef struct arpr__collapse {
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
   uint32_t count, slots, branching;
-  size_t units;         /* 40-float units of the leaf blocks */
+  size_t units;         /* 10-float units of the leaf blocks */
 } arpr__collapse;
 
 /* Heights bottom up: binary children come after their parent. */
@@ -1690,7 +1692,7 @@ static void arpr__plan_units(arpr__collapse *c) {
   size_t i, n = (size_t)c->count * c->slots;
   c->units = 0;
   for (i = 0; i < n; i++)
-    if (c->kid[i] != ARPR__EMPTY) c->units += arpr__block_stride(arpr__node_count(&c->nodes[c->kid[i]])) / 4;
+    if (c->kid[i] != ARPR__EMPTY) c->units += arpr__node_count(&c->nodes[c->kid[i]]);
 }
 
 /* The block of triangles tris[0..count) at dst (see the layout above). */
@@ -1724,7 +1726,7 @@ static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s,
       ref = cnt ? *unit : c->wid[(size_t)w * c->slots + j];
       if (cnt) {
         arpr__block_write(s->tris + n->first, cnt, s->blocks + (size_t)*unit * ARPR__UNIT);
-        *unit += arpr__block_stride(cnt) / 4;
+        *unit += cnt;
       }
     }
     memcpy(dst + 6 * S + j, &ref, sizeof ref);
@@ -1928,7 +1930,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
                               uint32_t nv, const uint32_t *idx, uint32_t nt, int share) {
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
-  size_t block_bytes = c ? sizeof(float) * ARPR__UNIT * c->units : 0;
+  size_t block_bytes = c ? sizeof(float) * (ARPR__UNIT * c->units + ARPR__W) : 0; /* + the tail loads' floats */
   size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
   size_t o_blocks = o_wide + arpr__round64(wide_bytes);
   size_t o_tris = o_blocks + arpr__round64(block_bytes);
@@ -1964,6 +1966,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
     s->wide = (float *)(void *)(base + o_wide);
     s->blocks = (float *)(void *)(base + o_blocks);
     s->block_units = c->units;
+    memset(s->blocks + ARPR__UNIT * c->units, 0, sizeof(float) * ARPR__W);
     s->wide_count = c->count;
     s->wide_slots = c->slots;
     for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit);
@@ -2670,21 +2673,16 @@ static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth,
 
 /* A leaf block of the wide tree (unit ref, count triangles): inside the
    block array, its triangles inside lo..hi, each id seen for the first
-   time (seen: one flag per caller triangle), padding lanes 0. */
+   time (seen: one flag per caller triangle). */
 static int arpr__validate_block(const arpr_scene *s, uint32_t ref, uint32_t count, const float *lo,
                                 const float *hi, uint8_t *seen) {
   uint32_t stride = arpr__block_stride(count), j;
   const float *b;
   int k;
-  if ((size_t)ref + stride / 4 > s->block_units) return 0;
+  if (count == 0 || (size_t)ref + count > s->block_units) return 0;
   b = arpr__block(s, ref);
-  for (j = 0; j < stride; j++) {
+  for (j = 0; j < count; j++) {
     uint32_t id = arpr__block_id(b, stride, j);
-    if (j >= count) {
-      for (k = 0; k < 10; k++)
-        if (b[k * stride + j] != 0) return 0;
-      continue;
-    }
     if (id >= s->info.triangle_count || seen[id]) return 0;
     seen[id] = 1;
     for (k = 0; k < 3; k++) {
@@ -2862,12 +2860,11 @@ ARPR__INLINE float arpr__cull(float t, float slack) {
 }
 
 static int arpr__ray_valid(const float o[3], const float d[3], float tmin, float tmax) {
-  int k;
-  for (k = 0; k < 3; k++)
-    if (!arpr__finitef(o[k]) || !arpr__finitef(d[k])) return 0;
+  /* x - x is 0 for a finite x, NaN for an infinite or NaN one */
+  float f = ((o[0] - o[0]) + (o[1] - o[1])) + ((o[2] - o[2]) + (d[0] - d[0])) + ((d[1] - d[1]) + (d[2] - d[2]));
+  if (f != 0) return 0;
   if (d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
-  if (tmin != tmin || tmax != tmax || !(tmin <= tmax)) return 0;
-  return 1;
+  return tmin <= tmax; /* false when either is NaN */
 }
 
 /* One ray's constants and state, for the one-ray paths (SINGLE, the
@@ -3397,19 +3394,29 @@ ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) 
    by arpr__wt_dtv: the same bits as arpr__tri_wt1 on each triangle. The
    lanes that pass go through arpr__accept1 in lane order (the winner does
    not depend on the order). Returns the lanes that hit; t, u, v in *out. */
-/* One ray's constants of the block test, broadcast once per ray. */
+/* One ray's constants of the block test, broadcast once per ray on the SSE
+   and scalar back ends (on AVX2 and AVX-512 once per block: six 32- or
+   64-byte vectors would cost the one-ray stack 192 or 384 bytes, and a
+   broadcast from memory is one instruction there). */
 typedef struct arpr__bray { arpr__vf okx, oky, okz, sx, sy, sz; } arpr__bray;
+#define ARPR__BRAY_PER_RAY (ARPR__W <= 4)
 
-static void arpr__bray_init(arpr__bray *w, const arpr__ray1 *q) {
+ARPR__INLINE void arpr__bray_init(arpr__bray *w, const arpr__ray1 *q) {
   w->okx = arpr__v1(q->o[q->kx]); w->oky = arpr__v1(q->o[q->ky]); w->okz = arpr__v1(q->o[q->kz]);
   w->sx = arpr__v1(q->sx); w->sy = arpr__v1(q->sy); w->sz = arpr__v1(q->sz);
 }
 
-ARPR__INLINE int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
-                                const arpr__bray *w, arpr__bwt *out) {
+static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
+                          const arpr__bray *w, arpr__bwt *out) {
   const float *p0 = b + c, *p1 = b + 3 * stride + c, *p2 = b + 6 * stride + c;
   size_t sx_ = q->kx * (size_t)stride, sy_ = q->ky * (size_t)stride, sz_ = q->kz * (size_t)stride;
+#if ARPR__BRAY_PER_RAY
   arpr__vf okx = w->okx, oky = w->oky, okz = w->okz, sx = w->sx, sy = w->sy, sz = w->sz;
+#else /* broadcast here, so that nothing lives across the filter's call */
+  arpr__vf okx = arpr__v1(q->o[q->kx]), oky = arpr__v1(q->o[q->ky]), okz = arpr__v1(q->o[q->kz]);
+  arpr__vf sx = arpr__v1(q->sx), sy = arpr__v1(q->sy), sz = arpr__v1(q->sz);
+  (void)w;
+#endif
   arpr__vf Akz = arpr__vsub(arpr__vldn(p0 + sz_, n), okz), Bkz = arpr__vsub(arpr__vldn(p1 + sz_, n), okz);
   arpr__vf Ckz = arpr__vsub(arpr__vldn(p2 + sz_, n), okz);
   arpr__vf Ax = arpr__vsub(arpr__vsub(arpr__vldn(p0 + sx_, n), okx), arpr__vmulx(sx, Akz));
@@ -3678,7 +3685,7 @@ ARPR__INLINE int arpr__nle_bits(arpr__nf a, arpr__nf b) { return arpr__vbits(arp
    follows the ray's culling distance (set again after each leaf). */
 typedef struct arpr__wray {
   arpr__nf on[3], of[3], rcp[3]; /* origins of the near and far planes */
-  arpr__nf tlo, tcull, up, down; /* up, down: the robust exit's factors */
+  arpr__nf tlo, tcull;
   size_t pn[3], pf[3];           /* byte offsets of each axis's near and far plane */
 } arpr__wray;
 
@@ -3695,8 +3702,6 @@ static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
   }
   w->tlo = arpr__n1(q->tlo);
   w->tcull = arpr__n1(q->tcull);
-  w->up = arpr__n1(ARPR__ROBUST_SCALE);
-  w->down = arpr__n1(1.0f / ARPR__ROBUST_SCALE);
 }
 
 /* Slots c..c+NL-1 of node nd: the hit mask, entry distances into tn[c..]. */
@@ -3721,7 +3726,7 @@ ARPR__INLINE int arpr__wide_test(const float *nd, int c, const arpr__wray *w, in
   tnear = arpr__nmax(arpr__nmax(t0[0], tnear), arpr__nmax(t0[1], t0[2]));
   if (flags & ARPR__WROBUST) { /* min(exit, tcull) with the exit moved outward */
     arpr__nf f = arpr__nmin(t1[0], arpr__nmin(t1[1], t1[2]));
-    f = arpr__nmax(arpr__nmul(f, w->up), arpr__nmul(f, w->down));
+    f = arpr__nmax(arpr__nmul(f, arpr__n1(ARPR__ROBUST_SCALE)), arpr__nmul(f, arpr__n1(1.0f / ARPR__ROBUST_SCALE)));
     tfar = arpr__nmin(f, tfar);
   } else {
     tfar = arpr__nmin(arpr__nmin(t1[0], tfar), arpr__nmin(t1[1], t1[2]));
@@ -3730,9 +3735,9 @@ ARPR__INLINE int arpr__wide_test(const float *nd, int c, const arpr__wray *w, in
   return arpr__nle_bits(tnear, tfar);
 }
 
-/* A stack entry holds a child's reference and leaf size (0: inner) and its
-   entry distance, 12 bytes. */
-typedef struct arpr__wentry { uint32_t ref, count; float tnear; } arpr__wentry;
+/* A stack entry names a slot of a node (node * S + slot, 8 bytes with the
+   distance); the slot's reference and size are read when it is popped. */
+typedef struct arpr__wentry { uint32_t slot; float tnear; } arpr__wentry;
 
 /* Sorts e[0..n) so that the nearest entry is on top (last). */
 ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
@@ -3744,17 +3749,16 @@ ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
   }
 }
 
-/* Pushes the hit children of node nd (mask m, distances tn); returns the
-   entries pushed. */
-ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arpr__wentry *top) {
+/* Pushes the hit children of node `node` (mask m, distances tn) but empty
+   slots; returns the entries pushed. */
+ARPR__INLINE int arpr__wpush(const float *nd, uint32_t node, int S, int m, const float *tn, arpr__wentry *top) {
   int n = 0;
   while (m) {
     int j = arpr__ctz((unsigned)m);
     m &= m - 1;
-    top[n].ref = arpr__wchild(nd, j, S);
-    top[n].count = arpr__wcount(nd, j, S);
+    top[n].slot = node * (uint32_t)S + (uint32_t)j;
     top[n].tnear = tn[j];
-    n += top[n].ref != ARPR__EMPTY;
+    n += arpr__wchild(nd, j, S) != ARPR__EMPTY;
   }
   return n;
 }
@@ -3764,20 +3768,34 @@ ARPR__INLINE const float *arpr__wnode_s(const arpr_scene *s, uint32_t i, int S) 
   return s->wide + (size_t)i * 8 * (size_t)S;
 }
 
+/* The reference and size of the slot an entry names. */
+ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_t *ref, uint32_t *count) {
+  const float *nd = arpr__wnode_s(s, slot / (uint32_t)S, S);
+  *ref = arpr__wchild(nd, (int)(slot % (uint32_t)S), S);
+  *count = arpr__wcount(nd, (int)(slot % (uint32_t)S), S);
+}
+
 /* The loop visits inner nodes until it holds a leaf: one hit child is
    taken at once, two are ordered (the farther pushed), more are pushed and
    sorted; an empty slot (reference ARPR__EMPTY: planes +-inf, hit only by
    a ray whose direction flushed to zero) is never pushed and ends the
-   descent when it is the one taken. */
+   descent when it is the one taken. The entries name slots: the reference
+   and size are read again when one is popped (8 bytes an entry). */
 ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags) {
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
+#if ARPR__BRAY_PER_RAY
   arpr__bray bw;
+#endif
+  const arpr__bray *bp = NULL;
   float tn[8];
   uint32_t ref = 0, count = 0; /* the root */
   int sp = 0, c, m, n;
   arpr__wray_init(&w, q, S);
+#if ARPR__BRAY_PER_RAY
   arpr__bray_init(&bw, q);
+  bp = &bw;
+#endif
   for (;;) {
     while (!count && ref != ARPR__EMPTY) {
       const float *nd = arpr__wnode_s(s, ref, S);
@@ -3795,26 +3813,24 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       if (!(m & (m - 1))) { /* two: the farther pushed, on to the nearer */
         int b = arpr__ctz((unsigned)m), t;
         if (!(flags & ARPR__WOCCLUSION) && tn[b] < tn[c]) { t = c; c = b; b = t; }
-        stack[sp].ref = arpr__wchild(nd, b, S);
-        stack[sp].count = arpr__wcount(nd, b, S);
+        stack[sp].slot = ref * (uint32_t)S + (uint32_t)b;
         stack[sp].tnear = tn[b];
-        sp += stack[sp].ref != ARPR__EMPTY;
+        sp += arpr__wchild(nd, b, S) != ARPR__EMPTY;
         ref = arpr__wchild(nd, c, S);
         count = arpr__wcount(nd, c, S);
         continue;
       }
-      n = arpr__wpush(nd, S, m | (1 << c), tn, stack + sp);
+      n = arpr__wpush(nd, ref, S, m | (1 << c), tn, stack + sp);
       if (!n) goto pop;
       if (!(flags & ARPR__WOCCLUSION)) arpr__wsort(stack + sp, n);
       sp += n - 1;
-      ref = stack[sp].ref;
-      count = stack[sp].count;
+      arpr__wslot(s, stack[sp].slot, S, &ref, &count);
     }
     if (count) {
       ARPR__STAT(st, traversal_steps, 1);
       ARPR__STAT(st, primitive_visits, 1);
       ARPR__STAT(st, triangle_tests, count);
-      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q, &bw)) return;
+      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q, bp)) return;
       w.tcull = arpr__n1(q->tcull);
     }
   pop:
@@ -3822,8 +3838,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       if (!sp) return;
       sp--;
     } while (stack[sp].tnear > q->tcull);
-    ref = stack[sp].ref;
-    count = stack[sp].count;
+    arpr__wslot(s, stack[sp].slot, S, &ref, &count);
   }
 }
 
