@@ -1333,21 +1333,46 @@ struct arpr__bins {
 static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
                           const arpr__box *cb, int nb, arpr__bins *bs) {
   uint32_t i;
-  int a, k, bin[4];
+  int a, k;
   for (a = 0; a < 3; a++) {
     double ext = (double)cb->hi[a] - (double)cb->lo[a], sc = ext > 0 ? (double)nb / ext : 0.0;
     bs->scale[a] = sc < (double)FLT_MAX ? (float)sc : FLT_MAX;
     for (k = 0; k < nb; k++) { arpr__box_empty(&bs->box[a][k]); bs->cnt[a][k] = 0; }
   }
   bs->scale[3] = 0;
+#if ARPR__BACKEND >= 4
+  {
+    /* each triangle's box is loaded once and grows the bins of all three
+       axes from registers (arpr__bin3's bins) */
+    const __m128 cmin = _mm_loadu_ps(cb->lo), sc = _mm_loadu_ps(bs->scale), top = _mm_set1_ps((float)(nb - 1));
+    for (i = begin; i < end; i++) {
+      uint32_t t = b->ids[i];
+      __m128 lo = _mm_loadu_ps(b->tb[t].lo), hi = _mm_loadu_ps(b->tb[t].hi);
+      __m128 f = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(b->cen + 4 * (size_t)t), cmin), sc);
+      __m128i bi = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top));
+      int b0 = _mm_cvtsi128_si32(bi), b1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0x55)),
+          b2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0xAA));
+      arpr__box *x = &bs->box[0][b0], *y = &bs->box[1][b1], *z = &bs->box[2][b2];
+      bs->cnt[0][b0]++; bs->cnt[1][b1]++; bs->cnt[2][b2]++;
+      _mm_storeu_ps(x->lo, _mm_min_ps(_mm_loadu_ps(x->lo), lo));
+      _mm_storeu_ps(x->hi, _mm_max_ps(_mm_loadu_ps(x->hi), hi));
+      _mm_storeu_ps(y->lo, _mm_min_ps(_mm_loadu_ps(y->lo), lo));
+      _mm_storeu_ps(y->hi, _mm_max_ps(_mm_loadu_ps(y->hi), hi));
+      _mm_storeu_ps(z->lo, _mm_min_ps(_mm_loadu_ps(z->lo), lo));
+      _mm_storeu_ps(z->hi, _mm_max_ps(_mm_loadu_ps(z->hi), hi));
+    }
+  }
+#else
   for (i = begin; i < end; i++) {
     uint32_t t = b->ids[i];
+    int bin[4];
     arpr__bin3(b->cen + 4 * (size_t)t, cb->lo, bs->scale, (float)(nb - 1), bin);
     for (a = 0; a < 3; a++) {
       bs->cnt[a][bin[a]]++;
       arpr__box_grow(&bs->box[a][bin[a]], &b->tb[t]);
     }
   }
+#endif
 }
 
 /* Half the surface area in float, for scenes whose extents cannot
@@ -1361,29 +1386,34 @@ ARPR__INLINE double arpr__area(const arpr__box *b, int in_float) {
   return in_float ? (double)arpr__box_areaf(b) : arpr__box_area(b);
 }
 
-/* Best split of one axis's bins (C_trav = C_tri = 1); updates *best. */
-static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, double parent_area, int in_float,
-                             arpr__split *best) {
+/* Best split of one axis's bins (C_trav = C_tri = 1); updates *best,
+   whose cost here is the sum of area * count over the two sides (the
+   caller turns the best into 1 + sum / parent area). Only the non-empty
+   bins are swept: a split after an empty bin has the boxes and counts of
+   the split before it, so it never costs strictly less. */
+static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_float, arpr__split *best) {
   arpr__box right, left;
   double rarea[64];
   uint32_t rcnt[64], nl = 0;
-  int k;
+  int k, j, n = 0, idx[64];
+  for (k = 0; k < nb; k++)
+    if (bs->cnt[axis][k]) idx[n++] = k;
+  if (n < 2) return;
   arpr__box_empty(&right);
-  for (k = nb - 1; k > 0; k--) {
-    arpr__box_grow(&right, &bs->box[axis][k]);
-    nl += bs->cnt[axis][k];
-    rcnt[k - 1] = nl; /* triangles in bins k..nb-1 */
-    rarea[k - 1] = arpr__area(&right, in_float);
+  for (j = n - 1; j > 0; j--) {
+    arpr__box_grow(&right, &bs->box[axis][idx[j]]);
+    nl += bs->cnt[axis][idx[j]];
+    rcnt[j - 1] = nl; /* triangles in bins idx[j..n-1] */
+    rarea[j - 1] = arpr__area(&right, in_float);
   }
   nl = 0;
   arpr__box_empty(&left);
-  for (k = 0; k < nb - 1; k++) {
+  for (j = 0; j < n - 1; j++) {
     double cost;
-    arpr__box_grow(&left, &bs->box[axis][k]);
-    nl += bs->cnt[axis][k];
-    if (nl == 0 || rcnt[k] == 0) continue;
-    cost = 1.0 + (arpr__area(&left, in_float) * nl + rarea[k] * rcnt[k]) / parent_area;
-    if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = k; }
+    arpr__box_grow(&left, &bs->box[axis][idx[j]]);
+    nl += bs->cnt[axis][idx[j]];
+    cost = arpr__area(&left, in_float) * nl + rarea[j] * rcnt[j];
+    if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
   }
 }
 
@@ -1465,7 +1495,8 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint
   if (!(area > 0)) area = 1;
   arpr__bin_all(b, begin, end, cb, nb, bs);
   for (k = 0; k < 3; k++)
-    if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, area, b->in_float, &best);
+    if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, &best);
+  if (best.axis >= 0) best.cost = 1.0 + best.cost / area;
   if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost)) {
     arpr__make_leaf(b, n, begin, end, depth);
     return;
