@@ -1323,11 +1323,20 @@ ARPR__INLINE void arpr__bin3(const float *c, const float *cmin, const float *sca
 #endif
 }
 
-/* The bins of all three axes, filled in one pass over the triangles. */
+/* A node waiting to be built: its bounds, those of its centroids, its
+   slot, triangle range and depth. */
+typedef struct arpr__task {
+  arpr__box box, cb;
+  uint32_t ni, begin, end, depth;
+} arpr__task;
+
+/* The bins of all three axes, filled in one pass over the triangles, and
+   the builder's task stack. */
 struct arpr__bins {
   arpr__box box[3][64];
   uint32_t cnt[3][64];
   float scale[4]; /* [3] = 0 */
+  arpr__task task[ARPR_STACK_MAX];
 };
 
 static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
@@ -1418,16 +1427,21 @@ static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_floa
 }
 
 /* Partitions ids[begin,end) by the split; returns the first right index.
-   lc, rc: the centroid bounds of the two sides. */
+   lc, rc: the centroid bounds of the two sides. A triangle goes left when
+   its bin (arpr__bin) is at most s->bin, that is unless (c - cmin) * scale
+   >= s->bin + 1 (s->bin < nb - 1: the clamp to nb - 1 goes right too, a
+   negative or NaN product left as bin 0). */
 static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end, const arpr__split *s,
-                                float cmin, float scale, int nb, arpr__box *lc, arpr__box *rc) {
+                                float cmin, float scale, arpr__box *lc, arpr__box *rc) {
   uint32_t i = begin, j = end;
+  const float thr = (float)(s->bin + 1);
+  const int axis = s->axis;
   arpr__box_empty(lc);
   arpr__box_empty(rc);
   while (i < j) {
     uint32_t t = b->ids[i];
     const float *c = b->cen + 4 * (size_t)t;
-    if (arpr__bin(c[s->axis], cmin, scale, nb) <= s->bin) {
+    if (!((c[axis] - cmin) * scale >= thr)) {
       arpr__box_grow4(lc, c, c);
       i++;
       continue;
@@ -1472,56 +1486,69 @@ static void arpr__range_bounds(const arpr__builder *b, uint32_t begin, uint32_t 
 /* Node ni over ids[begin,end), whose triangles' bounds are box and their
    centroids' cb: a leaf, or a split whose children's bounds come from the
    bins (triangle boxes) and the partition (centroids), so each level reads
-   every triangle twice (binning, partition), not three times. */
+   every triangle twice (binning, partition), not three times. The subtree
+   is built depth first without recursion: the right child waits on the
+   task stack (one entry per level) while the left one is built, so nodes
+   are numbered as a recursive build would. */
 static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint32_t end,
                              uint32_t depth, const arpr__box *box, const arpr__box *cb) {
-  arpr__node *n = &b->nodes[ni];
   arpr__bins *bs = b->bs;
-  arpr__box cbox[2], ccen[2];
-  arpr__split best;
-  uint32_t mid, count = end - begin, child;
-  int k, nb;
-  double area;
-  for (k = 0; k < 3; k++) { n->lo[k] = box->lo[k]; n->hi[k] = box->hi[k]; }
-  if (count <= 1 || depth + 1 >= ARPR_STACK_MAX) {
-    arpr__make_leaf(b, n, begin, end, depth);
-    return;
-  }
-  best.axis = -1; best.bin = 0; best.cost = DBL_MAX;
-  /* a small node gets fewer bins: at most twice its triangles */
-  nb = count * 2 < (uint32_t)b->bins ? (int)count * 2 : b->bins;
-  if (nb < 4) nb = 4;
-  area = arpr__area(box, b->in_float);
-  if (!(area > 0)) area = 1;
-  arpr__bin_all(b, begin, end, cb, nb, bs);
-  for (k = 0; k < 3; k++)
-    if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, &best);
-  if (best.axis >= 0) best.cost = 1.0 + best.cost / area;
-  if (count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost)) {
-    arpr__make_leaf(b, n, begin, end, depth);
-    return;
-  }
-  mid = 0;
-  if (best.axis >= 0) {
-    uint32_t m = arpr__partition(b, begin, end, &best, cb->lo[best.axis], bs->scale[best.axis], nb, &ccen[0],
-                                 &ccen[1]);
-    if (m > begin && m < end) {
-      mid = m;
-      arpr__bins_box(bs, best.axis, 0, best.bin + 1, &cbox[0]);
-      arpr__bins_box(bs, best.axis, best.bin + 1, nb, &cbox[1]);
+  arpr__task cur, *st = bs->task;
+  uint32_t sp = 0;
+  cur.box = *box; cur.cb = *cb; cur.ni = ni; cur.begin = begin; cur.end = end; cur.depth = depth;
+  for (;;) {
+    arpr__node *n = &b->nodes[cur.ni];
+    arpr__box cbox[2], ccen[2];
+    arpr__split best;
+    uint32_t mid, count = cur.end - cur.begin, child;
+    int k, nb, leaf;
+    double area;
+    for (k = 0; k < 3; k++) { n->lo[k] = cur.box.lo[k]; n->hi[k] = cur.box.hi[k]; }
+    leaf = count <= 1 || cur.depth + 1 >= ARPR_STACK_MAX;
+    if (!leaf) {
+      best.axis = -1; best.bin = 0; best.cost = DBL_MAX;
+      /* a small node gets fewer bins: at most twice its triangles */
+      nb = count * 2 < (uint32_t)b->bins ? (int)count * 2 : b->bins;
+      if (nb < 4) nb = 4;
+      area = arpr__area(&cur.box, b->in_float);
+      if (!(area > 0)) area = 1;
+      arpr__bin_all(b, cur.begin, cur.end, &cur.cb, nb, bs);
+      for (k = 0; k < 3; k++)
+        if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, &best);
+      if (best.axis >= 0) best.cost = 1.0 + best.cost / area;
+      leaf = count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost);
     }
+    if (leaf) {
+      arpr__make_leaf(b, n, cur.begin, cur.end, cur.depth);
+      if (sp == 0) return;
+      cur = st[--sp];
+      continue;
+    }
+    mid = 0;
+    if (best.axis >= 0) {
+      uint32_t m = arpr__partition(b, cur.begin, cur.end, &best, cur.cb.lo[best.axis], bs->scale[best.axis],
+                                   &ccen[0], &ccen[1]);
+      if (m > cur.begin && m < cur.end) {
+        mid = m;
+        arpr__bins_box(bs, best.axis, 0, best.bin + 1, &cbox[0]);
+        arpr__bins_box(bs, best.axis, best.bin + 1, nb, &cbox[1]);
+      }
+    }
+    if (!mid) { /* the bins could not separate them: the middle of the current order */
+      mid = cur.begin + count / 2;
+      arpr__range_bounds(b, cur.begin, mid, &cbox[0], &ccen[0]);
+      arpr__range_bounds(b, mid, cur.end, &cbox[1], &ccen[1]);
+    }
+    child = b->node_count;
+    b->node_count += 2;
+    n->first = child;
+    n->meta = (uint32_t)(best.axis < 0 ? 0 : best.axis);
+    /* depth + 1 < ARPR_STACK_MAX here, so sp < ARPR_STACK_MAX */
+    st[sp].box = cbox[1]; st[sp].cb = ccen[1]; st[sp].ni = child + 1;
+    st[sp].begin = mid; st[sp].end = cur.end; st[sp].depth = cur.depth + 1;
+    sp++;
+    cur.box = cbox[0]; cur.cb = ccen[0]; cur.ni = child; cur.end = mid; cur.depth++;
   }
-  if (!mid) { /* the bins could not separate them: the middle of the current order */
-    mid = begin + count / 2;
-    arpr__range_bounds(b, begin, mid, &cbox[0], &ccen[0]);
-    arpr__range_bounds(b, mid, end, &cbox[1], &ccen[1]);
-  }
-  child = b->node_count;
-  b->node_count += 2;
-  n->first = child;
-  n->meta = (uint32_t)(best.axis < 0 ? 0 : best.axis);
-  arpr__build_node(b, child, begin, mid, depth + 1, &cbox[0], &ccen[0]);
-  arpr__build_node(b, child + 1, mid, end, depth + 1, &cbox[1], &ccen[1]);
 }
 
 /* The degenerate triangles (empty boxes: never hit, nothing to bin) in
@@ -1633,6 +1660,7 @@ typedef struct arpr__collapse {
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
   uint32_t count, slots, branching;
   size_t units;         /* 40-float units of the leaf blocks */
+  int own;              /* 1: height, kid, wid allocated (else scratch) */
 } arpr__collapse;
 
 /* Heights bottom up: binary children come after their parent. */
@@ -1810,21 +1838,33 @@ static int arpr__branching(const arpr_scene_options *o) {
   return o && o->branching ? o->branching : ARPR__BRANCH_DEFAULT;
 }
 
-/* The wide tree's plan (temporary arrays allocated here; c->kid == NULL
-   when there is nothing to plan: branching 2 or no triangles). */
+/* The wide tree's plan (c->kid == NULL when there is nothing to plan:
+   branching 2 or no triangles). Its arrays take the build's temporaries
+   that are no longer read (scratch: kid and wid, scratch2: height, of the
+   given bytes, 16-byte aligned) when they fit, else are allocated here, so
+   they cost no fresh pages. */
 static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
-                                   const arpr_scene_options *o, arpr__collapse *c) {
-  size_t bound = (size_t)(b->node_count - 1 - b->leaf_count) + 1;
+                                   const arpr_scene_options *o, void *scratch, size_t bytes, void *scratch2,
+                                   size_t bytes2, arpr__collapse *c) {
+  size_t bound = (size_t)(b->node_count - 1 - b->leaf_count) + 1, per;
   int br = arpr__branching(o);
   memset(c, 0, sizeof(*c));
   if (br == 2 || m == 0) return ARPR_OK;
   c->nodes = b->nodes;
   c->branching = (uint32_t)br;
   c->slots = (uint32_t)(br > ARPR__NL ? br : ARPR__NL);
-  c->height = (uint8_t *)arpr__alloc(al, b->node_count);
-  c->kid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
-  c->wid = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * c->slots * bound);
-  if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
+  per = sizeof(uint32_t) * c->slots * bound;
+  if (2 * per <= bytes && b->node_count <= bytes2) {
+    c->kid = (uint32_t *)scratch;
+    c->wid = (uint32_t *)(void *)((char *)scratch + per);
+    c->height = (uint8_t *)scratch2;
+  } else {
+    c->own = 1;
+    c->height = (uint8_t *)arpr__alloc(al, b->node_count);
+    c->kid = (uint32_t *)arpr__alloc(al, per);
+    c->wid = (uint32_t *)arpr__alloc(al, per);
+    if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
+  }
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
   arpr__plan_units(c);
@@ -1834,6 +1874,7 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
 }
 
 static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
+  if (!c->own) return;
   arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
 }
 
@@ -1953,8 +1994,9 @@ static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
 static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
 
 /* Copies the build into one 64-byte aligned block: scene, nodes, triangles,
-   positions (unless shared), indices. */
-static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
+   positions (unless shared), indices. The first `live` triangles of the
+   leaf order are the non-degenerate ones (arpr__build_tree). */
+static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m, uint32_t live,
                               const arpr__temp *t, const arpr__collapse *c, const float *pos,
                               uint32_t nv, const uint32_t *idx, uint32_t nt, int share) {
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
@@ -1986,10 +2028,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
   if (!share) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
   memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
-  for (i = 0; i < m; i++) {
-    uint32_t id = t->ids[i];
-    arpr__tri_set(&s->tris[i], pos, idx, id, t->tb[id].lo[0] <= t->tb[id].hi[0]);
-  }
+  for (i = 0; i < m; i++) arpr__tri_set(&s->tris[i], pos, idx, t->ids[i], i < live);
   if (c) {
     uint32_t unit = 0;
     s->wide = (float *)(void *)(base + o_wide);
@@ -2094,8 +2133,10 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   if (m) arpr__build_tree(&b, m);
   else memset(t.nodes, 0, sizeof(arpr__node));
   memset(&t.nodes[1], 0, sizeof(arpr__node));
-  st = arpr__plan_wide(&al, &b, m, o, &plan);
-  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
+  /* the boxes and centroids are not read from here on */
+  st = arpr__plan_wide(&al, &b, m, o, t.tb, sizeof(arpr__box) * (size_t)nt, t.cen, sizeof(float) * 4 * (size_t)nt,
+                       &plan);
+  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, live, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
                                         o && o->share_positions);
   arpr__plan_free(&al, &plan);
   arpr__temp_free(&al, &t);
