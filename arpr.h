@@ -1336,6 +1336,8 @@ struct arpr__bins {
   arpr__box box[3][64];
   uint32_t cnt[3][64];
   float scale[4]; /* [3] = 0 */
+  arpr__box box2[3][64]; /* the second set of arpr__bin_all */
+  uint32_t cnt2[3][64];
   arpr__task task[ARPR_STACK_MAX];
 };
 
@@ -1352,17 +1354,26 @@ static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
 #if ARPR__BACKEND >= 4
   {
     /* each triangle's box is loaded once and grows the bins of all three
-       axes from registers (arpr__bin3's bins) */
+       axes from registers (arpr__bin3's bins); in a large node every other
+       triangle goes to a second set of bins, merged at the end, so that
+       neighbours falling into the same bins (the common case) do not wait
+       on each other's stores */
     const __m128 cmin = _mm_loadu_ps(cb->lo), sc = _mm_loadu_ps(bs->scale), top = _mm_set1_ps((float)(nb - 1));
+    int two = end - begin >= 8 * (uint32_t)nb;
+    if (two)
+      for (a = 0; a < 3; a++)
+        for (k = 0; k < nb; k++) { arpr__box_empty(&bs->box2[a][k]); bs->cnt2[a][k] = 0; }
     for (i = begin; i < end; i++) {
       uint32_t t = b->ids[i];
       __m128 lo = _mm_loadu_ps(b->tb[t].lo), hi = _mm_loadu_ps(b->tb[t].hi);
       __m128 f = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(b->cen + 4 * (size_t)t), cmin), sc);
       __m128i bi = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top));
       int b0 = _mm_cvtsi128_si32(bi), b1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0x55)),
-          b2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0xAA));
-      arpr__box *x = &bs->box[0][b0], *y = &bs->box[1][b1], *z = &bs->box[2][b2];
-      bs->cnt[0][b0]++; bs->cnt[1][b1]++; bs->cnt[2][b2]++;
+          b2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0xAA)), odd = two & (int)(i - begin);
+      arpr__box(*bx)[64] = odd ? bs->box2 : bs->box;
+      uint32_t(*cn)[64] = odd ? bs->cnt2 : bs->cnt;
+      arpr__box *x = &bx[0][b0], *y = &bx[1][b1], *z = &bx[2][b2];
+      cn[0][b0]++; cn[1][b1]++; cn[2][b2]++;
       _mm_storeu_ps(x->lo, _mm_min_ps(_mm_loadu_ps(x->lo), lo));
       _mm_storeu_ps(x->hi, _mm_max_ps(_mm_loadu_ps(x->hi), hi));
       _mm_storeu_ps(y->lo, _mm_min_ps(_mm_loadu_ps(y->lo), lo));
@@ -1370,6 +1381,9 @@ static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
       _mm_storeu_ps(z->lo, _mm_min_ps(_mm_loadu_ps(z->lo), lo));
       _mm_storeu_ps(z->hi, _mm_max_ps(_mm_loadu_ps(z->hi), hi));
     }
+    if (two)
+      for (a = 0; a < 3; a++)
+        for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[a][k]); bs->cnt[a][k] += bs->cnt2[a][k]; }
   }
 #else
   for (i = begin; i < end; i++) {
