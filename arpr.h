@@ -81,19 +81,21 @@
       -O3 alike (clang: up to 52 KB): a 64 KB stack is enough.
       arpr_intersect1/arpr_occluded1 use under 2 KB (1.1-1.9 KB measured
       with gcc and clang, SSE to AVX-512, ARPR_STACK_MAX 64;
-      tests/test_core.c). A scene holds the binary tree (32-byte nodes, 40
-      bytes per triangle), and unless branching is 2 the wide tree (128 or
-      256 bytes per node) with its leaf blocks (40 bytes per triangle plus
-      padding to 4 per leaf): about 78-89 bytes per triangle binary only,
-      165-190 with the wide tree (Conference: 77.5 binary, 164 at 4 wide,
-      189 at 8; Sponza 88.7 and 191). Degenerate triangles count like the
-      others (they keep their place in the tree for arpr_scene_refit).
-      The copy of the positions is 12 bytes per vertex (rounded up to 64):
-      share_positions = 1 drops it (atrium, 44678 triangles, 26172
-      vertices: 200.7 -> 193.7 bytes per triangle at 4 wide; a triangle
-      soup without shared vertices: 36 bytes per triangle; tests/
-      test_refit.c prints the figures). arpr_scene_refit allocates 4 bytes
-      per triangle for the time of the call (none with branching 2).
+      tests/test_core.c). A scene holds the binary tree (32-byte nodes) and
+      its triangles once: with branching 2 as 40-byte records in leaf
+      order, else in the wide tree's leaf blocks (40 bytes per triangle, no
+      padding), which the binary leaves then name too; the wide tree adds
+      128 or 256 bytes per node. The copy of the indices is 12 bytes per
+      triangle. Measured (arpr_scene_get_info): Conference 87.2 bytes per
+      triangle binary only, 114.8 at 4 wide, 148.7 at 8; Sponza 88.7,
+      116.9, 124.8; Sibenik 89.8, 119.1, 125.8. Degenerate triangles count
+      like the others (they keep their place in the tree for
+      arpr_scene_refit). The copy of the positions is 12 bytes per vertex
+      (rounded up to 64): share_positions = 1 drops it (atrium, 44678
+      triangles, 26172 vertices: 121.4 -> 114.3 bytes per triangle at 4
+      wide; a triangle soup without shared vertices: 36 bytes per
+      triangle; tests/test_refit.c prints the figures). arpr_scene_refit
+      allocates nothing.
       The rendering driver allocates one tile buffer and one worker record
       per thread, through the scene's allocator.
       An instance scene owns one block (through the allocator of its
@@ -422,8 +424,8 @@ ARPR_API void arpr_scene_destroy(arpr_scene *scene); /* NULL is fine */
    in place by the caller) or another one (shared: the scene keeps that
    one from now on; else it is copied). Returns ARPR_OK, ARPR_ERR_NULL,
    ARPR_ERR_NONFINITE (a NaN or Inf coordinate), ARPR_ERR_RANGE (section
-   10's coordinate range), ARPR_ERR_KIND (an instance scene: use
-   arpr_scene_update_instances) or ARPR_ERR_OUT_OF_MEMORY, and on an error
+   10's coordinate range) or ARPR_ERR_KIND (an instance scene: use
+   arpr_scene_update_instances); it allocates nothing, and on an error
    leaves the tree as it was (with share_positions the shared array is the
    caller's: arpr_scene_get_triangle and the hit-origin calls read what it
    holds now). An instance scene over this one sees the
@@ -1237,6 +1239,25 @@ ARPR__INLINE uint32_t arpr__block_id(const float *b, uint32_t stride, uint32_t j
   memcpy(&v, b + 9 * stride + j, sizeof v);
   return v;
 }
+/* Triangle k of the binary leaf (first, count). A scene without a wide
+   tree keeps triangle records (s->tris) in leaf order, and a leaf names
+   its first record; a scene with one keeps only the leaf blocks, which the
+   binary leaves then name (first = the block's unit: every binary leaf is
+   one leaf of the wide tree), and the record is gathered into *tmp. */
+ARPR__INLINE const arpr__tri *arpr__leaf_tri(const arpr_scene *s, uint32_t first, uint32_t count, uint32_t k,
+                                             arpr__tri *tmp) {
+  const float *b;
+  int j;
+  if (s->tris) return &s->tris[first + k];
+  b = arpr__block(s, first);
+  for (j = 0; j < 3; j++) {
+    tmp->v0[j] = b[j * count + k];
+    tmp->v1[j] = b[(3 + j) * count + k];
+    tmp->v2[j] = b[(6 + j) * count + k];
+  }
+  tmp->id = arpr__block_id(b, count, k);
+  return tmp;
+}
 
 static void *arpr__alloc(const arpr_allocator *a, size_t size) {
   if (size == 0) size = 1;
@@ -1768,45 +1789,6 @@ static void arpr__plan_units(arpr__collapse *c) {
     if (c->kid[i] != ARPR__EMPTY) c->units += arpr__node_count(&c->nodes[c->kid[i]]);
 }
 
-/* The block of triangles tris[0..count) at dst (see the layout above). */
-static void arpr__block_write(const arpr__tri *tris, uint32_t count, float *dst) {
-  uint32_t stride = arpr__block_stride(count), j;
-  int k;
-  memset(dst, 0, sizeof(float) * 10 * stride);
-  for (j = 0; j < count; j++) {
-    for (k = 0; k < 3; k++) {
-      dst[k * stride + j] = tris[j].v0[k];
-      dst[(3 + k) * stride + j] = tris[j].v1[k];
-      dst[(6 + k) * stride + j] = tris[j].v2[k];
-    }
-    memcpy(dst + 9 * stride + j, &tris[j].id, sizeof(uint32_t));
-  }
-}
-
-/* Writes wide node w of the plan into s (S = c->slots floats per plane),
-   its leaves' blocks from unit *unit on. */
-static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s, uint32_t *unit) {
-  int S = (int)c->slots, j, k;
-  float *dst = s->wide + (size_t)w * 8 * c->slots;
-  for (j = 0; j < S; j++) {
-    uint32_t b = c->kid[(size_t)w * c->slots + j], ref = ARPR__EMPTY, cnt = 0;
-    if (b == ARPR__EMPTY) {
-      for (k = 0; k < 3; k++) { dst[(2 * k) * S + j] = INFINITY; dst[(2 * k + 1) * S + j] = -INFINITY; }
-    } else {
-      const arpr__node *n = &c->nodes[b];
-      for (k = 0; k < 3; k++) { dst[(2 * k) * S + j] = n->lo[k]; dst[(2 * k + 1) * S + j] = n->hi[k]; }
-      cnt = arpr__node_count(n);
-      ref = cnt ? *unit : c->wid[(size_t)w * c->slots + j];
-      if (cnt) {
-        arpr__block_write(s->tris + n->first, cnt, s->blocks + (size_t)*unit * ARPR__UNIT);
-        *unit += cnt;
-      }
-    }
-    memcpy(dst + 6 * S + j, &ref, sizeof ref);
-    memcpy(dst + 7 * S + j, &cnt, sizeof cnt);
-  }
-}
-
 /* >>scene_create: input validation, build, packing ------------------------ */
 static arpr_status arpr__check_options(const arpr_scene_options *o) {
   if (!o) return ARPR_OK;
@@ -2009,9 +1991,54 @@ static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
 
 static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
 
-/* Copies the build into one 64-byte aligned block: scene, nodes, triangles,
-   positions (unless shared), indices. The first `live` triangles of the
-   leaf order are the non-degenerate ones (arpr__build_tree). */
+/* Lane j of the block at dst (count lanes) from record T. */
+static void arpr__block_lane(float *dst, uint32_t count, uint32_t j, const arpr__tri *T) {
+  int k;
+  for (k = 0; k < 3; k++) {
+    dst[k * count + j] = T->v0[k];
+    dst[(3 + k) * count + j] = T->v1[k];
+    dst[(6 + k) * count + j] = T->v2[k];
+  }
+  memcpy(dst + 9 * count + j, &T->id, sizeof(uint32_t));
+}
+
+/* Writes wide node w of the plan into s (S = c->slots floats per plane),
+   its leaves' blocks from unit *unit on (their triangles from the
+   builder's leaf order ids: the first `live` positions are the
+   non-degenerate ones), and points those binary leaves at their blocks. */
+static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s, uint32_t *unit, const arpr__temp *t,
+                             uint32_t live, const float *pos, const uint32_t *idx) {
+  int S = (int)c->slots, j, k;
+  float *dst = s->wide + (size_t)w * 8 * c->slots;
+  for (j = 0; j < S; j++) {
+    uint32_t b = c->kid[(size_t)w * c->slots + j], ref = ARPR__EMPTY, cnt = 0;
+    if (b == ARPR__EMPTY) {
+      for (k = 0; k < 3; k++) { dst[(2 * k) * S + j] = INFINITY; dst[(2 * k + 1) * S + j] = -INFINITY; }
+    } else {
+      const arpr__node *n = &c->nodes[b];
+      for (k = 0; k < 3; k++) { dst[(2 * k) * S + j] = n->lo[k]; dst[(2 * k + 1) * S + j] = n->hi[k]; }
+      cnt = arpr__node_count(n);
+      ref = cnt ? *unit : c->wid[(size_t)w * c->slots + j];
+      if (cnt) {
+        uint32_t i;
+        for (i = 0; i < cnt; i++) {
+          arpr__tri T;
+          arpr__tri_set(&T, pos, idx, t->ids[n->first + i], n->first + i < live);
+          arpr__block_lane(s->blocks + (size_t)*unit * ARPR__UNIT, cnt, i, &T);
+        }
+        s->nodes[b].first = *unit;
+        *unit += cnt;
+      }
+    }
+    memcpy(dst + 6 * S + j, &ref, sizeof ref);
+    memcpy(dst + 7 * S + j, &cnt, sizeof cnt);
+  }
+}
+
+/* Copies the build into one 64-byte aligned block: scene, nodes, triangle
+   records (binary scenes) or wide nodes and leaf blocks, positions (unless
+   shared), indices. The first `live` triangles of the leaf order are the
+   non-degenerate ones (arpr__build_tree). */
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m, uint32_t live,
                               const arpr__temp *t, const arpr__collapse *c, const float *pos,
                               uint32_t nv, const uint32_t *idx, uint32_t nt, int share) {
@@ -2021,7 +2048,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
   size_t o_blocks = o_wide + arpr__round64(wide_bytes);
   size_t o_tris = o_blocks + arpr__round64(block_bytes);
-  size_t o_pos = o_tris + arpr__round64(sizeof(arpr__tri) * (size_t)m);
+  size_t o_pos = o_tris + (c ? 0 : arpr__round64(sizeof(arpr__tri) * (size_t)m)); /* records: binary scenes only */
   size_t o_idx = o_pos + (share ? 0 : arpr__round64(sizeof(float) * 3 * (size_t)nv));
   size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
   char *raw = (char *)arpr__alloc(al, total), *base;
@@ -2034,7 +2061,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->alloc = *al;
   s->info.bytes = total;
   s->nodes = (arpr__node *)(void *)(base + o_nodes);
-  s->tris = (arpr__tri *)(void *)(base + o_tris);
+  s->tris = c ? NULL : (arpr__tri *)(void *)(base + o_tris);
   s->own_positions = share ? NULL : (float *)(void *)(base + o_pos);
   s->positions = share ? pos : s->own_positions;
   s->indices = (uint32_t *)(void *)(base + o_idx);
@@ -2044,7 +2071,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
   if (!share) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
   memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
-  for (i = 0; i < m; i++) arpr__tri_set(&s->tris[i], pos, idx, t->ids[i], i < live);
+  for (i = 0; !c && i < m; i++) arpr__tri_set(&s->tris[i], pos, idx, t->ids[i], i < live);
   if (c) {
     uint32_t unit = 0;
     s->wide = (float *)(void *)(base + o_wide);
@@ -2053,7 +2080,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
     memset(s->blocks + ARPR__UNIT * c->units, 0, sizeof(float) * ARPR__W);
     s->wide_count = c->count;
     s->wide_slots = c->slots;
-    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit);
+    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit, t, live, pos, idx);
   }
   s->block = raw;
   return s;
@@ -2063,14 +2090,20 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
    of degenerate ones are skipped: arpr__maxf's second operand wins). */
 static float arpr__maxabs(const arpr_scene *s) {
   float m = 0;
-  uint32_t i;
+  uint32_t i, j;
   int k;
-  for (i = 0; i < s->tri_count; i++)
-    for (k = 0; k < 3; k++) {
-      m = arpr__maxf(arpr__absf(s->tris[i].v0[k]), m);
-      m = arpr__maxf(arpr__absf(s->tris[i].v1[k]), m);
-      m = arpr__maxf(arpr__absf(s->tris[i].v2[k]), m);
+  for (i = 0; i <= s->info.node_count; i++) {
+    const arpr__node *n = &s->nodes[i];
+    for (j = 0; j < arpr__node_count(n); j++) {
+      arpr__tri tmp;
+      const arpr__tri *T = arpr__leaf_tri(s, arpr__node_first(n), arpr__node_count(n), j, &tmp);
+      for (k = 0; k < 3; k++) {
+        m = arpr__maxf(arpr__absf(T->v0[k]), m);
+        m = arpr__maxf(arpr__absf(T->v1[k]), m);
+        m = arpr__maxf(arpr__absf(T->v2[k]), m);
+      }
     }
+  }
   return m;
 }
 
@@ -2236,8 +2269,9 @@ static void arpr__refit_binary(arpr_scene *s) {
     if (i == 1) continue;
     for (k = 0; k < 3; k++) { n->lo[k] = FLT_MAX; n->hi[k] = -FLT_MAX; }
     if (arpr__node_count(n)) {
-      for (j = n->first; j < n->first + arpr__node_count(n); j++) {
-        const arpr__tri *T = &s->tris[j];
+      for (j = 0; j < arpr__node_count(n); j++) {
+        arpr__tri tmp;
+        const arpr__tri *T = arpr__leaf_tri(s, n->first, arpr__node_count(n), j, &tmp);
         arpr__grow_vertex(n->lo, n->hi, T->v0[0], T->v0[1], T->v0[2]);
         arpr__grow_vertex(n->lo, n->hi, T->v1[0], T->v1[1], T->v1[2]);
         arpr__grow_vertex(n->lo, n->hi, T->v2[0], T->v2[1], T->v2[2]);
@@ -2251,24 +2285,26 @@ static void arpr__refit_binary(arpr_scene *s) {
   }
 }
 
-/* Leaf block (ref, count) rewritten from the triangle records (where[id]:
-   the record of caller triangle id); its box into lo..hi. */
-static void arpr__refit_block(arpr_scene *s, uint32_t ref, uint32_t count, const uint32_t *where, float *lo,
-                              float *hi) {
+/* Leaf block (ref, count) rewritten from the positions (its triangle ids
+   stay; a triangle that became degenerate gets NaN vertices, as at
+   creation); its box into lo..hi; returns its non-degenerate count. */
+static uint32_t arpr__refit_block(arpr_scene *s, uint32_t ref, uint32_t count, float *lo, float *hi) {
   float *b = s->blocks + (size_t)ref * ARPR__UNIT;
-  uint32_t stride = arpr__block_stride(count), j;
-  int k;
+  uint32_t j, live = 0;
   for (j = 0; j < count; j++) {
-    const arpr__tri *T = &s->tris[where[arpr__block_id(b, stride, j)]];
-    for (k = 0; k < 3; k++) {
-      b[k * stride + j] = T->v0[k];
-      b[(3 + k) * stride + j] = T->v1[k];
-      b[(6 + k) * stride + j] = T->v2[k];
-    }
-    arpr__grow_vertex(lo, hi, T->v0[0], T->v0[1], T->v0[2]);
-    arpr__grow_vertex(lo, hi, T->v1[0], T->v1[1], T->v1[2]);
-    arpr__grow_vertex(lo, hi, T->v2[0], T->v2[1], T->v2[2]);
+    arpr__tri T;
+    const float *v0, *v1, *v2;
+    int ok;
+    arpr__tri_verts(s->positions, s->indices, arpr__block_id(b, count, j), &v0, &v1, &v2);
+    ok = !arpr__degenerate(v0, v1, v2);
+    arpr__tri_set(&T, s->positions, s->indices, arpr__block_id(b, count, j), ok);
+    arpr__block_lane(b, count, j, &T);
+    live += (uint32_t)ok;
+    arpr__grow_vertex(lo, hi, T.v0[0], T.v0[1], T.v0[2]);
+    arpr__grow_vertex(lo, hi, T.v1[0], T.v1[1], T.v1[2]);
+    arpr__grow_vertex(lo, hi, T.v2[0], T.v2[1], T.v2[2]);
   }
+  return live;
 }
 
 /* The box of all used slots of wide node w into lo..hi. */
@@ -2282,41 +2318,38 @@ static void arpr__wide_union(const arpr_scene *s, uint32_t w, float *lo, float *
 }
 
 /* The wide nodes' child boxes and leaf blocks, bottom-up. */
-static void arpr__refit_wide(arpr_scene *s, const uint32_t *where) {
+/* The blocks and wide boxes, bottom-up; returns the non-degenerate count. */
+static uint32_t arpr__refit_wide(arpr_scene *s) {
   int S = (int)s->wide_slots, j, k;
-  uint32_t w = s->wide_count;
+  uint32_t w = s->wide_count, live = 0;
   while (w-- > 0) {
     float *nd = s->wide + (size_t)w * 8 * (size_t)S;
     for (j = 0; j < S; j++) {
       uint32_t ref = arpr__wchild(nd, j, S), cnt = arpr__wcount(nd, j, S);
       float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
       if (ref == ARPR__EMPTY) continue;
-      if (cnt) arpr__refit_block(s, ref, cnt, where, lo, hi);
+      if (cnt) live += arpr__refit_block(s, ref, cnt, lo, hi);
       else arpr__wide_union(s, ref, lo, hi);
       for (k = 0; k < 3; k++) { nd[(2 * k) * S + j] = lo[k]; nd[(2 * k + 1) * S + j] = hi[k]; }
     }
   }
+  return live;
 }
 
+/* The triangles first (records, or the blocks with the wide boxes), then
+   the binary boxes from them; allocates nothing. */
 ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
-  uint32_t *where = NULL, i, live;
+  uint32_t live;
   arpr_status st;
   if (!s || !positions) return ARPR_ERR_NULL;
   if (s->inst) return ARPR_ERR_KIND; /* instance scenes: arpr_scene_update_instances */
   if ((st = arpr__refit_check(s, positions)) != ARPR_OK) return st;
-  if (s->wide) {
-    where = (uint32_t *)arpr__alloc(&s->alloc, sizeof(uint32_t) * (size_t)s->tri_count);
-    if (!where) return ARPR_ERR_OUT_OF_MEMORY;
-    for (i = 0; i < s->tri_count; i++) where[s->tris[i].id] = i;
-  }
   if (s->own_positions) {
     if (positions != s->own_positions)
       memcpy(s->own_positions, positions, sizeof(float) * 3 * (size_t)s->vertex_count);
   } else s->positions = positions;
-  live = arpr__refit_tris(s);
+  live = s->wide ? arpr__refit_wide(s) : arpr__refit_tris(s);
   arpr__refit_binary(s);
-  if (s->wide) arpr__refit_wide(s, where);
-  arpr__free(&s->alloc, where);
   arpr__fill_geometry(s, live);
   return ARPR_OK;
 }
@@ -2716,9 +2749,10 @@ static int arpr__validate_leaf(const arpr_scene *s, uint32_t first, uint32_t cou
                                const float *hi, uint8_t *seen) {
   uint32_t i;
   int k;
-  if ((size_t)first + count > s->tri_count) return 0;
+  if ((size_t)first + count > s->tri_count) return 0; /* records, or block units: one per triangle */
   for (i = first; i < first + count; i++) {
-    const arpr__tri *t = &s->tris[i];
+    arpr__tri tmp;
+    const arpr__tri *t = arpr__leaf_tri(s, first, count, i - first, &tmp);
     if (seen[i]) return 0;
     seen[i] = 1;
     for (k = 0; k < 3; k++) {
@@ -2886,7 +2920,7 @@ ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
     memset(seen, 0, n);
     ok = arpr__validate_wide(s, 0, s->nodes[0].lo, s->nodes[0].hi, 0, 0, seen);
     for (i = 0; i < n; i++) got += seen[i];
-    for (i = 0; ok && i < s->tri_count; i++) ok = seen[s->tris[i].id];
+    for (i = 0; ok && i < n; i++) ok = seen[i];
     ok = ok && got == s->tri_count;
     arpr__free(&s->alloc, seen);
   }
@@ -3685,9 +3719,21 @@ typedef struct arpr__sentry { uint32_t node; float tnear; int depth; } arpr__sen
    ray is done. */
 ARPR__INLINE int arpr__leaf1(const arpr_scene *s, arpr__ray1 *q, uint32_t first, uint32_t count) {
   uint32_t k;
-  for (k = 0; k < count; k++)
-    if (arpr__tri1(q, &s->tris[first + k]) && q->occlusion) return 1;
+  for (k = 0; k < count; k++) {
+    arpr__tri tmp;
+    if (arpr__tri1(q, arpr__leaf_tri(s, first, count, k, &tmp)) && q->occlusion) return 1;
+  }
   return 0;
+}
+
+/* Every triangle of the scene against one ray, leaf by leaf in node order
+   (the reference's brute force). */
+static void arpr__all1(const arpr_scene *s, arpr__ray1 *q) {
+  uint32_t i;
+  for (i = 0; i <= s->info.node_count; i++) {
+    const arpr__node *n = &s->nodes[i];
+    if (arpr__node_count(n) && arpr__leaf1(s, q, arpr__node_first(n), arpr__node_count(n))) return;
+  }
 }
 
 ARPR__NOINLINE void arpr__trace_single(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
@@ -3969,7 +4015,8 @@ static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
   ARPR__STAT(r->stats, primitive_visits, 1);
   ARPR__STAT(r->stats, triangle_tests, c);
   for (k = 0; k < c && m; k++) {
-    int got = arpr__triv(r, &r->scene->tris[arpr__node_first(n) + k], p, m);
+    arpr__tri tmp;
+    int got = arpr__triv(r, arpr__leaf_tri(r->scene, arpr__node_first(n), c, k, &tmp), p, m);
     if (r->occlusion) { done |= got; m &= ~got; }
   }
   return done;
@@ -4287,7 +4334,8 @@ static void arpr__leaf_groups(arpr__rays *r, const arpr__node *n, int p0, int *g
   uint32_t c = arpr__node_count(n), k;
   int g, p;
   for (k = 0; k < c; k++) {
-    const arpr__tri *T = &r->scene->tris[arpr__node_first(n) + k];
+    arpr__tri tmp;
+    const arpr__tri *T = arpr__leaf_tri(r->scene, arpr__node_first(n), c, k, &tmp);
     for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
       int got;
       if (!gm[g]) continue;
@@ -4865,7 +4913,7 @@ static void arpr__inst_ray1(const arpr_scene *s, uint32_t pos, arpr__iray *w, in
   q.inst = I->id;
   q.flip = I->flip;
   ARPR__STAT(st, rays, 1);
-  if (w->reference) arpr__leaf1(I->scene, &q, 0, I->scene->tri_count);
+  if (w->reference) arpr__all1(I->scene, &q);
   else arpr__trace1(I->scene, &q, st);
   if (w->occlusion) { w->hit |= q.hit; return; }
   if (q.tri == ARPR_NO_HIT || !arpr__inst_wins(q.t, pos, w->t, w->pos)) return;
@@ -5168,7 +5216,7 @@ static arpr_status arpr__reference(const arpr_scene *s, arpr_packet *p, int occl
   for (i = 0; i < r.n; i++) {
     arpr__ray1 q;
     arpr__ray1_get(&r, i, &q);
-    arpr__leaf1(s, &q, 0, s->tri_count);
+    arpr__all1(s, &q);
     arpr__ray1_put(&r, i, &q);
   }
   arpr__rays_store(&r);
