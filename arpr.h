@@ -3781,7 +3781,9 @@ ARPR__NOINLINE void arpr__trace_single(const arpr_scene *s, arpr__ray1 *q, arpr_
    reciprocal direction (for lo <= hi, pad >= 0 and monotone rounding that
    is the min and the max arpr__box1 takes), the same NaN rule for rays with
    an infinite reciprocal, the same robust exit and culling distance; so
-   every box is hit exactly when arpr__box1 hits it. The hit children are
+   every box is hit exactly when arpr__box1 hits it, except that watertight
+   rays with tmin >= 0 take the fast robust exit (ARPR__WFASTEXIT below),
+   which enters every box that holds one of their hits. The hit children are
    visited nearest first (insertion sort of the few hits; occlusion rays
    take them in slot order and stop at the first hit); a popped entry
    farther than the culling distance is dropped. */
@@ -3813,10 +3815,30 @@ ARPR__INLINE arpr__nf arpr__nsel(arpr__nm m, arpr__nf a, arpr__nf b) { return ar
 ARPR__INLINE int arpr__nle_bits(arpr__nf a, arpr__nf b) { return arpr__vbits(arpr__vle(a, b)); }
 #endif
 
+/* The fast robust exit (ARPR__WFASTEXIT): the far distances use the
+   reciprocal times ARPR__ROBUST_FAR = (1 + 12 * 2^-24, at least
+   ARPR__ROBUST_SCALE * (1 + 4 * 2^-24)), one multiply less per axis and
+   none after the min, for watertight rays with tmin >= 0 and finite
+   reciprocals. Such a far distance is never below the lower bound of the
+   robust exit's (both round (plane - origin), the reciprocal and the
+   product; the factor covers the one rounding more), so wherever the
+   robust exit's proof holds for a positive exit this one does too. A
+   negative exit may come out lower than the robust exit's, but then the
+   box holds no hit of such a ray: the watertight test accepts t only when
+   |t| > its error bound, so an accepted t >= tmin >= 0 has exact t > 0 and
+   its box's exact exit is positive. The box decisions may differ from
+   arpr__box1's in the last bits; the answers do not (the closest hit's
+   boxes are entered either way). Both factors are a second guard: the
+   robust test's pad (2^-18 of the larger of the scene's and the origin's
+   magnitude) already moves every far plane by more than a few roundings
+   of its distance (a build with the factor 0.999999 passes every test). */
+#define ARPR__ROBUST_FAR 1.0000007152557373f
+
 /* One ray's constants for the child tests, broadcast once per ray; tcull
    follows the ray's culling distance (set again after each leaf). */
 typedef struct arpr__wray {
   arpr__nf on[3], of[3], rcp[3]; /* origins of the near and far planes */
+  arpr__nf rcpf[3];              /* far planes' reciprocals (ARPR__WFASTEXIT) */
   arpr__nf tlo, tcull;
   size_t pn[3], pf[3];           /* byte offsets of each axis's near and far plane */
 } arpr__wray;
@@ -3831,6 +3853,7 @@ static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
     w->on[k] = arpr__n1(neg ? b : a);
     w->of[k] = arpr__n1(neg ? a : b);
     w->rcp[k] = arpr__n1(q->rcp[k]);
+    w->rcpf[k] = arpr__n1(q->rcp[k] * ARPR__ROBUST_FAR);
   }
   w->tlo = arpr__n1(q->tlo);
   w->tcull = arpr__n1(q->tcull);
@@ -3841,6 +3864,7 @@ static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
 #define ARPR__WROBUST 1
 #define ARPR__WCAREFUL 2
 #define ARPR__WOCCLUSION 4
+#define ARPR__WFASTEXIT 8
 
 ARPR__INLINE int arpr__wide_test(const float *nd, int c, const arpr__wray *w, int flags, float *tn) {
   const char *base = (const char *)(nd + c);
@@ -3848,7 +3872,8 @@ ARPR__INLINE int arpr__wide_test(const float *nd, int c, const arpr__wray *w, in
   int k;
   for (k = 0; k < 3; k++) {
     t0[k] = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pn[k])), w->on[k]), w->rcp[k]);
-    t1[k] = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pf[k])), w->of[k]), w->rcp[k]);
+    t1[k] = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pf[k])), w->of[k]),
+                       (flags & ARPR__WFASTEXIT) ? w->rcpf[k] : w->rcp[k]);
     if (flags & ARPR__WCAREFUL) {
       arpr__nm nan = arpr__nunord(t0[k], t1[k]);
       t0[k] = arpr__nsel(nan, arpr__n1(-INFINITY), t0[k]);
@@ -3856,7 +3881,7 @@ ARPR__INLINE int arpr__wide_test(const float *nd, int c, const arpr__wray *w, in
     }
   }
   tnear = arpr__nmax(arpr__nmax(t0[0], tnear), arpr__nmax(t0[1], t0[2]));
-  if (flags & ARPR__WROBUST) { /* min(exit, tcull) with the exit moved outward */
+  if ((flags & ARPR__WROBUST) && !(flags & ARPR__WFASTEXIT)) { /* min(exit, tcull) with the exit moved outward */
     arpr__nf f = arpr__nmin(t1[0], arpr__nmin(t1[1], t1[2]));
     f = arpr__nmax(arpr__nmul(f, arpr__n1(ARPR__ROBUST_SCALE)), arpr__nmul(f, arpr__n1(1.0f / ARPR__ROBUST_SCALE)));
     tfar = arpr__nmin(f, tfar);
@@ -3975,7 +4000,9 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
 }
 
 ARPR__INLINE int arpr__wflags(const arpr__ray1 *q) {
-  return (q->robust ? ARPR__WROBUST : 0) | (q->careful ? ARPR__WCAREFUL : 0) | (q->occlusion ? ARPR__WOCCLUSION : 0);
+  int fast = q->robust && !q->moller && !q->careful && q->tmin >= 0;
+  return (q->robust ? ARPR__WROBUST : 0) | (q->careful ? ARPR__WCAREFUL : 0) | (q->occlusion ? ARPR__WOCCLUSION : 0) |
+         (fast ? ARPR__WFASTEXIT : 0);
 }
 
 /* The wide traversal of the common cases (the default slot count, robust
@@ -3984,10 +4011,10 @@ ARPR__INLINE int arpr__wflags(const arpr__ray1 *q) {
    (not inlined into arpr__trace1, where a compiler may give all frames
    room at once). */
 ARPR__NOINLINE void arpr__trace_wide_hit(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST);
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WFASTEXIT);
 }
 ARPR__NOINLINE void arpr__trace_wide_occ(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WOCCLUSION);
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WFASTEXIT | ARPR__WOCCLUSION);
 }
 ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   arpr__trace_wide(s, q, st, (int)s->wide_slots, arpr__wflags(q));
@@ -3997,7 +4024,7 @@ ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arp
 static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   int f = arpr__wflags(q);
   if (!s->wide) arpr__trace_single(s, q, st);
-  else if (s->wide_slots != ARPR__BRANCH_DEFAULT || (f & ~ARPR__WOCCLUSION) != ARPR__WROBUST)
+  else if (s->wide_slots != ARPR__BRANCH_DEFAULT || (f & ~ARPR__WOCCLUSION) != (ARPR__WROBUST | ARPR__WFASTEXIT))
     arpr__trace_wide_any(s, q, st);
   else if (f & ARPR__WOCCLUSION) arpr__trace_wide_occ(s, q, st);
   else arpr__trace_wide_hit(s, q, st);

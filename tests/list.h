@@ -31,7 +31,7 @@
   X(test_tail_sizes) X(test_tail_counts) X(test_soundness_cull_slack) \
   X(test_guards_interval_margins) X(test_guards_allhit_face_on_bound) X(test_guards_careful_plain) \
   X(test_guards_sim_counters) X(test_guards_last_bin_split) \
-  X(test_core_one_ray_api) X(test_core_modes_branching) X(test_core_wide_validate) \
+  X(test_core_one_ray_api) X(test_core_fast_exit) X(test_core_modes_branching) X(test_core_wide_validate) \
   X(test_core_block_edges) X(test_core_bad_rays) X(test_core_stack) \
   X(test_stream_counts_modes) X(test_stream_caller_order) X(test_stream_bad_input_and_memory) \
   X(test_stream_auto_hybrid) X(test_stream_auto_rule) X(test_stream_stack) \

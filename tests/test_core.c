@@ -9,7 +9,9 @@
    - the leaf-block kernel (W triangles per step) gives the scalar test's
      bits also on edges and vertices, where the double recompute decides;
    - bad rays and NULL pointers are misses of the one-ray API;
-   - arpr_intersect1 runs in under 2 KB of stack (measured in a thread). */
+   - arpr_intersect1 runs in under 2 KB of stack (measured in a thread);
+   - the fast robust exit of the one-ray path enters every box holding a
+     hit: rays from, along and at axis-aligned squares at 2^-20..2^30. */
 #define _POSIX_C_SOURCE 200809L
 #include "util.h"
 #include <pthread.h>
@@ -97,6 +99,83 @@ void test_core_one_ray_api(void) {
   printf("  %ld rays, %ld hits: arpr_intersect1/arpr_occluded1 equal the reference bit for bit\n", rays, hits);
   CHECK(bad == 0);
   CHECKF(hits > rays / 10 && hits < rays, "%ld hits of %ld rays: the case did not happen", hits, rays);
+  free(p); free(ri); free(ro);
+}
+
+/* Axis-aligned squares (boxes of zero thickness on one axis) stacked at
+   2^-20..2^30 from the origin, and rays that start on them (tmin 0),
+   graze them or aim at their edges and corners: where the one-ray path's
+   fast robust exit (the far planes' reciprocals scaled once per ray) is
+   tightest. arpr_intersect1/arpr_occluded1 equal the reference. */
+static void c_squares(tmesh *m, rng *r, float scale) {
+  int i, a;
+  for (i = 0; i < 24; i++)
+    for (a = 0; a < 3; a++) {
+      float c[3], h = scale * rng_range(r, 0.05f, 0.5f), p[4][3];
+      int k, j, u = (a + 1) % 3, v = (a + 2) % 3;
+      uint32_t q[4];
+      for (k = 0; k < 3; k++) c[k] = scale * rng_range(r, -1, 1);
+      for (j = 0; j < 4; j++) {
+        p[j][a] = c[a];
+        p[j][u] = c[u] + ((j == 1 || j == 2) ? h : -h);
+        p[j][v] = c[v] + (j >= 2 ? h : -h);
+        q[j] = tm_vert_shared(m, p[j][0], p[j][1], p[j][2]);
+      }
+      tm_tri(m, q[0], q[1], q[2]);
+      tm_tri(m, q[0], q[2], q[3]);
+    }
+}
+
+void test_core_fast_exit(void) {
+  arpr_packet *p = pk_new(), *ri = pk_new(), *ro = pk_new();
+  rng r = { 1009 };
+  long rays = 0, hits = 0;
+  int e, b, i, k, bad = 0, on = 0;
+  char what[96];
+  for (e = -20; e <= 30; e += 5) {
+    tmesh m = { 0 };
+    float scale = ldexpf(1.0f, e);
+    c_squares(&m, &r, scale);
+    for (b = 1; b < 4; b++) {
+      arpr_scene *s = c_scene(&m, branchings[b]);
+      CHECK(s != NULL);
+      if (!s) continue;
+      for (k = 0; k < 4; k++) {
+        p->count = ARPR_PACKET_MAX;
+        for (i = 0; i < p->count; i++) {
+          /* a vertex, an edge midpoint or an inner point of a random triangle */
+          uint32_t t = (uint32_t)rng_int(&r, (int)m.nt);
+          const float *A = &m.p[3 * m.ix[3 * t]], *B = &m.p[3 * m.ix[3 * t + 1]], *C = &m.p[3 * m.ix[3 * t + 2]];
+          float w1 = (i % 3 == 0) ? 0 : (i % 3 == 1) ? 0.5f : rng_f01(&r), w2 = (i % 3 == 2) ? rng_f01(&r) * (1 - w1) : 0;
+          float pt[3], o[3], d[3];
+          int j;
+          for (j = 0; j < 3; j++) pt[j] = A[j] + w1 * (B[j] - A[j]) + w2 * (C[j] - A[j]);
+          rng_dir(&r, d);
+          if (k == 0) { /* from the surface point, tmin 0 */
+            for (j = 0; j < 3; j++) o[j] = pt[j];
+            on++;
+          } else if (k == 1) { /* grazing: aimed at the point along the square's plane */
+            int ax = (A[0] == B[0] && A[0] == C[0]) ? 0 : (A[1] == B[1] && A[1] == C[1]) ? 1 : 2;
+            d[ax] = ldexpf(d[ax], -rng_int(&r, 20));
+            for (j = 0; j < 3; j++) o[j] = pt[j] - 3 * scale * d[j];
+          } else { /* from afar, at the point */
+            for (j = 0; j < 3; j++) o[j] = pt[j] - (k == 2 ? 2 : 40) * scale * d[j];
+          }
+          pk_ray(p, i, o, d, 0.0f, INFINITY);
+        }
+        trace_ref(s, p, ri, ro);
+        snprintf(what, sizeof what, "squares 2^%d branching %d kind %d", e, branchings[b], k);
+        bad += c_one_ray(s, p, ri, ro, what, &hits);
+        rays += p->count;
+      }
+      arpr_scene_destroy(s);
+    }
+    tm_free(&m);
+  }
+  printf("  %ld rays (%d from a surface), %ld hits at 2^-20..2^30: the one-ray calls equal the reference\n", rays,
+         on, hits);
+  CHECK(bad == 0);
+  CHECKF(hits > rays / 3 && hits < rays, "%ld hits of %ld rays: the case did not happen", hits, rays);
   free(p); free(ri); free(ro);
 }
 
