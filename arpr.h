@@ -79,9 +79,10 @@
       occluded, ARPR_PACKET_MAX 256, gcc 12): about 40 KB with the SSE and
       scalar back ends, 43 KB with AVX2, 48-50 KB with AVX-512, at -O0 to
       -O3 alike (clang: up to 52 KB): a 64 KB stack is enough.
-      arpr_intersect1/arpr_occluded1 use under 2 KB (1.1-1.9 KB measured
-      with gcc and clang, SSE to AVX-512, ARPR_STACK_MAX 64;
-      tests/test_core.c). A scene holds the binary tree (32-byte nodes) and
+      arpr_intersect1/arpr_occluded1 use under 2 KB when optimised (-O1
+      and up: 1.1-1.9 KB measured with gcc and clang, SSE to AVX-512,
+      ARPR_STACK_MAX 64; tests/test_core.c); at -O0 2.8 KB (gcc SSE) to
+      6.7 KB (gcc AVX-512), the compiler keeping every vector temporary. A scene holds the binary tree (32-byte nodes) and
       its triangles once: with branching 2 as 40-byte records in leaf
       order, else in the wide tree's leaf blocks (40 bytes per triangle, no
       padding), which the binary leaves then name too; the wide tree adds
@@ -646,7 +647,7 @@ typedef struct arpr_hit { float t, u, v; uint32_t tri, inst; int front; } arpr_h
 /* The closest hit of one ray, without a packet: the same bits as
    arpr_intersect of a packet holding the ray, in every mode. Traverses the
    wide tree (the binary one with branching 2), one node's children per SIMD
-   step; uses under 2 KB of stack (ARPR_STACK_MAX 64) and allocates nothing.
+   step; uses under 2 KB of stack when optimised (ARPR_STACK_MAX 64; section 3) and allocates nothing.
    Returns 1 on a hit, else 0. A bad ray (NaN or Inf, zero direction, tmin >
    tmax) or a NULL scene or ray is a miss; with hit == NULL nothing is done. */
 ARPR_API int arpr_intersect1(const arpr_scene *scene, const arpr_ray *ray, arpr_hit *hit);
@@ -1073,7 +1074,9 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
   __m128i b = _mm_and_si128(_mm_set1_epi32(bits), _mm_setr_epi32(1, 2, 4, 8));
   return _mm_castsi128_ps(_mm_cmpeq_epi32(b, _mm_setr_epi32(1, 2, 4, 8)));
 }
-/* leaf blocks' planes hold multiples of 4 floats: a whole load is inside */
+/* a load of a leaf block's plane may read past its end, into the next
+   plane, block or the ARPR__W zero floats after the last block (inside
+   the scene's allocation); those lanes are masked by the caller */
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return _mm_loadu_ps(p); }
 #else
 typedef float arpr__vf;
