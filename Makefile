@@ -76,7 +76,7 @@ SCENES_DIR ?= $(shell if [ -d ../shared/scenes ]; then echo ../shared/scenes; el
 # copy with the counters (-DARPR_STATS, Table 4 and figures, never timed) and
 # bench_big.o one with ARPR_PACKET_MAX=4096 (packet sizes).
 BENCH_CFLAGS = $(ALL_CFLAGS) -O3 -Ibench
-BENCH_HEADERS = bench/bench.h bench/capture.h bench/svg.h arpr.h $(EXAMPLE_HEADERS)
+BENCH_HEADERS = bench/bench.h bench/capture.h bench/timing.h bench/svg.h arpr.h $(EXAMPLE_HEADERS)
 BENCH_RUN = --scenes-dir $(SCENES_DIR) --res 384x384 --bar-res 512x512 --repeats 3 --single-repeats 2 --render-repeats 1 --study-repeats 2
 EMBREE_FOUND = $$(sh bench/embree-flags.sh found $(CC))
 

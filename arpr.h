@@ -1233,14 +1233,23 @@ ARPR__INLINE uint32_t arpr__wcount(const float *nd, int j, int S) {
   memcpy(&v, nd + 7 * S + j, sizeof v);
   return v;
 }
-/* The accessors of a leaf block: its first float and plane stride. */
+/* The accessors of a leaf block of `count` triangles (its planes are
+   `count` floats apart): its first float, triangle j's id and record. */
 #define ARPR__UNIT 10
 ARPR__INLINE const float *arpr__block(const arpr_scene *s, uint32_t ref) { return s->blocks + (size_t)ref * ARPR__UNIT; }
-ARPR__INLINE uint32_t arpr__block_stride(uint32_t count) { return count; }
-ARPR__INLINE uint32_t arpr__block_id(const float *b, uint32_t stride, uint32_t j) {
+ARPR__INLINE uint32_t arpr__block_id(const float *b, uint32_t count, uint32_t j) {
   uint32_t v;
-  memcpy(&v, b + 9 * stride + j, sizeof v);
+  memcpy(&v, b + 9 * count + j, sizeof v);
   return v;
+}
+ARPR__INLINE void arpr__block_tri(const float *b, uint32_t count, uint32_t j, arpr__tri *T) {
+  int k;
+  for (k = 0; k < 3; k++) {
+    T->v0[k] = b[k * count + j];
+    T->v1[k] = b[(3 + k) * count + j];
+    T->v2[k] = b[(6 + k) * count + j];
+  }
+  T->id = arpr__block_id(b, count, j);
 }
 /* Triangle k of the binary leaf (first, count). A scene without a wide
    tree keeps triangle records (s->tris) in leaf order, and a leaf names
@@ -1249,16 +1258,8 @@ ARPR__INLINE uint32_t arpr__block_id(const float *b, uint32_t stride, uint32_t j
    one leaf of the wide tree), and the record is gathered into *tmp. */
 ARPR__INLINE const arpr__tri *arpr__leaf_tri(const arpr_scene *s, uint32_t first, uint32_t count, uint32_t k,
                                              arpr__tri *tmp) {
-  const float *b;
-  int j;
   if (s->tris) return &s->tris[first + k];
-  b = arpr__block(s, first);
-  for (j = 0; j < 3; j++) {
-    tmp->v0[j] = b[j * count + k];
-    tmp->v1[j] = b[(3 + j) * count + k];
-    tmp->v2[j] = b[(6 + j) * count + k];
-  }
-  tmp->id = arpr__block_id(b, count, k);
+  arpr__block_tri(arpr__block(s, first), count, k, tmp);
   return tmp;
 }
 
@@ -2249,17 +2250,21 @@ ARPR__INLINE void arpr__grow_box(float *lo, float *hi, float clo0, float clo1, f
   hi[0] = arpr__maxf(chi0, hi[0]); hi[1] = arpr__maxf(chi1, hi[1]); hi[2] = arpr__maxf(chi2, hi[2]);
 }
 
+/* Record T of triangle id from the scene's positions now (NaN vertices
+   when it is degenerate, as at creation); 1 when it is not degenerate. */
+static int arpr__tri_refit(const arpr_scene *s, uint32_t id, arpr__tri *T) {
+  const float *a, *b, *c;
+  int ok;
+  arpr__tri_verts(s->positions, s->indices, id, &a, &b, &c);
+  ok = !arpr__degenerate(a, b, c);
+  arpr__tri_set(T, s->positions, s->indices, id, ok);
+  return ok;
+}
+
 /* The triangle records from the positions; returns the non-degenerate count. */
 static uint32_t arpr__refit_tris(arpr_scene *s) {
   uint32_t i, live = 0;
-  for (i = 0; i < s->tri_count; i++) {
-    const float *a, *b, *c;
-    int ok;
-    arpr__tri_verts(s->positions, s->indices, s->tris[i].id, &a, &b, &c);
-    ok = !arpr__degenerate(a, b, c);
-    arpr__tri_set(&s->tris[i], s->positions, s->indices, s->tris[i].id, ok);
-    live += (uint32_t)ok;
-  }
+  for (i = 0; i < s->tri_count; i++) live += (uint32_t)arpr__tri_refit(s, s->tris[i].id, &s->tris[i]);
   return live;
 }
 
@@ -2296,13 +2301,8 @@ static uint32_t arpr__refit_block(arpr_scene *s, uint32_t ref, uint32_t count, f
   uint32_t j, live = 0;
   for (j = 0; j < count; j++) {
     arpr__tri T;
-    const float *v0, *v1, *v2;
-    int ok;
-    arpr__tri_verts(s->positions, s->indices, arpr__block_id(b, count, j), &v0, &v1, &v2);
-    ok = !arpr__degenerate(v0, v1, v2);
-    arpr__tri_set(&T, s->positions, s->indices, arpr__block_id(b, count, j), ok);
+    live += (uint32_t)arpr__tri_refit(s, arpr__block_id(b, count, j), &T);
     arpr__block_lane(b, count, j, &T);
-    live += (uint32_t)ok;
     arpr__grow_vertex(lo, hi, T.v0[0], T.v0[1], T.v0[2]);
     arpr__grow_vertex(lo, hi, T.v1[0], T.v1[1], T.v1[2]);
     arpr__grow_vertex(lo, hi, T.v2[0], T.v2[1], T.v2[2]);
@@ -2320,8 +2320,8 @@ static void arpr__wide_union(const arpr_scene *s, uint32_t w, float *lo, float *
   }
 }
 
-/* The wide nodes' child boxes and leaf blocks, bottom-up. */
-/* The blocks and wide boxes, bottom-up; returns the non-degenerate count. */
+/* The wide nodes' leaf blocks and child boxes, bottom-up; returns the
+   non-degenerate count. */
 static uint32_t arpr__refit_wide(arpr_scene *s) {
   int S = (int)s->wide_slots, j, k;
   uint32_t w = s->wide_count, live = 0;
@@ -2799,18 +2799,17 @@ static int arpr__validate_node(const arpr_scene *s, uint32_t ni, uint32_t depth,
    time (seen: one flag per caller triangle). */
 static int arpr__validate_block(const arpr_scene *s, uint32_t ref, uint32_t count, const float *lo,
                                 const float *hi, uint8_t *seen) {
-  uint32_t stride = arpr__block_stride(count), j;
-  const float *b;
+  uint32_t j;
   int k;
   if (count == 0 || (size_t)ref + count > s->block_units) return 0;
-  b = arpr__block(s, ref);
   for (j = 0; j < count; j++) {
-    uint32_t id = arpr__block_id(b, stride, j);
-    if (id >= s->info.triangle_count || seen[id]) return 0;
-    seen[id] = 1;
+    arpr__tri T;
+    arpr__block_tri(arpr__block(s, ref), count, j, &T);
+    if (T.id >= s->info.triangle_count || seen[T.id]) return 0;
+    seen[T.id] = 1;
     for (k = 0; k < 3; k++) {
-      float a = arpr__minf(b[k * stride + j], arpr__minf(b[(3 + k) * stride + j], b[(6 + k) * stride + j]));
-      float c = arpr__maxf(b[k * stride + j], arpr__maxf(b[(3 + k) * stride + j], b[(6 + k) * stride + j]));
+      float a = arpr__minf(T.v0[k], arpr__minf(T.v1[k], T.v2[k]));
+      float c = arpr__maxf(T.v0[k], arpr__maxf(T.v1[k], T.v2[k]));
       if (a < lo[k] || c > hi[k]) return 0;
     }
   }
@@ -3511,12 +3510,6 @@ ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) 
 }
 
 /* >>leaf_block: one ray against W triangles of a leaf block at once ------ */
-/* Lane by lane the operations of arpr__tri_wt1 in its order (the vertex
-   planes per lane, the ray's constants broadcast), products through
-   arpr__vmulx, exactly zero U, V or W recomputed in double, the error bound
-   by arpr__wt_dtv: the same bits as arpr__tri_wt1 on each triangle. The
-   lanes that pass go through arpr__accept1 in lane order (the winner does
-   not depend on the order). Returns the lanes that hit; t, u, v in *out. */
 /* One ray's constants of the block test, broadcast once per ray on the SSE
    and scalar back ends (on AVX2 and AVX-512 once per block: six 32- or
    64-byte vectors would cost the one-ray stack 192 or 384 bytes, and a
@@ -3529,8 +3522,14 @@ ARPR__INLINE void arpr__bray_init(arpr__bray *w, const arpr__ray1 *q) {
   w->sx = arpr__v1(q->sx); w->sy = arpr__v1(q->sy); w->sz = arpr__v1(q->sz);
 }
 
+/* Lane by lane the operations of arpr__tri_wt1 in its order (the vertex
+   planes per lane, the ray's constants broadcast), products through
+   arpr__vmulx, exactly zero U, V or W recomputed in double, the error bound
+   by arpr__wt_dtv: the same bits as arpr__tri_wt1 on each triangle. The
+   lanes that pass go through arpr__accept1 in lane order (the winner does
+   not depend on the order). Returns the lanes that hit; t, u, v in *out. */
 static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
-                          const arpr__bray *w, arpr__bwt *out) {
+                          const arpr__bray *w, arpr__bwt *out) { /* stride: the block's triangle count */
   const float *p0 = b + c, *p1 = b + 3 * stride + c, *p2 = b + 6 * stride + c;
   size_t sx_ = q->kx * (size_t)stride, sy_ = q->ky * (size_t)stride, sz_ = q->kz * (size_t)stride;
 #if ARPR__BRAY_PER_RAY
@@ -3555,18 +3554,18 @@ static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, co
    occlusion ray is done. */
 static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q, const arpr__bray *w) {
   const float *b = arpr__block(s, ref);
-  uint32_t stride = arpr__block_stride(count), c;
+  uint32_t c;
   for (c = 0; c < count; c += ARPR__W) {
     arpr__bwt r;
     float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
     int n = count - c < ARPR__W ? (int)(count - c) : ARPR__W;
-    int ok = arpr__block_wt(b, stride, c, n, q, w, &r);
+    int ok = arpr__block_wt(b, count, c, n, q, w, &r);
     if (!ok) continue;
     arpr__vst(tt, r.t); arpr__vst(uu, r.u); arpr__vst(vv, r.v);
     while (ok) {
       int l = arpr__ctz((unsigned)ok);
       ok &= ok - 1;
-      if (arpr__accept1(q, arpr__block_id(b, stride, c + (uint32_t)l), tt[l], uu[l], vv[l], (r.front >> l) & 1) &&
+      if (arpr__accept1(q, arpr__block_id(b, count, c + (uint32_t)l), tt[l], uu[l], vv[l], (r.front >> l) & 1) &&
           q->occlusion)
         return 1;
     }
@@ -3578,16 +3577,10 @@ static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr_
    triangle as arpr__tri1. */
 static int arpr__block1_scalar(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q) {
   const float *b = arpr__block(s, ref);
-  uint32_t stride = arpr__block_stride(count), j;
+  uint32_t j;
   for (j = 0; j < count; j++) {
     arpr__tri T;
-    int k;
-    for (k = 0; k < 3; k++) {
-      T.v0[k] = b[k * stride + j];
-      T.v1[k] = b[(3 + k) * stride + j];
-      T.v2[k] = b[(6 + k) * stride + j];
-    }
-    T.id = arpr__block_id(b, stride, j);
+    arpr__block_tri(b, count, j, &T);
     if (arpr__tri1(q, &T) && q->occlusion) return 1;
   }
   return 0;

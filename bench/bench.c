@@ -949,7 +949,7 @@ static int resolve_scenes(void) {
 int main(int argc, char **argv) {
   int rc, i;
   time_t start = time(NULL);
-  double t0 = cap_now();
+  double t0 = bench_now();
   if ((rc = parse_args(argc, argv)) >= 0) return rc;
   if ((rc = resolve_scenes()) >= 0) return rc;
   for (i = 0; i < nsr; i++) run_scene(&SR[i]);
@@ -977,7 +977,7 @@ int main(int argc, char **argv) {
   ray_table();
   if (O.embree_md) append_file(O.embree_md, "## Embree on the same rays (from `make bench-embree`)");
   if (!O.quick) append_file("bench/READING.md", "## Reading (hand-written, see its date; re-read after a re-run)");
-  out("\n---\nbench wall time %.0f s\n", cap_now() - t0);
+  out("\n---\nbench wall time %.0f s\n", bench_now() - t0);
   if (O.out_md) {
     FILE *f = fopen(O.out_md, "w");
     if (!f || fwrite(md_buf, 1, md_len, f) != md_len || fclose(f)) {

@@ -240,9 +240,9 @@ static double e_pass(RTCScene sc, const bench_rays *r, const cap_kind_index *ki,
     double t0;
     ks[j] = 0.0;
     if (ki->start[j] == ki->start[j + 1]) continue;
-    t0 = cap_now();
+    t0 = bench_now();
     for (a = ki->start[j]; a < ki->start[j + 1]; a++) e_packet(sc, r, ki->idx[a], meth);
-    ks[j] = cap_now() - t0;
+    ks[j] = bench_now() - t0;
     tot += ks[j];
   }
   return tot;
@@ -338,9 +338,9 @@ static double s_pass(const arpr_scene *sc, const bench_rays *r, int m, double ks
   int bi, j;
   for (j = 0; j < BENCH_KINDS; j++) ks[j] = 0.0;
   for (bi = 0; bi < S_nb; bi++) {
-    double t0 = cap_now(), t;
+    double t0 = bench_now(), t;
     s_trace(sc, r, &S_b[bi], m);
-    t = cap_now() - t0;
+    t = bench_now() - t0;
     if (S_b[bi].kind < BENCH_KINDS) ks[S_b[bi].kind] += t;
     tot += t;
   }
@@ -376,7 +376,7 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
   if (stat(path, &sb) != 0) { fprintf(stderr, "bench_embree: %s: no such file\n", path); exit(1); }
   fprintf(stderr, "bench_embree: %s: loading\n", d->name);
   if (wl_scene_load(&ws, path, NULL, err, sizeof err)) { fprintf(stderr, "bench_embree: %s\n", err); exit(1); }
-  t0 = cap_now();
+  t0 = bench_now();
   sc = rtcNewScene(dev);
   g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
   vb = (float *)rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
@@ -389,7 +389,7 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
   rtcAttachGeometry(sc, g);
   rtcReleaseGeometry(g);
   rtcCommitScene(sc);
-  build_s = cap_now() - t0;
+  build_s = bench_now() - t0;
   for (w = 0; w < 9; w++) {
     bench_rays r;
     cap_kind_index ki;
@@ -555,18 +555,18 @@ static uint64_t one_check(const arpr_scene *wide, const arpr_scene *bin, const b
 /* one timed pass of method m over the packets of list[0..n): seconds */
 static double one_pass(RTCScene esc, const arpr_scene *wide, const arpr_scene *bin, const bench_rays *r,
                        const size_t *list, size_t n, int m) {
-  double t0 = cap_now();
+  double t0 = bench_now();
   size_t a;
   for (a = 0; a < n; a++) {
     if (m == 0) e_packet(esc, r, list[a], 0);
     else if (m == 3) cap_trace_packet(wide, r, list[a], ARPR_MODE_SINGLE, NULL, &PK);
     else a_packet1(m == 1 ? wide : bin, r, list[a]);
   }
-  return cap_now() - t0;
+  return bench_now() - t0;
 }
 
 static RTCScene e_build(RTCDevice dev, const wl_scene *ws, double *seconds) {
-  double t0 = cap_now();
+  double t0 = bench_now();
   RTCScene sc = rtcNewScene(dev);
   RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
   float *vb = (float *)rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
@@ -579,7 +579,7 @@ static RTCScene e_build(RTCDevice dev, const wl_scene *ws, double *seconds) {
   rtcAttachGeometry(sc, g);
   rtcReleaseGeometry(g);
   rtcCommitScene(sc);
-  *seconds = cap_now() - t0;
+  *seconds = bench_now() - t0;
   return sc;
 }
 

@@ -8,18 +8,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "timing.h" /* bench_now */
 
 #if defined(__GNUC__) || defined(__clang__)
 #define CAP__FN static __attribute__((unused))
 #else
 #define CAP__FN static
 #endif
-
-CAP__FN double cap_now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 CAP__FN void *cap__grow(void *p, size_t n, size_t size) {
   void *q = realloc(p, n * size);
@@ -165,10 +160,10 @@ CAP__FN double cap_time_pass(const arpr_scene *sc, const bench_rays *r, const ca
     double t0;
     kind_s[j] = 0.0;
     if (ki->start[j] == ki->start[j + 1]) continue;
-    t0 = cap_now();
+    t0 = bench_now();
     for (a = ki->start[j]; a < ki->start[j + 1]; a++)
       if (cap_trace_packet(sc, r, ki->idx[a], m, opt, p)) { fprintf(stderr, "bench: arpr error\n"); exit(1); }
-    kind_s[j] = cap_now() - t0;
+    kind_s[j] = bench_now() - t0;
     total += kind_s[j];
   }
   return total;

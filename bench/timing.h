@@ -1,6 +1,6 @@
-/* bench/timing.h - the clock and the median of the standalone bench tools
-   (bench_refit, instances, big_scene, accuracy); bench.c has its own in
-   bench.h's harness. Everything static. */
+/* bench/timing.h - the clock of every bench tool (capture.h includes it
+   for bench and bench_embree) and the median of the standalone ones
+   (bench_refit, instances, big_scene, accuracy). Everything static. */
 #ifndef BENCH_TIMING_H
 #define BENCH_TIMING_H
 #include <stdlib.h>

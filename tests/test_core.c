@@ -49,10 +49,14 @@ static void c_mesh(tmesh *m, rng *r, int which) {
   }
 }
 
-/* One-ray answers of every ray of p against the reference; returns mismatches. */
-static int c_one_ray(const arpr_scene *s, const arpr_packet *p, const arpr_packet *ri,
-                     const arpr_packet *ro, const char *what, long *hits) {
+/* Traces p with the reference into ri (intersect) and ro (occluded), then
+   checks the one-ray answers of every ray against them; adds the rays and
+   the one-ray hits to *rays and *hits; returns mismatches. */
+static int c_one_ray(const arpr_scene *s, const arpr_packet *p, arpr_packet *ri, arpr_packet *ro,
+                     const char *what, long *rays, long *hits) {
   int i, bad = 0;
+  trace_ref(s, p, ri, ro);
+  *rays += p->count;
   for (i = 0; i < p->count; i++) {
     arpr_ray ray;
     arpr_hit h;
@@ -87,10 +91,8 @@ void test_core_one_ray_api(void) {
       if (!s) continue;
       for (k = 0; k < RK_COUNT; k++) {
         pk_fill(p, &r, ARPR_PACKET_MAX / 2, k, &m, k % 4);
-        trace_ref(s, p, ri, ro);
         snprintf(what, sizeof what, "scene %d branching %d kind %d", sc, branchings[b], k);
-        bad += c_one_ray(s, p, ri, ro, what, &hits);
-        rays += p->count;
+        bad += c_one_ray(s, p, ri, ro, what, &rays, &hits);
       }
       arpr_scene_destroy(s);
     }
@@ -163,10 +165,8 @@ void test_core_fast_exit(void) {
           }
           pk_ray(p, i, o, d, 0.0f, INFINITY);
         }
-        trace_ref(s, p, ri, ro);
         snprintf(what, sizeof what, "squares 2^%d branching %d kind %d", e, branchings[b], k);
-        bad += c_one_ray(s, p, ri, ro, what, &hits);
-        rays += p->count;
+        bad += c_one_ray(s, p, ri, ro, what, &rays, &hits);
       }
       arpr_scene_destroy(s);
     }
@@ -256,7 +256,7 @@ void test_core_block_edges(void) {
   tmesh m = { 0 };
   arpr_packet *p = pk_new(), *ri = pk_new(), *ro = pk_new();
   int x, y, b, i, n = 0, bad = 0, edge_hits = 0;
-  long hits = 0;
+  long rays = 0, hits = 0;
   for (y = 0; y < 6; y++)
     for (x = 0; x < 6; x++) {
       uint32_t a = tm_vert(&m, (float)x, (float)y, 0), c = tm_vert(&m, (float)x + 1, (float)y, 0);
@@ -276,8 +276,7 @@ void test_core_block_edges(void) {
     arpr_scene *s = c_scene(&m, branchings[b]);
     CHECK(s != NULL);
     if (!s) continue;
-    trace_ref(s, p, ri, ro);
-    bad += c_one_ray(s, p, ri, ro, "grid edges", &hits);
+    bad += c_one_ray(s, p, ri, ro, "grid edges", &rays, &hits);
     for (i = 0; i < n; i++) {
       float u = ri->u[i], v = ri->v[i];
       CHECKF(ri->tri[i] != ARPR_NO_HIT, "ray %d through the grid missed", i);
