@@ -48,6 +48,7 @@
       ARPR_API             decoration of public functions (default: extern)
       ARPR_ASSERT(x)       caller-bug checks (default: assert from assert.h)
       ARPR_MALLOC(sz,user) / ARPR_FREE(p,user)  default allocator (both or none)
+      ARPR_NO_HUGEPAGES    the default allocator maps no huge pages (Linux)
       ARPR_NO_SIMD         use the portable scalar back end (1 lane) even on SSE
       ARPR_NO_THREADS      rendering driver runs on the calling thread only
       ARPR_STATS           compile the traversal counters in (zero cost without)
@@ -69,7 +70,12 @@
    3. MEMORY
    ---------
       A scene owns one block for nodes and triangles, allocated through the
-      allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or malloc).
+      allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or the
+      default: malloc, except that on Linux (x86, arm64) blocks of 4 MB and
+      more are mapped 2 MB aligned and offered to transparent huge pages
+      with madvise; ARPR_NO_HUGEPAGES turns that off). Huge pages spare the
+      build most of its page faults: Conference builds in 0.11 s instead of
+      0.19 s (SSE, one thread, repeated builds; bench/RESULTS.md).
       Packet and one-ray traversal allocate nothing: their working set
       lives on the caller's stack. The stream calls allocate their packet,
       its working copy, ADAPTIVE's state, an instance scene's per-ray state
@@ -816,8 +822,42 @@ ARPR_API uint32_t arpr_pixel_seed(uint32_t seed, int x, int y, int sample);
 #endif
 #ifndef ARPR_MALLOC
 #include <stdlib.h>
-#define ARPR_MALLOC(size, user) ((void)(user), malloc(size))
-#define ARPR_FREE(ptr, user) ((void)(user), free(ptr))
+#define ARPR__SYS_ALLOC 1 /* no allocator macros: arpr__sys_alloc below */
+#define ARPR_MALLOC(size, user) ((void)(user), arpr__sys_alloc(size))
+#define ARPR_FREE(ptr, user) ((void)(user), arpr__sys_free(ptr))
+#endif
+
+/* Large blocks on huge pages (Linux, default allocator only): every fresh
+   4 KB page costs the build a page fault, and this project's machines (VMs)
+   take about 9 us per fault: without huge pages two thirds of Conference's
+   build went to faults (bench/RESULTS.md). Off under AddressSanitizer (it
+   does not check mapped memory) and with ARPR_NO_HUGEPAGES. The constants
+   are Linux's own on x86 and arm64, given here for strict C99, where
+   <sys/mman.h> hides them. */
+#if defined(ARPR__SYS_ALLOC) && defined(__linux__) && !defined(ARPR_NO_HUGEPAGES) && \
+    (defined(__x86_64__) || defined(__i386__) || defined(__aarch64__))
+#if defined(__SANITIZE_ADDRESS__)
+#define ARPR__NO_HUGE 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ARPR__NO_HUGE 1
+#endif
+#endif
+#ifndef ARPR__NO_HUGE
+#include <sys/mman.h>
+#define ARPR__HUGEPAGES 1
+#ifdef MAP_ANONYMOUS
+#define ARPR__MAP_ANON MAP_ANONYMOUS
+#else
+#define ARPR__MAP_ANON 0x20
+#endif
+#ifdef MADV_HUGEPAGE
+#define ARPR__MADV_HUGE MADV_HUGEPAGE
+#else
+#define ARPR__MADV_HUGE 14
+extern int madvise(void *addr, size_t length, int advice);
+#endif
+#endif
 #endif
 
 #if !defined(ARPR_NO_THREADS) && !defined(_WIN32)
@@ -1262,6 +1302,46 @@ ARPR__INLINE const arpr__tri *arpr__leaf_tri(const arpr_scene *s, uint32_t first
   arpr__block_tri(arpr__block(s, first), count, k, tmp);
   return tmp;
 }
+
+#ifdef ARPR__SYS_ALLOC
+/* The default allocator: malloc, with a 64-byte header saying how the block
+   was made; blocks of 4 MB and more are mapped on 2 MB pages when
+   ARPR__HUGEPAGES (the header then holds the mapping's size). */
+#define ARPR__HUGE 2097152u
+#define ARPR__HEAD 64u
+static void *arpr__sys_alloc(size_t size) {
+  char *p;
+  if (size > (size_t)-1 - 2 * ARPR__HUGE) return NULL;
+#ifdef ARPR__HUGEPAGES
+  if (size >= 2 * ARPR__HUGE) {
+    size_t len = (size + ARPR__HEAD + ARPR__HUGE - 1) / ARPR__HUGE * ARPR__HUGE;
+    char *raw = (char *)mmap(NULL, len + ARPR__HUGE, PROT_READ | PROT_WRITE, MAP_PRIVATE | ARPR__MAP_ANON, -1, 0);
+    if (raw != (char *)MAP_FAILED) {
+      size_t head = (ARPR__HUGE - (size_t)((uintptr_t)raw % ARPR__HUGE)) % ARPR__HUGE;
+      p = raw + head; /* 2 MB aligned; the slack before and after is returned */
+      if (head) munmap(raw, head);
+      if (ARPR__HUGE - head) munmap(p + len, ARPR__HUGE - head);
+      (void)madvise(p, len, ARPR__MADV_HUGE); /* a hint: THP may be off */
+      *(size_t *)(void *)p = len;
+      return p + ARPR__HEAD;
+    }
+  }
+#endif
+  p = (char *)malloc(size + ARPR__HEAD);
+  if (!p) return NULL;
+  *(size_t *)(void *)p = 0;
+  return p + ARPR__HEAD;
+}
+static void arpr__sys_free(void *ptr) {
+  char *p = (char *)ptr - ARPR__HEAD;
+  size_t len = *(size_t *)(void *)p;
+#ifdef ARPR__HUGEPAGES
+  if (len) { munmap(p, len); return; }
+#endif
+  (void)len;
+  free(p);
+}
+#endif
 
 static void *arpr__alloc(const arpr_allocator *a, size_t size) {
   if (size == 0) size = 1;
@@ -3429,11 +3509,14 @@ ARPR__INLINE arpr__vf arpr__vmax3a(arpr__vf a, arpr__vf b, arpr__vf c) {
 /* The rest of the watertight test on W lanes, from the sheared vertices:
    the lanes of mask that hit, with t, u, v in *out (arpr__tri_wt1's
    operations, lane by lane; shared by the W-ray kernel and the leaf
-   blocks, so their bits cannot diverge). */
+   blocks, so their bits cannot diverge). Lanes whose t falls outside
+   [tmin, tcur] (tcur: the hit so far) are dropped before the error bound:
+   they could not win anyway. */
 typedef struct arpr__bwt { arpr__vf t, u, v; int front; } arpr__bwt; /* front: lanes with det > 0 */
 
 ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy,
-                                arpr__vf Akz, arpr__vf Bkz, arpr__vf Ckz, arpr__vf sz, int mask, arpr__bwt *out) {
+                                arpr__vf Akz, arpr__vf Bkz, arpr__vf Ckz, arpr__vf sz, arpr__vf tmin, arpr__vf tcur,
+                                int mask, arpr__bwt *out) {
   arpr__vf U = arpr__vsub(arpr__vmulx(Cx, By), arpr__vmulx(Cy, Bx));
   arpr__vf V = arpr__vsub(arpr__vmulx(Ax, Cy), arpr__vmulx(Ay, Cx));
   arpr__vf W = arpr__vsub(arpr__vmulx(Bx, Ay), arpr__vmulx(By, Ax));
@@ -3450,6 +3533,9 @@ ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf 
   T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, Akz), arpr__vmulx(V, Bkz)), arpr__vmulx(W, Ckz));
   rcp = arpr__vdiv(arpr__v1(1.0f), det);
   out->t = arpr__vmulx(arpr__vmulx(T_, rcp), sz);
+  /* outside [tmin, the hit so far]: no winner (arpr__wins), so no bound */
+  ok &= arpr__vbits(arpr__vand(arpr__vle(tmin, out->t), arpr__vle(out->t, tcur)));
+  if (!ok) return 0;
   dt = arpr__wt_dtv(arpr__vmax3a(Ax, Bx, Cx), arpr__vmax3a(Ay, By, Cy), arpr__vmax3a(Akz, Bkz, Ckz),
                     arpr__vmax3a(U, V, W), arpr__vabs(rcp), arpr__vabs(sz));
   ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(out->t)));
@@ -3468,7 +3554,7 @@ static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   ok = arpr__wt_solve(arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)), arpr__vsub(w.aky, arpr__vmulx(sy, w.akz)),
                       arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)), arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz)),
                       arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)), arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz)),
-                      w.akz, w.bkz, w.ckz, sz, mask, &h);
+                      w.akz, w.bkz, w.ckz, sz, arpr__vld(r->tmin + p), arpr__vld(r->t + p), mask, &h);
   return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v, h.front) : 0;
 }
 
@@ -3547,7 +3633,8 @@ static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, co
   arpr__vf By = arpr__vsub(arpr__vsub(arpr__vldn(p1 + sy_, n), oky), arpr__vmulx(sy, Bkz));
   arpr__vf Cx = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sx_, n), okx), arpr__vmulx(sx, Ckz));
   arpr__vf Cy = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sy_, n), oky), arpr__vmulx(sy, Ckz));
-  return arpr__wt_solve(Ax, Ay, Bx, By, Cx, Cy, Akz, Bkz, Ckz, sz, n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1, out);
+  return arpr__wt_solve(Ax, Ay, Bx, By, Cx, Cy, Akz, Bkz, Ckz, sz, arpr__v1(q->tmin), arpr__v1(q->t),
+                        n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1, out);
 }
 
 /* The whole block (ref, count) against ray q (watertight); 1 when an

@@ -324,3 +324,46 @@ uint64_t whitebox_xform_digest(void) {
   arpr_scene_destroy(s);
   return h;
 }
+
+/* The default allocator (arpr__sys_alloc): blocks of every size are usable
+   to their last byte and at least 16-byte aligned; on Linux (x86, arm64, no
+   AddressSanitizer, ARPR__HUGEPAGES) the blocks of 4 MB and more are mapped
+   2 MB aligned, so that they can sit on huge pages, and the smaller ones
+   come from malloc. */
+void test_whitebox_sys_alloc(void) {
+#ifdef ARPR__SYS_ALLOC
+  static const size_t sizes[] = { 1, 100, 4096, 2 * ARPR__HUGE - 1, 2 * ARPR__HUGE, 9 * ARPR__HUGE + 3 };
+  int i, mapped = 0;
+  for (i = 0; i < (int)(sizeof sizes / sizeof sizes[0]); i++) {
+    size_t n = sizes[i];
+    unsigned char *p = (unsigned char *)arpr__sys_alloc(n);
+    size_t len;
+    CHECKF(p != NULL, "size %zu", n);
+    if (!p) continue;
+    CHECKF((uintptr_t)p % 16 == 0, "size %zu at %p", n, (void *)p);
+    memset(p, 7, n); /* every byte */
+    p[0] = 1; p[n - 1] = 3;
+    CHECK(p[n - 1] == 3 && (n == 1 || (p[0] == 1 && p[n / 2] == 7)));
+    len = *(size_t *)(void *)(p - ARPR__HEAD);
+#ifdef ARPR__HUGEPAGES
+    if (n >= 2 * ARPR__HUGE) {
+      CHECKF(len >= n + ARPR__HEAD && len % ARPR__HUGE == 0, "size %zu: mapping of %zu bytes", n, len);
+      CHECKF((uintptr_t)(p - ARPR__HEAD) % ARPR__HUGE == 0, "size %zu: mapping at %p", n, (void *)(p - ARPR__HEAD));
+      mapped++;
+    } else {
+      CHECKF(len == 0, "size %zu: small block marked mapped (%zu)", n, len);
+    }
+#else
+    CHECKF(len == 0, "size %zu: mapped without ARPR__HUGEPAGES (%zu)", n, len);
+#endif
+    arpr__sys_free(p);
+  }
+#ifdef ARPR__HUGEPAGES
+  CHECK(mapped == 2);
+#elif defined(__linux__) && defined(__x86_64__) && !defined(ARPR__NO_HUGE) && !defined(ARPR_NO_HUGEPAGES)
+  CHECKF(0, "%s", "Linux x86-64 without AddressSanitizer: large blocks should be mapped (no ARPR__HUGEPAGES)");
+#endif
+  (void)mapped;
+  CHECK(arpr__sys_alloc((size_t)-1) == NULL); /* no overflow of the size */
+#endif
+}
