@@ -3098,7 +3098,7 @@ static void arpr__ray_shear(arpr__ray1 *q) {
   q->kx = kx; q->ky = ky; q->kz = kz;
   q->sx = d[kx] / d[kz];
   q->sy = d[ky] / d[kz];
-  q->sz = 1.0f / d[kz];
+  q->sz = q->rcp[kz]; /* 1.0f / d[kz], set before */
 }
 
 /* The constants of a valid ray (arpr__ray_valid) against scene s. */
