@@ -140,6 +140,15 @@ bench-one-ray:
 
 .PHONY: bench-one-ray
 
+# build times against Embree's, interleaved rounds in one process (bench_embree
+# --builds): Conference, Sponza, Sibenik; writes bench/BUILD.md
+bench-build:
+	@if [ -z "$(EMBREE_FOUND)" ]; then echo "bench-build: Embree is not installed (apt-get install libembree-dev)"; exit 1; fi
+	$(MAKE) --no-print-directory $(BUILD)/bench_embree
+	$(BUILD)/bench_embree --builds 7 --scenes-dir $(SCENES_DIR) --scenes conference,sponza,sibenik --out-md bench/BUILD.md
+
+.PHONY: bench-build
+
 # two-level scenes against the same copies merged (bench/INSTANCES.md)
 $(BUILD)/bench_instances: bench/instances.c arpr.h examples/obj.h | $(BUILD)
 	$(CC) $(BENCH_CFLAGS) -o $@ bench/instances.c $(LDLIBS)

@@ -98,7 +98,7 @@ static const scene_def defs[] = {
 static struct {
   const char *dir, *out_md, *isa;
   char scenes[256];
-  int width, height, repeats, json, one_ray, switch_n; /* switch_n: switch_to_simd of arpr's options (0: default) */
+  int width, height, repeats, json, one_ray, switch_n, builds; /* builds: --builds N, build times only */ /* switch_n: switch_to_simd of arpr's options (0: default) */
   unsigned only; /* --only i,j,...: the methods timed (bit mask; 0: all) */
 } O;
 
@@ -678,6 +678,58 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
   wl_scene_free(&ws);
 }
 
+/* --builds N: N rounds of builds of the scene, interleaved (arpr with the
+   default branching, arpr binary, Embree), each freed before the next, so
+   that every build allocates anew; the first round pays for memory the
+   process has never touched. */
+static void run_builds(RTCDevice dev, const scene_def *d) {
+  char path[1024], err[2048];
+  obj_mesh mesh;
+  meas T[3];
+  double first[3];
+  arpr_scene_info info[2];
+  int r, k;
+  memset(T, 0, sizeof T);
+  if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
+  else snprintf(path, sizeof path, "%s/%s", O.dir, d->file);
+  if (obj_load(path, &mesh, err, sizeof err)) { fprintf(stderr, "bench_embree: %s\n", err); exit(1); }
+  for (r = 0; r < O.builds; r++)
+    for (k = 0; k < 3; k++) {
+      int j = (k + r) % 3;
+      double t;
+      if (j < 2) {
+        arpr_scene *s;
+        arpr_scene_options o;
+        memset(&o, 0, sizeof o);
+        if (j == 1) o.branching = 2;
+        t = bench_now();
+        if (arpr_scene_create(&s, mesh.positions, mesh.vertex_count, mesh.indices, mesh.triangle_count, &o) != ARPR_OK) exit(1);
+        t = bench_now() - t;
+        arpr_scene_get_info(s, &info[j]);
+        arpr_scene_destroy(s);
+      } else {
+        wl_scene ws; /* e_build reads only the mesh */
+        RTCScene e;
+        memset(&ws, 0, sizeof ws);
+        ws.mesh = mesh;
+        e = e_build(dev, &ws, &t);
+        rtcReleaseScene(e);
+      }
+      if (!r) first[j] = t;
+      T[j].v[T[j].n++] = t;
+    }
+  out("\n### %s (%u triangles)\n\n| build, one thread | first (s) | median of %d (s) | bytes per triangle | SAH cost |\n"
+      "|---|--:|--:|--:|--:|\n", d->name, mesh.triangle_count, O.builds);
+  out("| arpr, %d-wide tree (default) | %.3f | %.3f | %.1f | %.2f |\n", info[0].branching, first[0], med(&T[0]),
+      info[0].bytes_per_triangle, info[0].sah_cost);
+  out("| arpr, binary (branching 2) | %.3f | %.3f | %.1f | %.2f |\n", first[1], med(&T[1]), info[1].bytes_per_triangle,
+      info[1].sah_cost);
+  out("| Embree %d.%d.%d | %.3f | %.3f | - | - |\n\nRatio arpr default / Embree: first %.2f, median %.2f (below 1: arpr "
+      "faster).\n", RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, first[2], med(&T[2]), first[0] / first[2],
+      med(&T[0]) / med(&T[2]));
+  obj_free(&mesh);
+}
+
 int main(int argc, char **argv) {
   RTCDevice dev;
   int i;
@@ -690,6 +742,7 @@ int main(int argc, char **argv) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : "";
     if (!strcmp(a, "--json")) { O.json = 1; continue; }
     if (!strcmp(a, "--one-ray")) { O.one_ray = 1; continue; }
+    if (!strcmp(a, "--builds")) { O.builds = atoi(v); i++; if (O.builds < 1 || O.builds > MAXREP) return 2; continue; }
     if (!strcmp(a, "--help")) {
       printf("usage: bench_embree [--scenes-dir DIR] [--scenes a,b] [--res WxH] [--repeats N] [--out-md FILE] [--json]\n"
              "                    [--isa sse4.2|avx2|avx512...] [--one-ray] [--switch N] [--only i,j,...]\n");
@@ -719,6 +772,19 @@ int main(int argc, char **argv) {
   rtcInitIntersectContext(&CTX);
 #endif
   strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", gmtime(&now));
+  if (O.builds)
+    out("Written by `bench_embree --builds %d` (bench/bench_embree.c, `make bench-build`) on %s: Embree %d.%d.%d (device "
+        "config threads=1%s%s, default scene flags and build quality), arpr built with `%s` (default scene options), "
+        "one thread. Build times include copying the mesh into the library (Embree's buffers, arpr's index and "
+        "position copies) and, in the first round, the page faults of memory the process has never touched.\n",
+        O.builds, date, RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, O.isa ? ",isa=" : "", O.isa ? O.isa : "",
+#ifdef BENCH_FLAGS
+        BENCH_FLAGS
+#else
+        "?"
+#endif
+    );
+  else
   out("Written by `build/bench_embree%s` (bench/bench_embree.c, `make bench-embree`) on %s: Embree %d.%d.%d "
       "(%s, device config threads=1%s%s), arpr built with `%s`, %d lanes, %dx%d, one thread. The same captured rays (the bench's cameras) go "
       "through Embree's per-ray (rtcIntersect1/rtcOccluded1)%s calls and through arpr's %s, interleaved.\n",
@@ -740,7 +806,8 @@ int main(int argc, char **argv) {
     const scene_def *d = NULL;
     for (j = 0; j < sizeof defs / sizeof defs[0]; j++) if (!strcmp(defs[j].name, tok)) d = &defs[j];
     if (!d) { fprintf(stderr, "bench_embree: unknown scene %s\n", tok); return 2; }
-    if (O.one_ray) run_scene_one(dev, d);
+    if (O.builds) run_builds(dev, d);
+    else if (O.one_ray) run_scene_one(dev, d);
     else run_scene(dev, d);
   }
   rtcReleaseDevice(dev);
