@@ -393,8 +393,8 @@ typedef struct arpr_scene_options {
   arpr_box_test box_test;
   arpr_allocator allocator;
   int branching;     /* children per node of the tree SINGLE traverses:
-                        0 = the widest for the back end (8 on AVX2 and
-                        AVX-512, else 4), 4, 8, or 2 = the paper's binary
+                        0 = the fastest for the back end (8 on SSE, AVX2
+                        and AVX-512, 4 on the scalar one), 4, 8, or 2 = the paper's binary
                         tree only (the packet modes always use it) */
   int cull_back;     /* 1: a triangle seen from its back (front = 0 in the
                         hit) is never hit, in every mode */
@@ -1206,7 +1206,13 @@ typedef struct arpr__tri {
 #else
 #define ARPR__NL 1
 #endif
-#define ARPR__BRANCH_DEFAULT (ARPR__NL >= 8 ? 8 : 4)
+/* The default branching: 8 slots on every SIMD back end (two 4-lane
+   tests per node on SSE), 4 on the scalar one. Measured on SSE, one-ray
+   calls on captured Conference rays (diffuse 1 and 2, glossy 1, specular
+   5; old and new in one process): 8 slots trace 8-11% faster than 4
+   (intersection and occlusion), at 148.7 instead of 114.8 bytes per
+   triangle; on the scalar back end both trace at the same speed. */
+#define ARPR__BRANCH_DEFAULT (ARPR__NL >= 4 ? 8 : 4)
 #define ARPR__EMPTY 0xFFFFFFFFu
 /* Entries of the wide traversal stack: the build keeps every path's sum of
    (children - 1) within this, so a one-ray trace never overflows. At least
