@@ -997,6 +997,8 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return (arpr__vm)bits; }
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
   return _mm512_maskz_loadu_ps((__mmask16)((1u << n) - 1), p);
 }
+/* the least of the lanes in bits (not NaN), +inf when bits is 0 */
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) { return _mm512_mask_reduce_min_ps((__mmask16)bits, a); }
 #elif ARPR__BACKEND == 8
 typedef __m256 arpr__vf;
 typedef __m256 arpr__vm;
@@ -1035,6 +1037,13 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
   __m256i m = _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
   return _mm256_maskload_ps(p, m);
+}
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) {
+  __m256 x = _mm256_blendv_ps(_mm256_set1_ps(INFINITY), a, arpr__vlanes(bits));
+  __m128 y = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+  y = _mm_min_ps(y, _mm_shuffle_ps(y, y, _MM_SHUFFLE(2, 3, 0, 1)));
+  y = _mm_min_ps(y, _mm_shuffle_ps(y, y, _MM_SHUFFLE(1, 0, 3, 2)));
+  return _mm_cvtss_f32(y);
 }
 #elif ARPR__SSE
 typedef __m128 arpr__vf;
@@ -1078,6 +1087,13 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
    plane, block or the ARPR__W zero floats after the last block (inside
    the scene's allocation); those lanes are masked by the caller */
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return _mm_loadu_ps(p); }
+/* the least of the lanes in bits (not NaN), +inf when bits is 0 */
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) {
+  __m128 x = arpr__vsel(arpr__vlanes(bits), a, _mm_set1_ps(INFINITY));
+  x = _mm_min_ps(x, _mm_shuffle_ps(x, x, _MM_SHUFFLE(2, 3, 0, 1)));
+  x = _mm_min_ps(x, _mm_shuffle_ps(x, x, _MM_SHUFFLE(1, 0, 3, 2)));
+  return _mm_cvtss_f32(x);
+}
 #else
 typedef float arpr__vf;
 typedef int arpr__vm;
@@ -1105,6 +1121,7 @@ ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
 }
 ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return bits & 1; }
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return *p; }
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) { return (bits & 1) ? a : INFINITY; }
 #endif
 #define ARPR__WMASK ((1 << ARPR__W) - 1)
 
@@ -3663,15 +3680,24 @@ ARPR__INLINE arpr__vm arpr__vbox_hit(arpr__vf tn, arpr__vf tf, arpr__vf tcull, i
   return arpr__vle(tn, arpr__vmin(tf, tcull));
 }
 
-ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr__vf tcull,
-                                  arpr__vf *tnear) {
+/* The W rays against the (not empty) box whose axis k spans lo[k * stride]
+   .. hi[k * stride]: a binary node's box (stride 1) or a wide node's slot
+   (its planes, stride 2S), by the same operations. */
+ARPR__INLINE arpr__vm arpr__boxvp(const float *lo, const float *hi, int stride, const arpr__vray *v,
+                                  arpr__vf tcull, arpr__vf *tnear) {
   arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
   int careful = v->flags & 2;
-  if (arpr__node_empty(n)) { *tnear = tf; return arpr__vlt(tf, tf); }
-  arpr__slabv(arpr__v1(arpr__node_lo(n)[0]), arpr__v1(arpr__node_hi(n)[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
-  arpr__slabv(arpr__v1(arpr__node_lo(n)[1]), arpr__v1(arpr__node_hi(n)[1]), v->ay, v->by, v->ry, careful, &tn, &tf);
-  arpr__slabv(arpr__v1(arpr__node_lo(n)[2]), arpr__v1(arpr__node_hi(n)[2]), v->az, v->bz, v->rz, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(lo[0]), arpr__v1(hi[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(lo[stride]), arpr__v1(hi[stride]), v->ay, v->by, v->ry, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(lo[2 * stride]), arpr__v1(hi[2 * stride]), v->az, v->bz, v->rz, careful, &tn, &tf);
   return arpr__vbox_hit(tn, tf, tcull, v->flags & 1, tnear);
+}
+
+ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr__vf tcull,
+                                  arpr__vf *tnear) {
+  arpr__vf inf = arpr__v1(INFINITY);
+  if (arpr__node_empty(n)) { *tnear = inf; return arpr__vlt(inf, inf); }
+  return arpr__boxvp(arpr__node_lo(n), arpr__node_hi(n), 1, v, tcull, tnear);
 }
 
 /* A node's box for the packet sweeps: broadcast once per node and grown by
@@ -4032,17 +4058,24 @@ static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
    first. */
 typedef struct arpr__ventry { arpr__vf tnear; uint32_t node; int mask, depth; } arpr__ventry;
 
-static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
-  uint32_t c = arpr__node_count(n), k;
+/* The lanes m of the W rays at p against the leaf (first, count) (a
+   binary leaf, or a leaf slot of the wide tree: its block); returns the
+   lanes an occlusion ray is done in. */
+static int arpr__simd_tris(arpr__rays *r, uint32_t first, uint32_t c, int p, int m) {
+  uint32_t k;
   int done = 0;
   ARPR__STAT(r->stats, primitive_visits, 1);
   ARPR__STAT(r->stats, triangle_tests, c);
   for (k = 0; k < c && m; k++) {
     arpr__tri tmp;
-    int got = arpr__triv(r, arpr__leaf_tri(r->scene, arpr__node_first(n), c, k, &tmp), p, m);
+    int got = arpr__triv(r, arpr__leaf_tri(r->scene, first, c, k, &tmp), p, m);
     if (r->occlusion) { done |= got; m &= ~got; }
   }
   return done;
+}
+
+static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
+  return arpr__simd_tris(r, arpr__node_first(n), arpr__node_count(n), p, m);
 }
 
 #ifdef ARPR_STATS
@@ -4125,6 +4158,120 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
     n = &nodes[stack[sp].node];
     depth = stack[sp].depth;
   }
+}
+
+/* W rays on the wide tree (ARPR_MODE_SIMD on a scene that has one). At a
+   node every used slot is tested with the lanes that entered it by the
+   binary traversal's box test (arpr__boxvp: the same operations on the
+   same box, the wide slots hold the binary boxes), so a lane enters a
+   slot exactly when it would enter that binary node; empty slots (box
+   +inf..-inf) and empty boxes (lo > hi) are skipped by one compare of the
+   x planes. The hit children are visited in the order of their nearest
+   entry over the lanes that hit them (ARPR__WSIMD_KEY); the others are
+   pushed with their lanes and entry distances, farthest first, and a
+   popped entry keeps the lanes still live whose entry is within their
+   culling distance. A leaf slot's block is tested triangle by triangle
+   (arpr__leaf_tri's record, arpr__triv). Pushes at a node are at most its
+   used slots - 1, so the stack holds ARPR__WSTACK entries (the bound the
+   build keeps, >>bvh_wide); the entry distances are kept apart from the
+   rest (W floats each, no padding to the vector's alignment). */
+typedef struct arpr__wsentry { uint32_t ref, count; int mask, depth; } arpr__wsentry;
+
+/* The slots of wide node nd whose box is not empty (lo x <= hi x). */
+ARPR__INLINE int arpr__wused(const float *nd, int S) {
+  int c, m = 0;
+  for (c = 0; c < S; c += ARPR__NL) m |= arpr__nle_bits(arpr__nld(nd + c), arpr__nld(nd + S + c)) << c;
+  return m;
+}
+
+/* The hit children (slots j[], lanes m[], entries tn[]) ordered by key[]
+   (the nearest entry over their lanes), the farthest first. */
+ARPR__INLINE void arpr__wsimd_sort(int *j, int *m, float *key, arpr__vf *tn, int n) {
+  int a, b;
+  for (a = 1; a < n; a++) {
+    int ja = j[a], ma = m[a];
+    float ka = key[a];
+    arpr__vf ta = tn[a];
+    for (b = a; b > 0 && key[b - 1] < ka; b--) { j[b] = j[b - 1]; m[b] = m[b - 1]; key[b] = key[b - 1]; tn[b] = tn[b - 1]; }
+    j[b] = ja; m[b] = ma; key[b] = ka; tn[b] = ta;
+  }
+}
+
+ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S) {
+  const arpr_scene *s = r->scene;
+  arpr__vf stn[ARPR__WSTACK], ctn[8];
+  arpr__wsentry se[ARPR__WSTACK];
+  int cj[8], cm[8];
+  float key[8];
+  arpr__vf tc = arpr__vld(r->tcull + p);
+  arpr__vray v;
+  uint32_t ref = 0, count = 0; /* the root */
+  int sp = 0, m = lanes, depth = 0;
+  arpr__vray_load(&v, r, p);
+  for (;;) {
+    ARPR__STAT(r->stats, traversal_steps, 1);
+    ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
+    if (count) {
+      lanes &= ~arpr__simd_tris(r, ref, count, p, m);
+      if (!lanes) return;
+      tc = arpr__vld(r->tcull + p);
+    } else {
+      const float *nd = arpr__wnode_s(s, ref, S);
+      int used = arpr__wused(nd, S), n = 0;
+      while (used) {
+        int j = arpr__ctz((unsigned)used), mj;
+        used &= used - 1;
+        mj = arpr__vbits(arpr__boxvp(nd + j, nd + S + j, 2 * S, &v, tc, &ctn[n])) & m;
+        ARPR__STAT(r->stats, box_tests, 1);
+        if (!mj) continue;
+        cj[n] = j; cm[n] = mj;
+        key[n] = arpr__vminof(ctn[n], mj);
+        n++;
+      }
+      depth++;
+      if (n) {
+        int i;
+        if (n > 1) arpr__wsimd_sort(cj, cm, key, ctn, n);
+        for (i = 0; i < n - 1; i++) {
+          stn[sp] = ctn[i];
+          se[sp].ref = arpr__wchild(nd, cj[i], S);
+          se[sp].count = arpr__wcount(nd, cj[i], S);
+          se[sp].mask = cm[i];
+          se[sp++].depth = depth;
+        }
+        ref = arpr__wchild(nd, cj[n - 1], S);
+        count = arpr__wcount(nd, cj[n - 1], S);
+        m = cm[n - 1];
+        continue;
+      }
+    }
+    do {
+      if (!sp) return;
+      sp--;
+      m = se[sp].mask & lanes & arpr__vbits(arpr__vle(stn[sp], tc));
+    } while (!m);
+    ref = se[sp].ref;
+    count = se[sp].count;
+    depth = se[sp].depth;
+  }
+}
+
+/* The wide SIMD traversal at the default slot count (a constant: the
+   slot loops unroll) and at any other, each in its own frame. */
+ARPR__NOINLINE void arpr__trace_simd_wide_def(arpr__rays *r, int p, int lanes) {
+  arpr__trace_simd_wide(r, p, lanes, ARPR__BRANCH_DEFAULT);
+}
+ARPR__NOINLINE void arpr__trace_simd_wide_any(arpr__rays *r, int p, int lanes) {
+  arpr__trace_simd_wide(r, p, lanes, (int)r->scene->wide_slots);
+}
+
+/* ARPR_MODE_SIMD: the W rays at p from the root, of the wide tree when the
+   scene has one, else of the binary tree. */
+static void arpr__trace_simd_root(arpr__rays *r, int p, int lanes) {
+  const arpr_scene *s = r->scene;
+  if (!s->wide) arpr__trace_simd(r, p, lanes, 0, 0, 0);
+  else if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_simd_wide_def(r, p, lanes);
+  else arpr__trace_simd_wide_any(r, p, lanes);
 }
 
 /* >>interval: the interval-arithmetic ray of a packet ------------------------ */
@@ -4839,7 +4986,7 @@ static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o
     }
     break;
   case ARPR_MODE_SIMD:
-    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd(r, i, arpr__tail(r->n - i), 0, 0, 0);
+    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_root(r, i, arpr__tail(r->n - i));
     break;
   case ARPR_MODE_PACKET: arpr__trace_packet(r, o); break;
   default:
