@@ -3682,22 +3682,23 @@ ARPR__INLINE arpr__vm arpr__vbox_hit(arpr__vf tn, arpr__vf tf, arpr__vf tcull, i
 
 /* The W rays against the (not empty) box whose axis k spans lo[k * stride]
    .. hi[k * stride]: a binary node's box (stride 1) or a wide node's slot
-   (its planes, stride 2S), by the same operations. */
-ARPR__INLINE arpr__vm arpr__boxvp(const float *lo, const float *hi, int stride, const arpr__vray *v,
+   (its planes, stride 2S), by the same operations; flags: v->flags, or
+   the same value as a constant. */
+ARPR__INLINE arpr__vm arpr__boxvp(const float *lo, const float *hi, int stride, const arpr__vray *v, int flags,
                                   arpr__vf tcull, arpr__vf *tnear) {
   arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
-  int careful = v->flags & 2;
+  int careful = flags & 2;
   arpr__slabv(arpr__v1(lo[0]), arpr__v1(hi[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
   arpr__slabv(arpr__v1(lo[stride]), arpr__v1(hi[stride]), v->ay, v->by, v->ry, careful, &tn, &tf);
   arpr__slabv(arpr__v1(lo[2 * stride]), arpr__v1(hi[2 * stride]), v->az, v->bz, v->rz, careful, &tn, &tf);
-  return arpr__vbox_hit(tn, tf, tcull, v->flags & 1, tnear);
+  return arpr__vbox_hit(tn, tf, tcull, flags & 1, tnear);
 }
 
 ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr__vf tcull,
                                   arpr__vf *tnear) {
   arpr__vf inf = arpr__v1(INFINITY);
   if (arpr__node_empty(n)) { *tnear = inf; return arpr__vlt(inf, inf); }
-  return arpr__boxvp(arpr__node_lo(n), arpr__node_hi(n), 1, v, tcull, tnear);
+  return arpr__boxvp(arpr__node_lo(n), arpr__node_hi(n), 1, v, v->flags, tcull, tnear);
 }
 
 /* A node's box for the packet sweeps: broadcast once per node and grown by
@@ -4161,20 +4162,21 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
 }
 
 /* W rays on the wide tree (ARPR_MODE_SIMD on a scene that has one). At a
-   node every used slot is tested with the lanes that entered it by the
-   binary traversal's box test (arpr__boxvp: the same operations on the
-   same box, the wide slots hold the binary boxes), so a lane enters a
-   slot exactly when it would enter that binary node; empty slots (box
-   +inf..-inf) and empty boxes (lo > hi) are skipped by one compare of the
-   x planes. The hit children are visited in the order of their nearest
-   entry over the lanes that hit them (ARPR__WSIMD_KEY); the others are
-   pushed with their lanes and entry distances, farthest first, and a
-   popped entry keeps the lanes still live whose entry is within their
-   culling distance. A leaf slot's block is tested triangle by triangle
-   (arpr__leaf_tri's record, arpr__triv). Pushes at a node are at most its
-   used slots - 1, so the stack holds ARPR__WSTACK entries (the bound the
-   build keeps, >>bvh_wide); the entry distances are kept apart from the
-   rest (W floats each, no padding to the vector's alignment). */
+   node the lanes that entered it are tested against every slot by the
+   binary traversal's box test (arpr__boxvp: the same operations, and the
+   wide slots hold the binary boxes), so a lane enters a slot exactly when
+   it would enter that binary node; the slots whose box is empty (unused:
+   +inf..-inf, or lo > hi) are masked by one compare of the x planes (no
+   branch per slot). The hit children are visited in the order of their
+   nearest entry over the lanes that hit them (occlusion rays: in slot
+   order, measured faster); the others are pushed with their lanes and
+   entry distances, farthest first, and a popped entry keeps the lanes
+   still live whose entry is within their culling distance. A leaf slot's
+   block is tested triangle by triangle (arpr__leaf_tri's record,
+   arpr__triv). Pushes at a node are at most its used slots - 1, so the
+   stack holds ARPR__WSTACK entries (the bound the build keeps along every
+   path, >>bvh_wide); the entry distances are kept apart from the rest
+   (W floats each, no padding to the vector's alignment). */
 typedef struct arpr__wsentry { uint32_t ref, count; int mask, depth; } arpr__wsentry;
 
 /* The slots of wide node nd whose box is not empty (lo x <= hi x). */
@@ -4197,7 +4199,7 @@ ARPR__INLINE void arpr__wsimd_sort(int *j, int *m, float *key, arpr__vf *tn, int
   }
 }
 
-ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S) {
+ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, int flags) {
   const arpr_scene *s = r->scene;
   arpr__vf stn[ARPR__WSTACK], ctn[8];
   arpr__wsentry se[ARPR__WSTACK];
@@ -4217,21 +4219,20 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S) 
       tc = arpr__vld(r->tcull + p);
     } else {
       const float *nd = arpr__wnode_s(s, ref, S);
-      int used = arpr__wused(nd, S), n = 0;
-      while (used) {
-        int j = arpr__ctz((unsigned)used), mj;
-        used &= used - 1;
-        mj = arpr__vbits(arpr__boxvp(nd + j, nd + S + j, 2 * S, &v, tc, &ctn[n])) & m;
-        ARPR__STAT(r->stats, box_tests, 1);
-        if (!mj) continue;
+      int used = arpr__wused(nd, S), n = 0, j;
+      ARPR__STAT(r->stats, box_tests, arpr__popcount((unsigned)used));
+      for (j = 0; j < S; j++) { /* every slot (no branch per slot), the unused masked */
+        int mj = arpr__vbits(arpr__boxvp(nd + j, nd + S + j, 2 * S, &v, flags, tc, &ctn[n])) & m & -((used >> j) & 1);
         cj[n] = j; cm[n] = mj;
-        key[n] = arpr__vminof(ctn[n], mj);
-        n++;
+        n += mj != 0;
       }
       depth++;
       if (n) {
         int i;
-        if (n > 1) arpr__wsimd_sort(cj, cm, key, ctn, n);
+        if (n > 1 && !r->occlusion) {
+          for (i = 0; i < n; i++) key[i] = arpr__vminof(ctn[i], cm[i]);
+          arpr__wsimd_sort(cj, cm, key, ctn, n);
+        }
         for (i = 0; i < n - 1; i++) {
           stn[sp] = ctn[i];
           se[sp].ref = arpr__wchild(nd, cj[i], S);
@@ -4256,13 +4257,14 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S) 
   }
 }
 
-/* The wide SIMD traversal at the default slot count (a constant: the
-   slot loops unroll) and at any other, each in its own frame. */
+/* The wide SIMD traversal of the common case (the default slot count,
+   robust box test, no infinite reciprocal: constants) and of any other,
+   each in its own frame. */
 ARPR__NOINLINE void arpr__trace_simd_wide_def(arpr__rays *r, int p, int lanes) {
-  arpr__trace_simd_wide(r, p, lanes, ARPR__BRANCH_DEFAULT);
+  arpr__trace_simd_wide(r, p, lanes, ARPR__BRANCH_DEFAULT, 1);
 }
 ARPR__NOINLINE void arpr__trace_simd_wide_any(arpr__rays *r, int p, int lanes) {
-  arpr__trace_simd_wide(r, p, lanes, (int)r->scene->wide_slots);
+  arpr__trace_simd_wide(r, p, lanes, (int)r->scene->wide_slots, r->robust | r->careful << 1);
 }
 
 /* ARPR_MODE_SIMD: the W rays at p from the root, of the wide tree when the
@@ -4270,7 +4272,7 @@ ARPR__NOINLINE void arpr__trace_simd_wide_any(arpr__rays *r, int p, int lanes) {
 static void arpr__trace_simd_root(arpr__rays *r, int p, int lanes) {
   const arpr_scene *s = r->scene;
   if (!s->wide) arpr__trace_simd(r, p, lanes, 0, 0, 0);
-  else if (s->wide_slots == ARPR__BRANCH_DEFAULT) arpr__trace_simd_wide_def(r, p, lanes);
+  else if (s->wide_slots == ARPR__BRANCH_DEFAULT && r->robust && !r->careful) arpr__trace_simd_wide_def(r, p, lanes);
   else arpr__trace_simd_wide_any(r, p, lanes);
 }
 
