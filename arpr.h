@@ -3348,41 +3348,41 @@ static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, flo
 typedef struct arpr__wt_in { arpr__vf akx, aky, akz, bkx, bky, bkz, ckx, cky, ckz; } arpr__wt_in;
 
 /* Vertices relative to the origins, in each lane's own (kx, ky, kz) order.
-   When the active lanes share their axes (coherent rays), no selects. */
-static void arpr__wt_gather(const arpr__rays *r, const arpr__tri *T, int p, int mask,
-                            arpr__wt_in *w) {
+   When the active lanes share their axes (coherent rays), no selects.
+   Coordinate k of vertex i is vs[i][k * stride]: a triangle record
+   (stride 1) or a triangle of a leaf block (its planes, stride count). */
+ARPR__INLINE void arpr__wt_gather(const arpr__rays *r, const float *const *vs, size_t stride, int p, int mask,
+                                  arpr__wt_in *w) {
   int k0 = r->k[p + arpr__ctz((unsigned)mask)];
   if ((arpr__vbits(arpr__vkeq(r->k + p, 0x3f, k0)) & mask) == mask) {
-    int kx = k0 & 3, ky = (k0 >> 2) & 3, kz = (k0 >> 4) & 3;
+    size_t kx = (size_t)(k0 & 3) * stride, ky = (size_t)((k0 >> 2) & 3) * stride, kz = (size_t)((k0 >> 4) & 3) * stride;
     const float *oa[3];
     arpr__vf okx, oky, okz;
     oa[0] = r->ox + p; oa[1] = r->oy + p; oa[2] = r->oz + p;
-    okx = arpr__vld(oa[kx]); oky = arpr__vld(oa[ky]); okz = arpr__vld(oa[kz]);
-    w->akx = arpr__vsub(arpr__v1(T->v0[kx]), okx);
-    w->aky = arpr__vsub(arpr__v1(T->v0[ky]), oky);
-    w->akz = arpr__vsub(arpr__v1(T->v0[kz]), okz);
-    w->bkx = arpr__vsub(arpr__v1(T->v1[kx]), okx);
-    w->bky = arpr__vsub(arpr__v1(T->v1[ky]), oky);
-    w->bkz = arpr__vsub(arpr__v1(T->v1[kz]), okz);
-    w->ckx = arpr__vsub(arpr__v1(T->v2[kx]), okx);
-    w->cky = arpr__vsub(arpr__v1(T->v2[ky]), oky);
-    w->ckz = arpr__vsub(arpr__v1(T->v2[kz]), okz);
+    okx = arpr__vld(oa[k0 & 3]); oky = arpr__vld(oa[(k0 >> 2) & 3]); okz = arpr__vld(oa[(k0 >> 4) & 3]);
+    w->akx = arpr__vsub(arpr__v1(vs[0][kx]), okx);
+    w->aky = arpr__vsub(arpr__v1(vs[0][ky]), oky);
+    w->akz = arpr__vsub(arpr__v1(vs[0][kz]), okz);
+    w->bkx = arpr__vsub(arpr__v1(vs[1][kx]), okx);
+    w->bky = arpr__vsub(arpr__v1(vs[1][ky]), oky);
+    w->bkz = arpr__vsub(arpr__v1(vs[1][kz]), okz);
+    w->ckx = arpr__vsub(arpr__v1(vs[2][kx]), okx);
+    w->cky = arpr__vsub(arpr__v1(vs[2][ky]), oky);
+    w->ckz = arpr__vsub(arpr__v1(vs[2][kz]), okz);
   } else {
     arpr__vf ox = arpr__vld(r->ox + p), oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
     arpr__vm x0 = arpr__vkeq(r->k + p, 0x03, 0x00), x1 = arpr__vkeq(r->k + p, 0x03, 0x01);
     arpr__vm y0 = arpr__vkeq(r->k + p, 0x0c, 0x00), y1 = arpr__vkeq(r->k + p, 0x0c, 0x04);
     arpr__vm z0 = arpr__vkeq(r->k + p, 0x30, 0x00), z1 = arpr__vkeq(r->k + p, 0x30, 0x10);
-    const float *vs[3];
     arpr__vf *dst[9];
     int v;
-    vs[0] = T->v0; vs[1] = T->v1; vs[2] = T->v2;
     dst[0] = &w->akx; dst[1] = &w->aky; dst[2] = &w->akz;
     dst[3] = &w->bkx; dst[4] = &w->bky; dst[5] = &w->bkz;
     dst[6] = &w->ckx; dst[7] = &w->cky; dst[8] = &w->ckz;
     for (v = 0; v < 3; v++) {
       arpr__vf ax = arpr__vsub(arpr__v1(vs[v][0]), ox);
-      arpr__vf ay = arpr__vsub(arpr__v1(vs[v][1]), oy);
-      arpr__vf az = arpr__vsub(arpr__v1(vs[v][2]), oz);
+      arpr__vf ay = arpr__vsub(arpr__v1(vs[v][stride]), oy);
+      arpr__vf az = arpr__vsub(arpr__v1(vs[v][2 * stride]), oz);
       *dst[3 * v] = arpr__vsel(x0, ax, arpr__vsel(x1, ay, az));
       *dst[3 * v + 1] = arpr__vsel(y0, ax, arpr__vsel(y1, ay, az));
       *dst[3 * v + 2] = arpr__vsel(z0, ax, arpr__vsel(z1, ay, az));
@@ -3411,7 +3411,7 @@ ARPR__NOINLINE void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__v
 
 /* Hands the lanes that passed to arpr__accept (front: the lanes that
    met the front face); returns the recorded ones. */
-static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, arpr__vf t,
+static int arpr__accept_lanes(arpr__rays *r, uint32_t id, int p, int ok, arpr__vf t,
                               arpr__vf u, arpr__vf v, int front) {
   float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
   int got = 0;
@@ -3421,7 +3421,7 @@ static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, 
   while (ok) {
     int l = arpr__ctz((unsigned)ok);
     ok &= ok - 1;
-    if (arpr__accept(r, p + l, T->id, tt[l], uu[l], vv[l], (front >> l) & 1)) got |= 1 << l;
+    if (arpr__accept(r, p + l, id, tt[l], uu[l], vv[l], (front >> l) & 1)) got |= 1 << l;
   }
   return got;
 }
@@ -3476,17 +3476,34 @@ ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf 
   return ok;
 }
 
-static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+/* The watertight test of the triangle with vertices vs (stride: as
+   arpr__wt_gather) and id. */
+ARPR__INLINE int arpr__tri_wtv_at(arpr__rays *r, const float *const *vs, size_t stride, uint32_t id, int p,
+                                  int mask) {
   arpr__wt_in w;
   arpr__vf sx = arpr__vld(r->sx + p), sy = arpr__vld(r->sy + p), sz = arpr__vld(r->sz + p);
   arpr__bwt h;
   int ok;
-  arpr__wt_gather(r, T, p, mask, &w);
+  arpr__wt_gather(r, vs, stride, p, mask, &w);
   ok = arpr__wt_solve(arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)), arpr__vsub(w.aky, arpr__vmulx(sy, w.akz)),
                       arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)), arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz)),
                       arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)), arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz)),
                       w.akz, w.bkz, w.ckz, sz, mask, &h);
-  return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v, h.front) : 0;
+  return ok ? arpr__accept_lanes(r, id, p, ok, h.t, h.u, h.v, h.front) : 0;
+}
+
+static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  const float *vs[3];
+  vs[0] = T->v0; vs[1] = T->v1; vs[2] = T->v2;
+  return arpr__tri_wtv_at(r, vs, 1, T->id, p, mask);
+}
+
+/* The same on triangle j of the leaf block b of `count` triangles, read
+   in place (the bits of arpr__tri_wtv on its record). */
+static int arpr__block_wtv(arpr__rays *r, const float *b, uint32_t count, uint32_t j, int p, int mask) {
+  const float *vs[3];
+  vs[0] = b + j; vs[1] = b + 3 * (size_t)count + j; vs[2] = b + 6 * (size_t)count + j;
+  return arpr__tri_wtv_at(r, vs, count, arpr__block_id(b, count, j), p, mask);
 }
 
 ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
@@ -3519,7 +3536,7 @@ static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   if (!ok) return 0;
   tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
   ok &= ~arpr__vbits(arpr__veq(tx, zero));
-  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v, arpr__vbits(arpr__vlt(zero, det))) : 0;
+  return ok ? arpr__accept_lanes(r, T->id, p, ok, tx, u, v, arpr__vbits(arpr__vlt(zero, det))) : 0;
 }
 
 ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
@@ -4063,13 +4080,15 @@ typedef struct arpr__ventry { arpr__vf tnear; uint32_t node; int mask, depth; } 
    binary leaf, or a leaf slot of the wide tree: its block); returns the
    lanes an occlusion ray is done in. */
 static int arpr__simd_tris(arpr__rays *r, uint32_t first, uint32_t c, int p, int m) {
+  const arpr_scene *s = r->scene;
   uint32_t k;
   int done = 0;
   ARPR__STAT(r->stats, primitive_visits, 1);
   ARPR__STAT(r->stats, triangle_tests, c);
   for (k = 0; k < c && m; k++) {
     arpr__tri tmp;
-    int got = arpr__triv(r, arpr__leaf_tri(r->scene, first, c, k, &tmp), p, m);
+    int got = !s->tris && !r->moller ? arpr__block_wtv(r, arpr__block(s, first), c, k, p, m)
+                                     : arpr__triv(r, arpr__leaf_tri(s, first, c, k, &tmp), p, m);
     if (r->occlusion) { done |= got; m &= ~got; }
   }
   return done;
