@@ -1037,6 +1037,8 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return (arpr__vm)bits; }
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
   return _mm512_maskz_loadu_ps((__mmask16)((1u << n) - 1), p);
 }
+/* the least of the lanes in bits (not NaN), +inf when bits is 0 */
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) { return _mm512_mask_reduce_min_ps((__mmask16)bits, a); }
 #elif ARPR__BACKEND == 8
 typedef __m256 arpr__vf;
 typedef __m256 arpr__vm;
@@ -1075,6 +1077,13 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
   __m256i m = _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
   return _mm256_maskload_ps(p, m);
+}
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) {
+  __m256 x = _mm256_blendv_ps(_mm256_set1_ps(INFINITY), a, arpr__vlanes(bits));
+  __m128 y = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+  y = _mm_min_ps(y, _mm_shuffle_ps(y, y, _MM_SHUFFLE(2, 3, 0, 1)));
+  y = _mm_min_ps(y, _mm_shuffle_ps(y, y, _MM_SHUFFLE(1, 0, 3, 2)));
+  return _mm_cvtss_f32(y);
 }
 #elif ARPR__SSE
 typedef __m128 arpr__vf;
@@ -1118,6 +1127,13 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) {
    plane, block or the ARPR__W zero floats after the last block (inside
    the scene's allocation); those lanes are masked by the caller */
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return _mm_loadu_ps(p); }
+/* the least of the lanes in bits (not NaN), +inf when bits is 0 */
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) {
+  __m128 x = arpr__vsel(arpr__vlanes(bits), a, _mm_set1_ps(INFINITY));
+  x = _mm_min_ps(x, _mm_shuffle_ps(x, x, _MM_SHUFFLE(2, 3, 0, 1)));
+  x = _mm_min_ps(x, _mm_shuffle_ps(x, x, _MM_SHUFFLE(1, 0, 3, 2)));
+  return _mm_cvtss_f32(x);
+}
 #else
 typedef float arpr__vf;
 typedef int arpr__vm;
@@ -1145,6 +1161,7 @@ ARPR__INLINE arpr__vm arpr__vkeq(const int32_t *p, int mask, int want) {
 }
 ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return bits & 1; }
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return *p; }
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) { return (bits & 1) ? a : INFINITY; }
 #endif
 #define ARPR__WMASK ((1 << ARPR__W) - 1)
 
@@ -3417,41 +3434,41 @@ static int arpr__accept(arpr__rays *r, int i, uint32_t id, float t, float u, flo
 typedef struct arpr__wt_in { arpr__vf akx, aky, akz, bkx, bky, bkz, ckx, cky, ckz; } arpr__wt_in;
 
 /* Vertices relative to the origins, in each lane's own (kx, ky, kz) order.
-   When the active lanes share their axes (coherent rays), no selects. */
-static void arpr__wt_gather(const arpr__rays *r, const arpr__tri *T, int p, int mask,
-                            arpr__wt_in *w) {
+   When the active lanes share their axes (coherent rays), no selects.
+   Coordinate k of vertex i is vs[i][k * stride]: a triangle record
+   (stride 1) or a triangle of a leaf block (its planes, stride count). */
+ARPR__INLINE void arpr__wt_gather(const arpr__rays *r, const float *const *vs, size_t stride, int p, int mask,
+                                  arpr__wt_in *w) {
   int k0 = r->k[p + arpr__ctz((unsigned)mask)];
   if ((arpr__vbits(arpr__vkeq(r->k + p, 0x3f, k0)) & mask) == mask) {
-    int kx = k0 & 3, ky = (k0 >> 2) & 3, kz = (k0 >> 4) & 3;
+    size_t kx = (size_t)(k0 & 3) * stride, ky = (size_t)((k0 >> 2) & 3) * stride, kz = (size_t)((k0 >> 4) & 3) * stride;
     const float *oa[3];
     arpr__vf okx, oky, okz;
     oa[0] = r->ox + p; oa[1] = r->oy + p; oa[2] = r->oz + p;
-    okx = arpr__vld(oa[kx]); oky = arpr__vld(oa[ky]); okz = arpr__vld(oa[kz]);
-    w->akx = arpr__vsub(arpr__v1(T->v0[kx]), okx);
-    w->aky = arpr__vsub(arpr__v1(T->v0[ky]), oky);
-    w->akz = arpr__vsub(arpr__v1(T->v0[kz]), okz);
-    w->bkx = arpr__vsub(arpr__v1(T->v1[kx]), okx);
-    w->bky = arpr__vsub(arpr__v1(T->v1[ky]), oky);
-    w->bkz = arpr__vsub(arpr__v1(T->v1[kz]), okz);
-    w->ckx = arpr__vsub(arpr__v1(T->v2[kx]), okx);
-    w->cky = arpr__vsub(arpr__v1(T->v2[ky]), oky);
-    w->ckz = arpr__vsub(arpr__v1(T->v2[kz]), okz);
+    okx = arpr__vld(oa[k0 & 3]); oky = arpr__vld(oa[(k0 >> 2) & 3]); okz = arpr__vld(oa[(k0 >> 4) & 3]);
+    w->akx = arpr__vsub(arpr__v1(vs[0][kx]), okx);
+    w->aky = arpr__vsub(arpr__v1(vs[0][ky]), oky);
+    w->akz = arpr__vsub(arpr__v1(vs[0][kz]), okz);
+    w->bkx = arpr__vsub(arpr__v1(vs[1][kx]), okx);
+    w->bky = arpr__vsub(arpr__v1(vs[1][ky]), oky);
+    w->bkz = arpr__vsub(arpr__v1(vs[1][kz]), okz);
+    w->ckx = arpr__vsub(arpr__v1(vs[2][kx]), okx);
+    w->cky = arpr__vsub(arpr__v1(vs[2][ky]), oky);
+    w->ckz = arpr__vsub(arpr__v1(vs[2][kz]), okz);
   } else {
     arpr__vf ox = arpr__vld(r->ox + p), oy = arpr__vld(r->oy + p), oz = arpr__vld(r->oz + p);
     arpr__vm x0 = arpr__vkeq(r->k + p, 0x03, 0x00), x1 = arpr__vkeq(r->k + p, 0x03, 0x01);
     arpr__vm y0 = arpr__vkeq(r->k + p, 0x0c, 0x00), y1 = arpr__vkeq(r->k + p, 0x0c, 0x04);
     arpr__vm z0 = arpr__vkeq(r->k + p, 0x30, 0x00), z1 = arpr__vkeq(r->k + p, 0x30, 0x10);
-    const float *vs[3];
     arpr__vf *dst[9];
     int v;
-    vs[0] = T->v0; vs[1] = T->v1; vs[2] = T->v2;
     dst[0] = &w->akx; dst[1] = &w->aky; dst[2] = &w->akz;
     dst[3] = &w->bkx; dst[4] = &w->bky; dst[5] = &w->bkz;
     dst[6] = &w->ckx; dst[7] = &w->cky; dst[8] = &w->ckz;
     for (v = 0; v < 3; v++) {
       arpr__vf ax = arpr__vsub(arpr__v1(vs[v][0]), ox);
-      arpr__vf ay = arpr__vsub(arpr__v1(vs[v][1]), oy);
-      arpr__vf az = arpr__vsub(arpr__v1(vs[v][2]), oz);
+      arpr__vf ay = arpr__vsub(arpr__v1(vs[v][stride]), oy);
+      arpr__vf az = arpr__vsub(arpr__v1(vs[v][2 * stride]), oz);
       *dst[3 * v] = arpr__vsel(x0, ax, arpr__vsel(x1, ay, az));
       *dst[3 * v + 1] = arpr__vsel(y0, ax, arpr__vsel(y1, ay, az));
       *dst[3 * v + 2] = arpr__vsel(z0, ax, arpr__vsel(z1, ay, az));
@@ -3480,7 +3497,7 @@ ARPR__NOINLINE void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__v
 
 /* Hands the lanes that passed to arpr__accept (front: the lanes that
    met the front face); returns the recorded ones. */
-static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, arpr__vf t,
+static int arpr__accept_lanes(arpr__rays *r, uint32_t id, int p, int ok, arpr__vf t,
                               arpr__vf u, arpr__vf v, int front) {
   float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
   int got = 0;
@@ -3490,7 +3507,7 @@ static int arpr__accept_lanes(arpr__rays *r, const arpr__tri *T, int p, int ok, 
   while (ok) {
     int l = arpr__ctz((unsigned)ok);
     ok &= ok - 1;
-    if (arpr__accept(r, p + l, T->id, tt[l], uu[l], vv[l], (front >> l) & 1)) got |= 1 << l;
+    if (arpr__accept(r, p + l, id, tt[l], uu[l], vv[l], (front >> l) & 1)) got |= 1 << l;
   }
   return got;
 }
@@ -3551,17 +3568,34 @@ ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf 
   return ok;
 }
 
-static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+/* The watertight test of the triangle with vertices vs (stride: as
+   arpr__wt_gather) and id. */
+ARPR__INLINE int arpr__tri_wtv_at(arpr__rays *r, const float *const *vs, size_t stride, uint32_t id, int p,
+                                  int mask) {
   arpr__wt_in w;
   arpr__vf sx = arpr__vld(r->sx + p), sy = arpr__vld(r->sy + p), sz = arpr__vld(r->sz + p);
   arpr__bwt h;
   int ok;
-  arpr__wt_gather(r, T, p, mask, &w);
+  arpr__wt_gather(r, vs, stride, p, mask, &w);
   ok = arpr__wt_solve(arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)), arpr__vsub(w.aky, arpr__vmulx(sy, w.akz)),
                       arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)), arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz)),
                       arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)), arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz)),
                       w.akz, w.bkz, w.ckz, sz, arpr__vld(r->tmin + p), arpr__vld(r->t + p), mask, &h);
-  return ok ? arpr__accept_lanes(r, T, p, ok, h.t, h.u, h.v, h.front) : 0;
+  return ok ? arpr__accept_lanes(r, id, p, ok, h.t, h.u, h.v, h.front) : 0;
+}
+
+static int arpr__tri_wtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
+  const float *vs[3];
+  vs[0] = T->v0; vs[1] = T->v1; vs[2] = T->v2;
+  return arpr__tri_wtv_at(r, vs, 1, T->id, p, mask);
+}
+
+/* The same on triangle j of the leaf block b of `count` triangles, read
+   in place (the bits of arpr__tri_wtv on its record). */
+static int arpr__block_wtv(arpr__rays *r, const float *b, uint32_t count, uint32_t j, int p, int mask) {
+  const float *vs[3];
+  vs[0] = b + j; vs[1] = b + 3 * (size_t)count + j; vs[2] = b + 6 * (size_t)count + j;
+  return arpr__tri_wtv_at(r, vs, count, arpr__block_id(b, count, j), p, mask);
 }
 
 ARPR__INLINE arpr__vf arpr__vdot(arpr__vf ax, arpr__vf ay, arpr__vf az, arpr__vf bx, arpr__vf by,
@@ -3594,7 +3628,7 @@ static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   if (!ok) return 0;
   tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
   ok &= ~arpr__vbits(arpr__veq(tx, zero));
-  return ok ? arpr__accept_lanes(r, T, p, ok, tx, u, v, arpr__vbits(arpr__vlt(zero, det))) : 0;
+  return ok ? arpr__accept_lanes(r, T->id, p, ok, tx, u, v, arpr__vbits(arpr__vlt(zero, det))) : 0;
 }
 
 ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
@@ -3756,15 +3790,25 @@ ARPR__INLINE arpr__vm arpr__vbox_hit(arpr__vf tn, arpr__vf tf, arpr__vf tcull, i
   return arpr__vle(tn, arpr__vmin(tf, tcull));
 }
 
+/* The W rays against the (not empty) box whose axis k spans lo[k * stride]
+   .. hi[k * stride]: a binary node's box (stride 1) or a wide node's slot
+   (its planes, stride 2S), by the same operations; flags: v->flags, or
+   the same value as a constant. */
+ARPR__INLINE arpr__vm arpr__boxvp(const float *lo, const float *hi, int stride, const arpr__vray *v, int flags,
+                                  arpr__vf tcull, arpr__vf *tnear) {
+  arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
+  int careful = flags & 2;
+  arpr__slabv(arpr__v1(lo[0]), arpr__v1(hi[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(lo[stride]), arpr__v1(hi[stride]), v->ay, v->by, v->ry, careful, &tn, &tf);
+  arpr__slabv(arpr__v1(lo[2 * stride]), arpr__v1(hi[2 * stride]), v->az, v->bz, v->rz, careful, &tn, &tf);
+  return arpr__vbox_hit(tn, tf, tcull, flags & 1, tnear);
+}
+
 ARPR__INLINE arpr__vm arpr__boxvr(const arpr__node *n, const arpr__vray *v, arpr__vf tcull,
                                   arpr__vf *tnear) {
-  arpr__vf tn = v->tlo, tf = arpr__v1(INFINITY);
-  int careful = v->flags & 2;
-  if (arpr__node_empty(n)) { *tnear = tf; return arpr__vlt(tf, tf); }
-  arpr__slabv(arpr__v1(arpr__node_lo(n)[0]), arpr__v1(arpr__node_hi(n)[0]), v->ax, v->bx, v->rx, careful, &tn, &tf);
-  arpr__slabv(arpr__v1(arpr__node_lo(n)[1]), arpr__v1(arpr__node_hi(n)[1]), v->ay, v->by, v->ry, careful, &tn, &tf);
-  arpr__slabv(arpr__v1(arpr__node_lo(n)[2]), arpr__v1(arpr__node_hi(n)[2]), v->az, v->bz, v->rz, careful, &tn, &tf);
-  return arpr__vbox_hit(tn, tf, tcull, v->flags & 1, tnear);
+  arpr__vf inf = arpr__v1(INFINITY);
+  if (arpr__node_empty(n)) { *tnear = inf; return arpr__vlt(inf, inf); }
+  return arpr__boxvp(arpr__node_lo(n), arpr__node_hi(n), 1, v, v->flags, tcull, tnear);
 }
 
 /* A node's box for the packet sweeps: broadcast once per node and grown by
@@ -4125,17 +4169,26 @@ static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
    first. */
 typedef struct arpr__ventry { arpr__vf tnear; uint32_t node; int mask, depth; } arpr__ventry;
 
-static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
-  uint32_t c = arpr__node_count(n), k;
+/* The lanes m of the W rays at p against the leaf (first, count) (a
+   binary leaf, or a leaf slot of the wide tree: its block); returns the
+   lanes an occlusion ray is done in. */
+static int arpr__simd_tris(arpr__rays *r, uint32_t first, uint32_t c, int p, int m) {
+  const arpr_scene *s = r->scene;
+  uint32_t k;
   int done = 0;
   ARPR__STAT(r->stats, primitive_visits, 1);
   ARPR__STAT(r->stats, triangle_tests, c);
   for (k = 0; k < c && m; k++) {
     arpr__tri tmp;
-    int got = arpr__triv(r, arpr__leaf_tri(r->scene, arpr__node_first(n), c, k, &tmp), p, m);
+    int got = !s->tris && !r->moller ? arpr__block_wtv(r, arpr__block(s, first), c, k, p, m)
+                                     : arpr__triv(r, arpr__leaf_tri(s, first, c, k, &tmp), p, m);
     if (r->occlusion) { done |= got; m &= ~got; }
   }
   return done;
+}
+
+static int arpr__simd_leaf(arpr__rays *r, const arpr__node *n, int p, int m) {
+  return arpr__simd_tris(r, arpr__node_first(n), arpr__node_count(n), p, m);
 }
 
 #ifdef ARPR_STATS
@@ -4218,6 +4271,121 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
     n = &nodes[stack[sp].node];
     depth = stack[sp].depth;
   }
+}
+
+/* W rays on the wide tree (ARPR_MODE_SIMD on a scene that has one). At a
+   node the lanes that entered it are tested against every slot by the
+   binary traversal's box test (arpr__boxvp: the same operations, and the
+   wide slots hold the binary boxes), so a lane enters a slot exactly when
+   it would enter that binary node; the slots whose box is empty (unused:
+   +inf..-inf, or lo > hi) are masked by one compare of the x planes (no
+   branch per slot). The hit children are visited in the order of their
+   nearest entry over the lanes that hit them (occlusion rays: in slot
+   order, measured faster); the others are pushed with their lanes and
+   entry distances, farthest first, and a popped entry keeps the lanes
+   still live whose entry is within their culling distance. A leaf slot's
+   block is tested triangle by triangle (arpr__leaf_tri's record,
+   arpr__triv). Pushes at a node are at most its used slots - 1, so the
+   stack holds ARPR__WSTACK entries (the bound the build keeps along every
+   path, >>bvh_wide); the entry distances are kept apart from the rest
+   (W floats each, no padding to the vector's alignment). */
+typedef struct arpr__wsentry { uint32_t ref, count; int mask, depth; } arpr__wsentry;
+
+/* The slots of wide node nd whose box is not empty (lo x <= hi x). */
+ARPR__INLINE int arpr__wused(const float *nd, int S) {
+  int c, m = 0;
+  for (c = 0; c < S; c += ARPR__NL) m |= arpr__nle_bits(arpr__nld(nd + c), arpr__nld(nd + S + c)) << c;
+  return m;
+}
+
+/* The hit children (slots j[], lanes m[], entries tn[]) ordered by key[]
+   (the nearest entry over their lanes), the farthest first. */
+ARPR__INLINE void arpr__wsimd_sort(int *j, int *m, float *key, arpr__vf *tn, int n) {
+  int a, b;
+  for (a = 1; a < n; a++) {
+    int ja = j[a], ma = m[a];
+    float ka = key[a];
+    arpr__vf ta = tn[a];
+    for (b = a; b > 0 && key[b - 1] < ka; b--) { j[b] = j[b - 1]; m[b] = m[b - 1]; key[b] = key[b - 1]; tn[b] = tn[b - 1]; }
+    j[b] = ja; m[b] = ma; key[b] = ka; tn[b] = ta;
+  }
+}
+
+ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, int flags) {
+  const arpr_scene *s = r->scene;
+  arpr__vf stn[ARPR__WSTACK], ctn[8];
+  arpr__wsentry se[ARPR__WSTACK];
+  int cj[8], cm[8];
+  float key[8];
+  arpr__vf tc = arpr__vld(r->tcull + p);
+  arpr__vray v;
+  uint32_t ref = 0, count = 0; /* the root */
+  int sp = 0, m = lanes, depth = 0;
+  arpr__vray_load(&v, r, p);
+  for (;;) {
+    ARPR__STAT(r->stats, traversal_steps, 1);
+    ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
+    if (count) {
+      lanes &= ~arpr__simd_tris(r, ref, count, p, m);
+      if (!lanes) return;
+      tc = arpr__vld(r->tcull + p);
+    } else {
+      const float *nd = arpr__wnode_s(s, ref, S);
+      int used = arpr__wused(nd, S), n = 0, j;
+      ARPR__STAT(r->stats, box_tests, arpr__popcount((unsigned)used));
+      for (j = 0; j < S; j++) { /* every slot (no branch per slot), the unused masked */
+        int mj = arpr__vbits(arpr__boxvp(nd + j, nd + S + j, 2 * S, &v, flags, tc, &ctn[n])) & m & -((used >> j) & 1);
+        cj[n] = j; cm[n] = mj;
+        n += mj != 0;
+      }
+      depth++;
+      if (n) {
+        int i;
+        if (n > 1 && !r->occlusion) {
+          for (i = 0; i < n; i++) key[i] = arpr__vminof(ctn[i], cm[i]);
+          arpr__wsimd_sort(cj, cm, key, ctn, n);
+        }
+        for (i = 0; i < n - 1; i++) {
+          stn[sp] = ctn[i];
+          se[sp].ref = arpr__wchild(nd, cj[i], S);
+          se[sp].count = arpr__wcount(nd, cj[i], S);
+          se[sp].mask = cm[i];
+          se[sp++].depth = depth;
+        }
+        ref = arpr__wchild(nd, cj[n - 1], S);
+        count = arpr__wcount(nd, cj[n - 1], S);
+        m = cm[n - 1];
+        continue;
+      }
+    }
+    do {
+      if (!sp) return;
+      sp--;
+      m = se[sp].mask & lanes & arpr__vbits(arpr__vle(stn[sp], tc));
+    } while (!m);
+    ref = se[sp].ref;
+    count = se[sp].count;
+    depth = se[sp].depth;
+  }
+}
+
+/* The wide SIMD traversal of the common case (the default slot count,
+   robust box test, no infinite reciprocal: constants) and of any other,
+   each in its own frame. */
+ARPR__NOINLINE void arpr__trace_simd_wide_def(arpr__rays *r, int p, int lanes) {
+  arpr__trace_simd_wide(r, p, lanes, ARPR__BRANCH_DEFAULT, 1);
+}
+ARPR__NOINLINE void arpr__trace_simd_wide_any(arpr__rays *r, int p, int lanes) {
+  arpr__trace_simd_wide(r, p, lanes, (int)r->scene->wide_slots, r->robust | r->careful << 1);
+}
+
+/* ARPR_MODE_SIMD: the W rays at p from the root, of the wide tree when the
+   scene has one, else of the binary tree. */
+static void arpr__trace_simd_root(arpr__rays *r, int p, int lanes) {
+  const arpr_scene *s = r->scene;
+  if (!s->wide) arpr__trace_simd(r, p, lanes, 0, 0, 0);
+  else if (s->wide_slots == ARPR__BRANCH_DEFAULT && r->robust && !r->careful) arpr__trace_simd_wide_def(r, p, lanes);
+  else arpr__trace_simd_wide_any(r, p, lanes);
 }
 
 /* >>interval: the interval-arithmetic ray of a packet ------------------------ */
@@ -4932,7 +5100,7 @@ static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o
     }
     break;
   case ARPR_MODE_SIMD:
-    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd(r, i, arpr__tail(r->n - i), 0, 0, 0);
+    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_root(r, i, arpr__tail(r->n - i));
     break;
   case ARPR_MODE_PACKET: arpr__trace_packet(r, o); break;
   default:
