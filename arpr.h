@@ -4311,7 +4311,10 @@ ARPR__INLINE void arpr__wsimd_sort(int *j, int *m, float *key, arpr__vf *tn, int
   }
 }
 
-ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, int flags) {
+/* From (ref, count): the root (0, 0), or a slot's subtree for the packet
+   modes' continuation (sim: count in the simulated-width counters). */
+ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, int flags, uint32_t ref,
+                                        uint32_t count, int depth, int sim) {
   const arpr_scene *s = r->scene;
   arpr__vf stn[ARPR__WSTACK], ctn[8];
   arpr__wsentry se[ARPR__WSTACK];
@@ -4319,13 +4322,14 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
   float key[8];
   arpr__vf tc = arpr__vld(r->tcull + p);
   arpr__vray v;
-  uint32_t ref = 0, count = 0; /* the root */
-  int sp = 0, m = lanes, depth = 0;
+  int sp = 0, m = lanes;
   arpr__vray_load(&v, r, p);
+  (void)sim;
   for (;;) {
     ARPR__STAT(r->stats, traversal_steps, 1);
     ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
     if (count) {
+      ARPR__SIM_GROUP(sim, r->stats, arpr__popcount((unsigned)m), count);
       lanes &= ~arpr__simd_tris(r, ref, count, p, m);
       if (!lanes) return;
       tc = arpr__vld(r->tcull + p);
@@ -4335,6 +4339,7 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
       ARPR__STAT(r->stats, box_tests, arpr__popcount((unsigned)used));
       for (j = 0; j < S; j++) { /* every slot (no branch per slot), the unused masked */
         int mj = arpr__vbits(arpr__boxvp(nd + j, nd + S + j, 2 * S, &v, flags, tc, &ctn[n])) & m & -((used >> j) & 1);
+        ARPR__SIM_GROUP(sim && ((used >> j) & 1), r->stats, arpr__popcount((unsigned)mj), 0);
         cj[n] = j; cm[n] = mj;
         n += mj != 0;
       }
@@ -4372,20 +4377,27 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
 /* The wide SIMD traversal of the common case (the default slot count,
    robust box test, no infinite reciprocal: constants) and of any other,
    each in its own frame. */
-ARPR__NOINLINE void arpr__trace_simd_wide_def(arpr__rays *r, int p, int lanes) {
-  arpr__trace_simd_wide(r, p, lanes, ARPR__BRANCH_DEFAULT, 1);
+ARPR__NOINLINE void arpr__trace_simd_wide_def(arpr__rays *r, int p, int lanes, uint32_t ref, uint32_t count,
+                                              int depth, int sim) {
+  arpr__trace_simd_wide(r, p, lanes, ARPR__BRANCH_DEFAULT, 1, ref, count, depth, sim);
 }
-ARPR__NOINLINE void arpr__trace_simd_wide_any(arpr__rays *r, int p, int lanes) {
-  arpr__trace_simd_wide(r, p, lanes, (int)r->scene->wide_slots, r->robust | r->careful << 1);
+ARPR__NOINLINE void arpr__trace_simd_wide_any(arpr__rays *r, int p, int lanes, uint32_t ref, uint32_t count,
+                                              int depth, int sim) {
+  arpr__trace_simd_wide(r, p, lanes, (int)r->scene->wide_slots, r->robust | r->careful << 1, ref, count, depth, sim);
+}
+
+/* The W rays at p through the wide tree from (ref, count) (the root: 0, 0). */
+static void arpr__trace_simd_from(arpr__rays *r, int p, int lanes, uint32_t ref, uint32_t count, int depth, int sim) {
+  if (r->scene->wide_slots == ARPR__BRANCH_DEFAULT && r->robust && !r->careful)
+    arpr__trace_simd_wide_def(r, p, lanes, ref, count, depth, sim);
+  else arpr__trace_simd_wide_any(r, p, lanes, ref, count, depth, sim);
 }
 
 /* ARPR_MODE_SIMD: the W rays at p from the root, of the wide tree when the
    scene has one, else of the binary tree. */
 static void arpr__trace_simd_root(arpr__rays *r, int p, int lanes) {
-  const arpr_scene *s = r->scene;
-  if (!s->wide) arpr__trace_simd(r, p, lanes, 0, 0, 0);
-  else if (s->wide_slots == ARPR__BRANCH_DEFAULT && r->robust && !r->careful) arpr__trace_simd_wide_def(r, p, lanes);
-  else arpr__trace_simd_wide_any(r, p, lanes);
+  if (!r->scene->wide) arpr__trace_simd(r, p, lanes, 0, 0, 0);
+  else arpr__trace_simd_from(r, p, lanes, 0, 0, 0, 0);
 }
 
 /* >>interval: the interval-arithmetic ray of a packet ------------------------ */
@@ -4617,14 +4629,16 @@ static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int
 static void arpr__leaf_groups(arpr__rays *r, const arpr__node *n, int p0, int *gm, int ng) {
   uint32_t c = arpr__node_count(n), k;
   int g, p;
+  const int in_place = !r->scene->tris && !r->moller; /* watertight on leaf blocks: read them in place */
+  const float *b = in_place ? arpr__block(r->scene, arpr__node_first(n)) : NULL;
   for (k = 0; k < c; k++) {
     arpr__tri tmp;
-    const arpr__tri *T = arpr__leaf_tri(r->scene, arpr__node_first(n), c, k, &tmp);
+    const arpr__tri *T = in_place ? NULL : arpr__leaf_tri(r->scene, arpr__node_first(n), c, k, &tmp);
     for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
       int got;
       if (!gm[g]) continue;
       ARPR__STAT(r->stats, triangle_tests, 1);
-      got = arpr__triv(r, T, p, gm[g]);
+      got = in_place ? arpr__block_wtv(r, b, c, k, p, gm[g]) : arpr__triv(r, T, p, gm[g]);
       if (r->occlusion) gm[g] &= ~got;
     }
   }
@@ -4958,10 +4972,113 @@ static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, i
   }
 }
 
+/* ADAPTIVE and EXACT on the wide tree (scenes that have one): the steps
+   above at every node, whose box is a slot of its parent wide node (the
+   binary box the slot holds, so every box decision is one the binary
+   traversal makes too). An entry names its slot (parent * S + slot; the
+   root ARPR__AROOT: the binary root's box, wide node 0). An inner slot
+   pushes the used slots of its wide node, the farthest first for the
+   range's first ray (its direction dotted with the boxes' centres); a
+   range of at most switch_to_simd rays continues group by group as wide
+   SIMD traversal from its slot (or ray by ray from the root, hybrid). A
+   node pushes at most its used slots and pops one, so along any path the
+   stack holds at most ARPR__WSTACK + 1 entries (the collapse's bound,
+   >>bvh_wide). */
+#define ARPR__AROOT 0xFFFFFFFFu
+
+/* The box, reference and size of the slot `slot` names. */
+static void arpr__aslot(const arpr_scene *s, uint32_t slot, arpr__node *box, uint32_t *ref, uint32_t *count) {
+  uint32_t S = s->wide_slots, j, k;
+  const float *nd;
+  if (slot == ARPR__AROOT) {
+    *box = s->nodes[0];
+    *ref = 0;
+    *count = 0;
+    return;
+  }
+  nd = arpr__wnode_s(s, slot / S, (int)S);
+  j = slot % S;
+  for (k = 0; k < 3; k++) {
+    box->lo[k] = nd[2 * k * S + j];
+    box->hi[k] = nd[(2 * k + 1) * S + j];
+  }
+  *ref = arpr__wchild(nd, (int)j, (int)S);
+  *count = arpr__wcount(nd, (int)j, (int)S);
+  box->first = *ref;
+  box->meta = *count << 2;
+}
+
+/* Pushes the used slots of wide node `node` with the range of e, the
+   nearest (for e's first ray) last; returns the entries pushed. */
+static int arpr__apush(const arpr__rays *r, uint32_t node, const arpr__aentry *e, arpr__aentry *top) {
+  const arpr_scene *s = r->scene;
+  int S = (int)s->wide_slots, j, n = 0, i;
+  const float *nd = arpr__wnode_s(s, node, S);
+  float dx = r->dx[e->first], dy = r->dy[e->first], dz = r->dz[e->first], key[8];
+  for (j = 0; j < S; j++) {
+    float k;
+    if (arpr__wchild(nd, j, S) == ARPR__EMPTY) continue;
+    k = dx * (nd[j] + nd[S + j]) + dy * (nd[2 * S + j] + nd[3 * S + j]) + dz * (nd[4 * S + j] + nd[5 * S + j]);
+    for (i = n; i > 0 && key[i - 1] < k; i--) { key[i] = key[i - 1]; top[i] = top[i - 1]; }
+    key[i] = k;
+    top[i] = *e;
+    top[i].node = node * (uint32_t)S + (uint32_t)j;
+    n++;
+  }
+  return n;
+}
+
+/* The range of e continues without the packet from its slot (ref, count):
+   group by group as wide SIMD traversal, or ray by ray from the root. */
+static void arpr__adaptive_continue_wide(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e, uint32_t ref,
+                                         uint32_t count) {
+  int i;
+  if (w->hybrid) {
+    arpr__adaptive_continue(r, w, e); /* e->node is not used there */
+    return;
+  }
+  for (i = e->first; i < e->last; i += ARPR__W)
+    arpr__trace_simd_from(r, i, arpr__tail(e->last - i), ref, count, e->depth, 1);
+}
+
+static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
+  arpr__aentry *stack = w->stack;
+  int sp;
+  arpr__awork_init(w, o, exact);
+  w->hybrid = o->hybrid;
+  arpr__ia_compute(&w->pool[0], r, NULL, 0, r->n);
+  stack[0].node = ARPR__AROOT; stack[0].first = 0; stack[0].last = r->n; stack[0].active = r->n;
+  stack[0].exact = 1; stack[0].depth = 0; stack[0].slot = 0;
+  sp = 1;
+  while (sp && r->live) {
+    arpr__aentry e = stack[--sp], next;
+    arpr__node box;
+    uint32_t ref, count;
+    int ia, full = 1;
+    arpr__aslot(r->scene, e.node, &box, &ref, &count);
+    if (e.last - e.first <= w->to_simd) {
+      arpr__adaptive_continue_wide(r, w, &e, ref, count);
+      continue;
+    }
+    ARPR__STAT(r->stats, traversal_steps, 1);
+    ia = arpr__ia_tests(r, w, &box, &e);
+    if (ia < 0) continue;
+    if (ia > 0) next = e;
+    else if (!arpr__node_rays(r, w, &box, &e, &next, &full)) continue;
+    if (count) {
+      arpr__adaptive_leaf(r, w, &box, next.first, next.last, full);
+      continue;
+    }
+    next.depth = e.depth + 1;
+    sp += arpr__apush(r, ref, &next, stack + sp);
+  }
+}
+
 /* ADAPTIVE or EXACT with the working state on the stack (the packet calls) */
 static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
   arpr__awork w;
-  arpr__trace_adaptive_w(r, o, exact, &w);
+  if (r->scene->wide) arpr__trace_adaptive_wide(r, o, exact, &w);
+  else arpr__trace_adaptive_w(r, o, exact, &w);
 }
 
 /* >>auto: the traversal ARPR_MODE_AUTO picks for a packet ------------------- */
@@ -5104,8 +5221,9 @@ static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o
     break;
   case ARPR_MODE_PACKET: arpr__trace_packet(r, o); break;
   default:
-    if (w) arpr__trace_adaptive_w(r, o, mode == ARPR_MODE_EXACT, w);
-    else arpr__trace_adaptive(r, o, mode == ARPR_MODE_EXACT);
+    if (!w) arpr__trace_adaptive(r, o, mode == ARPR_MODE_EXACT);
+    else if (r->scene->wide) arpr__trace_adaptive_wide(r, o, mode == ARPR_MODE_EXACT, w);
+    else arpr__trace_adaptive_w(r, o, mode == ARPR_MODE_EXACT, w);
     break;
   }
 }
