@@ -153,9 +153,9 @@
                             all-miss, SIMD sweep, trimming, compaction when
                             SIMD utilisation falls under a threshold (default)
         ARPR_MODE_EXACT     breadth first: compact after every box test
-        ARPR_MODE_AUTO      per packet: fewer than 16 rays SINGLE, a camera
-                            tile (one origin, directions in one octant and
-                            close) PACKET, anything else ADAPTIVE (measured,
+        ARPR_MODE_AUTO      per packet: a camera tile (one origin,
+                            directions in one octant and close, 16 rays or
+                            more) PACKET, anything else SINGLE (measured,
                             see >>auto in the implementation)
 
       Two-level scenes (arpr_scene_create_instances) are traced by the same
@@ -5082,17 +5082,19 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
 }
 
 /* >>auto: the traversal ARPR_MODE_AUTO picks for a packet ------------------- */
-/* A packet of fewer than ARPR__AUTO_MIN rays goes to the one-ray kernel
-   (SINGLE: the wide tree). A larger one whose rays share their origin (all
-   within 2^-10 of the scene's extent) and whose directions are coherent
-   (one octant and, scaled to a largest component of 1, within
-   ARPR__AUTO_SPREAD of each other on every axis: a camera tile) goes to
-   PACKET; every other packet to ADAPTIVE. Measured on conference
-   (bench_embree, SSE and AVX-512, 256x256): on primary tiles PACKET beat
-   ADAPTIVE by 1.4x (SSE), on shadow and bounce rays ADAPTIVE beat PACKET
-   by 1.6-2x and SINGLE by 0-25% (within noise on SSE). The 16 is not a
-   measurement (the bench's packets are whole tiles): below it a packet
-   fills few SIMD groups, and the one-ray kernel wastes no lanes. */
+/* A packet whose rays share their origin (all within 2^-10 of the scene's
+   extent) and whose directions are coherent (one octant and, scaled to a
+   largest component of 1, within ARPR__AUTO_SPREAD of each other on every
+   axis: a camera tile) of at least ARPR__AUTO_MIN rays goes to PACKET;
+   every other packet to the one-ray kernel (SINGLE on the wide tree).
+   Measured on conference (bench_embree, 512x512, SSE against Embree
+   isa=sse4.2, 2026-12-20, bench/EMBREE-sse.md): on primary tiles PACKET
+   traced 12.5 Mrays/s, ADAPTIVE 9.8, SINGLE 5.6; on shadow rays SINGLE
+   5.3, SIMD 4.0, ADAPTIVE 3.4, PACKET 1.9; on second diffuse bounces
+   SINGLE 2.8, SIMD 1.8, ADAPTIVE 1.6 (until the one-ray kernel moved to
+   8 slots on SSE, ADAPTIVE was picked there: it was 0-25% ahead). The 16
+   is not a measurement (the bench's packets are whole tiles): below it a
+   packet fills few SIMD groups, and the one-ray kernel wastes no lanes. */
 #define ARPR__AUTO_MIN 16
 #define ARPR__AUTO_SPREAD 0.25f
 
@@ -5134,9 +5136,8 @@ static int arpr__auto_one_origin(const arpr__rays *r) {
 }
 
 static arpr_mode arpr__auto_mode(const arpr__rays *r) {
-  if (r->n < ARPR__AUTO_MIN) return ARPR_MODE_SINGLE;
-  if (arpr__auto_one_origin(r) && arpr__auto_coherent(r)) return ARPR_MODE_PACKET;
-  return ARPR_MODE_ADAPTIVE;
+  if (r->n >= ARPR__AUTO_MIN && arpr__auto_one_origin(r) && arpr__auto_coherent(r)) return ARPR_MODE_PACKET;
+  return ARPR_MODE_SINGLE;
 }
 
 /* >>api_trace: public entry points of traversal ------------------------------ */

@@ -295,9 +295,9 @@ void test_stream_auto_hybrid(void) {
   free(p);
 }
 
-/* AUTO's rule: a small packet goes to the one-ray kernel (SINGLE), a camera
-   tile (one origin, coherent directions) to PACKET, every other packet to
-   ADAPTIVE; seen in the counters, which equal those of the mode chosen. */
+/* AUTO's rule: a camera tile (one origin, coherent directions, 16 rays or
+   more) goes to PACKET, every other packet to the one-ray kernel (SINGLE);
+   seen in the counters, which equal those of the mode chosen. */
 static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) {
   static arpr_packet g;
   arpr_stats a, b;
@@ -332,9 +332,9 @@ void test_stream_auto_rule(void) {
   CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "10 rays: AUTO did not trace as SINGLE");
   p->count = ARPR_PACKET_MAX;
   for (i = 0; i < ARPR_PACKET_MAX; i++) p->ox[i] = (float)(i % 7) - 3.0f; /* origins apart: shadow-like */
-  CHECKF(s_auto_is(s, p, ARPR_MODE_ADAPTIVE), "coherent directions, origins apart: AUTO did not trace as ADAPTIVE");
+  CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "coherent directions, origins apart: AUTO did not trace as SINGLE");
   pk_fill(p, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
-  CHECKF(s_auto_is(s, p, ARPR_MODE_ADAPTIVE), "incoherent packet: AUTO did not trace as ADAPTIVE");
+  CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "incoherent packet: AUTO did not trace as SINGLE");
 done:
   { /* a stream of camera tiles: sorting leaves them in the caller's order; the answers are the same */
     size_t n = 16 * ARPR_PACKET_MAX, k;
