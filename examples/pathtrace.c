@@ -39,7 +39,7 @@ static void usage(FILE *f) {
           "  [--mode single|simd|packet|adaptive|exact|auto] [--threads N]\n"
           "  [--workload material|diffuse|glossy|specular] [--bounces N] [--seed N]\n"
           "  [--camera EX,EY,EZ,AX,AY,AZ,FOV] [--stats] [--threshold F] [--help]\n"
-          "defaults: --out pathtrace.png --res 512x512 --spp 1 --mode adaptive --threads 1\n"
+          "defaults: --out pathtrace.png --res 512x512 --spp 1 --mode auto --threads 1\n"
           "  --workload material --bounces 2 --seed 0; camera from the file or the bounds\n");
 }
 

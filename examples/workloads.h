@@ -739,7 +739,7 @@ WL__FN void wl__shade(void *user, const arpr_shade_batch *b) {
 WL__FN void wl_config_default(wl_config *c) {
   memset(c, 0, sizeof *c);
   c->width = 512; c->height = 512; c->spp = 1; c->threads = 1;
-  c->mode = ARPR_MODE_ADAPTIVE;
+  c->mode = ARPR_MODE_AUTO; /* the mode to use when one does not know (README) */
   c->workload = WL_MATERIAL;
   c->bounces = 2;
 }
