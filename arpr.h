@@ -5098,14 +5098,14 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
 #define ARPR__AUTO_MIN 16
 #define ARPR__AUTO_SPREAD 0.25f
 
-/* 1 when the directions of r's rays are in one octant and close. */
-static int arpr__auto_coherent(const arpr__rays *r) {
+/* 1 when the n directions (dx, dy, dz) are in one octant and close. */
+static int arpr__auto_coherent(const float *dx, const float *dy, const float *dz, int n) {
   float lo[3] = { 2, 2, 2 }, hi[3] = { -2, -2, -2 };
   int i, k, oct = -1;
-  for (i = 0; i < r->n; i++) {
+  for (i = 0; i < n; i++) {
     float d[3], m;
     int o;
-    d[0] = r->dx[i]; d[1] = r->dy[i]; d[2] = r->dz[i];
+    d[0] = dx[i]; d[1] = dy[i]; d[2] = dz[i];
     o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
     if (oct >= 0 && o != oct) return 0;
     oct = o;
@@ -5121,23 +5121,39 @@ static int arpr__auto_coherent(const arpr__rays *r) {
   return 1;
 }
 
-/* 1 when r's origins lie within 2^-10 of the scene's extent of each other. */
-static int arpr__auto_one_origin(const arpr__rays *r) {
-  const float *o[3];
-  const arpr__node *root = &r->scene->nodes[0];
+/* 1 when the n origins (o[0..2]) lie within 2^-10 of scene s's extent of
+   each other (a NaN coordinate: no). */
+static int arpr__auto_one_origin(const arpr_scene *s, const float *const *o, int n) {
+  const arpr__node *root = &s->nodes[0];
   int i, k;
-  o[0] = r->ox; o[1] = r->oy; o[2] = r->oz;
   for (k = 0; k < 3; k++) {
     float lo = o[k][0], hi = o[k][0];
-    for (i = 1; i < r->n; i++) { lo = arpr__minf(lo, o[k][i]); hi = arpr__maxf(hi, o[k][i]); }
+    for (i = 1; i < n; i++) { lo = arpr__minf(lo, o[k][i]); hi = arpr__maxf(hi, o[k][i]); }
     if (!(hi - lo <= (arpr__node_hi(root)[k] - arpr__node_lo(root)[k]) * (1.0f / 1024.0f))) return 0;
   }
   return 1;
 }
 
-static arpr_mode arpr__auto_mode(const arpr__rays *r) {
-  if (r->n >= ARPR__AUTO_MIN && arpr__auto_one_origin(r) && arpr__auto_coherent(r)) return ARPR_MODE_PACKET;
+static arpr_mode arpr__auto_rule(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
+                                 const float *dz, int n) {
+  if (n >= ARPR__AUTO_MIN && arpr__auto_one_origin(s, o, n) && arpr__auto_coherent(dx, dy, dz, n))
+    return ARPR_MODE_PACKET;
   return ARPR_MODE_SINGLE;
+}
+
+/* The rule on the working copy's valid rays. */
+static arpr_mode arpr__auto_mode(const arpr__rays *r) {
+  const float *o[3];
+  o[0] = r->ox; o[1] = r->oy; o[2] = r->oz;
+  return arpr__auto_rule(r->scene, o, r->dx, r->dy, r->dz, r->n);
+}
+
+/* The rule on a caller's packet, before any working copy (an invalid ray
+   there, NaN or not, only makes the packet look incoherent: SINGLE). */
+static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
+  const float *o[3];
+  o[0] = p->ox; o[1] = p->oy; o[2] = p->oz;
+  return arpr__auto_rule(s, o, p->dx, p->dy, p->dz, p->count);
 }
 
 /* >>api_trace: public entry points of traversal ------------------------------ */
@@ -5564,9 +5580,42 @@ ARPR__NOINLINE void arpr__inst_trace(const arpr_scene *s, arpr_packet *p, arpr_m
 }
 
 /* The packet entry point's frame for a plain scene. */
+/* SINGLE on a plain scene straight from the caller's packet: each valid
+   ray made ready (arpr__ray1_init, as the working copy's records are) and
+   traced by the one-ray kernel, its answer written back; no working copy,
+   the same bits as arpr__run's SINGLE. */
+static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *st, int occlusion) {
+  int i;
+  for (i = 0; i < p->count; i++) {
+    float o[3], d[3];
+    arpr__ray1 q;
+    o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+    d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+    arpr__out_clear(p, i);
+    if (!s->tri_count || !arpr__ray_valid(o, d, p->tmin[i], p->tmax[i])) continue;
+    arpr__ray1_init(&q, s, o, d, p->tmin[i], p->tmax[i], occlusion);
+    ARPR__STAT(st, rays, 1);
+    arpr__trace1(s, &q, st);
+    if (occlusion) {
+      p->occluded[i] = (uint8_t)q.hit;
+      continue;
+    }
+    p->tmax[i] = q.t;
+    p->tri[i] = q.tri;
+    p->u[i] = q.u;
+    p->v[i] = q.v;
+    p->front[i] = (uint8_t)q.front;
+  }
+}
+
 ARPR__NOINLINE void arpr__trace_plain(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
                                       const arpr_trace_options *o, arpr_stats *st, int occlusion) {
   arpr__rays r;
+  if (mode == ARPR_MODE_AUTO) mode = arpr__auto_packet(s, p);
+  if (mode == ARPR_MODE_SINGLE) {
+    arpr__trace_plain1(s, p, st, occlusion);
+    return;
+  }
   arpr__rays_load(&r, s, p, occlusion, st);
   arpr__run(&r, mode, o, NULL);
   arpr__rays_store(&r);
