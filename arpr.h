@@ -5608,17 +5608,24 @@ static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *
   }
 }
 
-ARPR__NOINLINE void arpr__trace_plain(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
-                                      const arpr_trace_options *o, arpr_stats *st, int occlusion) {
-  arpr__rays r;
+/* A packet of a plain scene in `mode`: SINGLE straight from the packet,
+   the other modes on the working copy r (w: ADAPTIVE's state or NULL). */
+static void arpr__plain_run(const arpr_scene *s, arpr_packet *p, arpr_mode mode, const arpr_trace_options *o,
+                            arpr_stats *st, int occlusion, arpr__rays *r, arpr__awork *w) {
   if (mode == ARPR_MODE_AUTO) mode = arpr__auto_packet(s, p);
   if (mode == ARPR_MODE_SINGLE) {
     arpr__trace_plain1(s, p, st, occlusion);
     return;
   }
-  arpr__rays_load(&r, s, p, occlusion, st);
-  arpr__run(&r, mode, o, NULL);
-  arpr__rays_store(&r);
+  arpr__rays_load(r, s, p, occlusion, st);
+  arpr__run(r, mode, o, w);
+  arpr__rays_store(r);
+}
+
+ARPR__NOINLINE void arpr__trace_plain(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                      const arpr_trace_options *o, arpr_stats *st, int occlusion) {
+  arpr__rays r;
+  arpr__plain_run(s, p, mode, o, st, occlusion, &r, NULL);
 }
 
 static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
@@ -5813,9 +5820,7 @@ static void arpr__stream_trace(arpr__stream *S, const arpr_scene *s, int n) {
     c.r = &S->r; c.aw = &S->work; c.w = &S->iwork;
     arpr__inst_run(&c);
   } else {
-    arpr__rays_load(&S->r, s, p, S->occ != NULL, S->stats);
-    arpr__run(&S->r, S->mode, S->opt, &S->work);
-    arpr__rays_store(&S->r);
+    arpr__plain_run(s, p, S->mode, S->opt, S->stats, S->occ != NULL, &S->r, &S->work);
   }
   for (i = 0; i < n; i++) {
     size_t j = S->slot[i];
