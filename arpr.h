@@ -4071,7 +4071,8 @@ ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_
    a ray whose direction flushed to zero) is never pushed and ends the
    descent when it is the one taken. The entries name slots: the reference
    and size are read again when one is popped (8 bytes an entry). */
-ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags) {
+ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags,
+                                   uint32_t ref, uint32_t count) { /* from (ref, count); the root: (0, 0) */
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
 #if ARPR__BRAY_PER_RAY
@@ -4079,7 +4080,6 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
 #endif
   const arpr__bray *bp = NULL;
   float tn[8];
-  uint32_t ref = 0, count = 0; /* the root */
   int sp = 0, c, m, n;
   arpr__wray_init(&w, q, S);
 #if ARPR__BRAY_PER_RAY
@@ -4143,24 +4143,33 @@ ARPR__INLINE int arpr__wflags(const arpr__ray1 *q) {
    and no flag is tested per node) and of any other; each in its own frame
    (not inlined into arpr__trace1, where a compiler may give all frames
    room at once). */
-ARPR__NOINLINE void arpr__trace_wide_hit(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WFASTEXIT);
+ARPR__NOINLINE void arpr__trace_wide_hit(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
+                                         uint32_t count) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WFASTEXIT, ref, count);
 }
-ARPR__NOINLINE void arpr__trace_wide_occ(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WFASTEXIT | ARPR__WOCCLUSION);
+ARPR__NOINLINE void arpr__trace_wide_occ(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
+                                         uint32_t count) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WFASTEXIT | ARPR__WOCCLUSION, ref, count);
 }
-ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  arpr__trace_wide(s, q, st, (int)s->wide_slots, arpr__wflags(q));
+ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
+                                         uint32_t count) {
+  arpr__trace_wide(s, q, st, (int)s->wide_slots, arpr__wflags(q), ref, count);
+}
+
+/* One ray through the wide tree from slot target (ref, count): the root
+   (0, 0), or a subtree (the packet modes' hybrid continuation). */
+static void arpr__trace1_from(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref, uint32_t count) {
+  int f = arpr__wflags(q);
+  if (s->wide_slots != ARPR__BRANCH_DEFAULT || (f & ~ARPR__WOCCLUSION) != (ARPR__WROBUST | ARPR__WFASTEXIT))
+    arpr__trace_wide_any(s, q, st, ref, count);
+  else if (f & ARPR__WOCCLUSION) arpr__trace_wide_occ(s, q, st, ref, count);
+  else arpr__trace_wide_hit(s, q, st, ref, count);
 }
 
 /* One ray, whole: the wide tree when the scene has one, else the binary. */
 static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
-  int f = arpr__wflags(q);
   if (!s->wide) arpr__trace_single(s, q, st);
-  else if (s->wide_slots != ARPR__BRANCH_DEFAULT || (f & ~ARPR__WOCCLUSION) != (ARPR__WROBUST | ARPR__WFASTEXIT))
-    arpr__trace_wide_any(s, q, st);
-  else if (f & ARPR__WOCCLUSION) arpr__trace_wide_occ(s, q, st);
-  else arpr__trace_wide_hit(s, q, st);
+  else arpr__trace1_from(s, q, st, 0, 0);
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
@@ -5033,12 +5042,24 @@ static int arpr__apush(const arpr__rays *r, uint32_t node, const arpr__aentry *e
 static void arpr__adaptive_continue_wide(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e, uint32_t ref,
                                          uint32_t count) {
   int i;
-  if (w->hybrid) {
-    arpr__adaptive_continue(r, w, e); /* e->node is not used there */
+  if (!w->hybrid) {
+    for (i = e->first; i < e->last; i += ARPR__W)
+      arpr__trace_simd_from(r, i, arpr__tail(e->last - i), ref, count, e->depth, 1);
     return;
   }
-  for (i = e->first; i < e->last; i += ARPR__W)
-    arpr__trace_simd_from(r, i, arpr__tail(e->last - i), ref, count, e->depth, 1);
+  for (i = e->first; i < e->last; i++) { /* the hybrid: ray by ray from the slot (Benthin et al. 2012) */
+    arpr__ray1 q;
+#ifdef ARPR_STATS
+    uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
+#endif
+    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
+    arpr__ray1_get(r, i, &q);
+    arpr__trace1_from(r->scene, &q, r->stats, ref, count);
+    arpr__ray1_put(r, i, &q);
+#ifdef ARPR_STATS
+    arpr__sim_ray(r->stats, steps, tris);
+#endif
+  }
 }
 
 static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
