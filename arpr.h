@@ -146,7 +146,10 @@
                             leaf's triangles W at a time), or with
                             branching 2 on the binary tree, scalar code (the
                             paper's SINGLE); the same as arpr_intersect1
-        ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE)
+        ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE),
+                            on the wide tree when the scene has one; once at
+                            most 2 of its rays (4 of 16) are left each goes
+                            on alone (the one-ray kernel from that node)
         ARPR_MODE_PACKET    Wald/Boulos/Shirley 2007 large packets: speculative
                             first-ray test, interval all-miss, first-hit sweep
         ARPR_MODE_ADAPTIVE  Boulos/Wald/Benthin 2008: interval all-hit and
@@ -155,8 +158,9 @@
         ARPR_MODE_EXACT     breadth first: compact after every box test
         ARPR_MODE_AUTO      per packet: a camera tile (one origin,
                             directions in one octant and close, 16 rays or
-                            more) PACKET, anything else SINGLE (measured,
-                            see >>auto in the implementation)
+                            more) PACKET, anything else SINGLE (with 16
+                            lanes SIMD from 16 rays on; measured, see
+                            >>auto in the implementation)
 
       Two-level scenes (arpr_scene_create_instances) are traced by the same
       calls, with the same bits from every mode: the top-level tree is
@@ -4294,11 +4298,18 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    entry distances, farthest first, and a popped entry keeps the lanes
    still live whose entry is within their culling distance. A leaf slot's
    block is tested triangle by triangle (arpr__leaf_tri's record,
-   arpr__triv). Pushes at a node are at most its used slots - 1, so the
+   arpr__triv). Once at most ARPR__SIMD_ALONE lanes enter an inner node,
+   each goes on alone from it with the one-ray kernel (Benthin et al.
+   2012's hybrid; in-process on captured Conference rays: +9-15% on SSE,
+   +12-18% with 16 lanes over the group going on), except in a packet
+   mode's continuation (sim), which keeps its simulated-width counts. Pushes at a node are at most its used slots - 1, so the
    stack holds ARPR__WSTACK entries (the bound the build keeps along every
    path, >>bvh_wide); the entry distances are kept apart from the rest
    (W floats each, no padding to the vector's alignment). */
 typedef struct arpr__wsentry { uint32_t ref, count; int mask, depth; } arpr__wsentry;
+#ifndef ARPR__SIMD_ALONE
+#define ARPR__SIMD_ALONE (ARPR__W >= 16 ? 4 : 2)
+#endif
 
 /* The slots of wide node nd whose box is not empty (lo x <= hi x). */
 ARPR__INLINE int arpr__wused(const float *nd, int S) {
@@ -4340,6 +4351,19 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
     if (count) {
       ARPR__SIM_GROUP(sim, r->stats, arpr__popcount((unsigned)m), count);
       lanes &= ~arpr__simd_tris(r, ref, count, p, m);
+      if (!lanes) return;
+      tc = arpr__vld(r->tcull + p);
+    } else if (arpr__popcount((unsigned)m) <= ARPR__SIMD_ALONE && ARPR__W > 1 && !sim) { /* few lanes: alone */
+      int mm = m;
+      while (mm) {
+        arpr__ray1 q;
+        int l = arpr__ctz((unsigned)mm), i = p + l;
+        mm &= mm - 1;
+        arpr__ray1_get(r, i, &q);
+        arpr__trace1_from(s, &q, r->stats, ref, count);
+        arpr__ray1_put(r, i, &q);
+        if (r->occlusion && q.hit) lanes &= ~(1 << l);
+      }
       if (!lanes) return;
       tc = arpr__vld(r->tcull + p);
     } else {
@@ -5107,13 +5131,20 @@ static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int
    extent) and whose directions are coherent (one octant and, scaled to a
    largest component of 1, within ARPR__AUTO_SPREAD of each other on every
    axis: a camera tile) of at least ARPR__AUTO_MIN rays goes to PACKET;
-   every other packet to the one-ray kernel (SINGLE on the wide tree).
+   every other packet to the one-ray kernel (SINGLE on the wide tree), or
+   on the AVX-512 back end (16 lanes) to SIMD on the wide tree, whose
+   groups go on ray by ray once at most 4 of their lanes are left.
    Measured on conference (bench_embree, 512x512, SSE against Embree
    isa=sse4.2, 2026-12-20, bench/EMBREE-sse.md): on primary tiles PACKET
    traced 12.5 Mrays/s, ADAPTIVE 9.8, SINGLE 5.6; on shadow rays SINGLE
    5.3, SIMD 4.0, ADAPTIVE 3.4, PACKET 1.9; on second diffuse bounces
    SINGLE 2.8, SIMD 1.8, ADAPTIVE 1.6 (until the one-ray kernel moved to
-   8 slots on SSE, ADAPTIVE was picked there: it was 0-25% ahead). The 16
+   8 slots on SSE, ADAPTIVE was picked there: it was 0-25% ahead). With
+   16 lanes (in-process, captured Conference rays in 256-ray packets of
+   one kind) SIMD traced 1.24x (intersection) and 1.13x (occlusion)
+   SINGLE's speed on diffuse-1's rays, 1.9x and 1.4x on diffuse-0's
+   (primary and shadow rays); with 8 lanes 1.0x and 0.93x, with 4 0.99x
+   and 0.86x on diffuse-1. The 16
    is not a measurement (the bench's packets are whole tiles): below it a
    packet fills few SIMD groups, and the one-ray kernel wastes no lanes. */
 #define ARPR__AUTO_MIN 16
@@ -5159,7 +5190,7 @@ static arpr_mode arpr__auto_rule(const arpr_scene *s, const float *const *o, con
                                  const float *dz, int n) {
   if (n >= ARPR__AUTO_MIN && arpr__auto_one_origin(s, o, n) && arpr__auto_coherent(dx, dy, dz, n))
     return ARPR_MODE_PACKET;
-  return ARPR_MODE_SINGLE;
+  return ARPR__W >= 16 && n >= ARPR__AUTO_MIN && s->wide ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
 }
 
 /* The rule on the working copy's valid rays. */

@@ -296,8 +296,9 @@ void test_stream_auto_hybrid(void) {
 }
 
 /* AUTO's rule: a camera tile (one origin, coherent directions, 16 rays or
-   more) goes to PACKET, every other packet to the one-ray kernel (SINGLE);
-   seen in the counters, which equal those of the mode chosen. */
+   more) goes to PACKET, every other packet to the one-ray kernel (SINGLE),
+   or with 16 lanes, when it has 16 rays or more, to SIMD; seen in the
+   counters, which equal those of the mode chosen. */
 static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) {
   static arpr_packet g;
   arpr_stats a, b;
@@ -310,6 +311,8 @@ static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) 
 }
 
 void test_stream_auto_rule(void) {
+  /* packets of 16 rays or more that are no camera tile: SIMD with 16 lanes, else SINGLE */
+  const arpr_mode big = arpr_simd_width() >= 16 ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
   tmesh m = { 0 };
   rng r = { 1103 };
   arpr_packet *p = pk_new();
@@ -332,9 +335,9 @@ void test_stream_auto_rule(void) {
   CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "10 rays: AUTO did not trace as SINGLE");
   p->count = ARPR_PACKET_MAX;
   for (i = 0; i < ARPR_PACKET_MAX; i++) p->ox[i] = (float)(i % 7) - 3.0f; /* origins apart: shadow-like */
-  CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "coherent directions, origins apart: AUTO did not trace as SINGLE");
+  CHECKF(s_auto_is(s, p, big), "coherent directions, origins apart: AUTO did not trace as %s", arpr_mode_name(big));
   pk_fill(p, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
-  CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "incoherent packet: AUTO did not trace as SINGLE");
+  CHECKF(s_auto_is(s, p, big), "incoherent packet: AUTO did not trace as %s", arpr_mode_name(big));
 done:
   { /* a stream of camera tiles: sorting leaves them in the caller's order; the answers are the same */
     size_t n = 16 * ARPR_PACKET_MAX, k;
