@@ -105,7 +105,7 @@ static void check_hits(const arpr_packet *in, const arpr_packet *out, int occ, c
   for (i = 0; i < in->count; i++) {
     uint32_t want_tri = in->ox[i] > 5 ? 1u : 0u;
     if (occ) bad += out->occluded[i] != 1;
-    else bad += out->tri[i] != want_tri || out->tmax[i] != 1.25f;
+    else bad += out->tri[i] != want_tri || (out->tmax[i] != 1.25f && in->dy[i] == 0);
   }
   CHECKF(bad == 0, "%s: %d rays with wrong answers", what, bad);
 }
@@ -242,6 +242,68 @@ void test_counters_packet_alternating(void) {
   st = trace(s, p, ARPR_MODE_ADAPTIVE, &three, 0, out); expect("adaptive 0.75", &st, adapt_above);
   st = trace(s, p, ARPR_MODE_EXACT, NULL, 0, out); expect("exact", &st, adapt_above);
   check_hits(p, out, 0, "exact");
+  arpr_scene_destroy(s);
+  tm_free(&m);
+  free(p); free(out);
+}
+
+/* SIMD mode on the wide tree (the scene "two" with branching 4: wide node 0
+   holds the leaves {T0} and {T1} in two of its slots, the others unused).
+   At a wide node the group's lanes are tested against each used slot (one
+   box test per slot: unused ones are masked, not tested), a node or leaf
+   visited is a traversal step (arpr.h section 9; the binary tree's SIMD
+   traversal would count 3 box tests per group here: root and both
+   children).
+   One ray at T0: root node: step, box 2, only {T0} hit: step, leaf, 1
+     triangle test. box 2, tri 1, steps 2, leaves 1 (also occlusion).
+   16 rays alternating T0 and T1, G = 16 / W groups: with W >= 2 every
+     group enters both leaves: step, box 2, then two leaves: box 2G, tri
+     2G, steps 3G, leaves 2G; with W = 1 each ray one leaf: box 32, tri 16,
+     steps 32, leaves 16. Per depth: 16 lanes at depth 0 and 16 at 1.
+   With dx = dy = 0 (infinite reciprocals: the traversal's general
+   variant) and dx = dy = 2^-10 (its common-case variant; the hits move
+   off t = 1.25), the same counts. */
+void test_counters_simd_wide(void) {
+  tmesh m;
+  arpr_scene_options so;
+  arpr_scene *s;
+  arpr_scene_info in;
+  arpr_packet *p = pk_new(), *out = pk_new();
+  long g = TEST_W ? 16 / TEST_W : 0;
+  int occ, k;
+  if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
+  if (TEST_W == 0) { free(p); free(out); SKIP("back end width not derived"); }
+  memset(&m, 0, sizeof m);
+  mesh_two(&m, 0);
+  memset(&so, 0, sizeof so);
+  so.branching = 4;
+  s = counter_scene(&m, &so);
+  CHECK(s != NULL);
+  if (!s) { tm_free(&m); free(p); free(out); return; }
+  arpr_scene_get_info(s, &in);
+  CHECKF(in.node_count == 3 && in.leaf_count == 2 && in.wide_node_count == 1, "tree: %u nodes, %u leaves, %u wide",
+         in.node_count, in.leaf_count, in.wide_node_count);
+  for (k = 0; k < 4; k++) {
+    float dx = k < 2 ? 0.0f : 1.0f / 1024.0f;
+    int i;
+    want one = { 2, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
+    want alt = { 2 * g, 2 * g, 3 * g, 2 * g, 0, 0, 0, 0, 0, 0, 0 };
+    arpr_stats st;
+    occ = k & 1;
+    if (TEST_W == 1) { alt.box = 32; alt.tri = 16; alt.steps = 32; alt.leaves = 16; }
+    rays(p, 1, NULL, dx);
+    p->dy[0] = dx;
+    st = trace(s, p, ARPR_MODE_SIMD, NULL, occ, out); expect(occ ? "simd wide occ" : "simd wide", &st, one);
+    CHECK(st.depth_active_rays[0] == 1 && st.depth_active_rays[1] == 1 && st.depth_active_rays[2] == 0);
+    check_hits(p, out, occ, "simd wide");
+    rays(p, 16, odd, dx);
+    for (i = 0; i < 16; i++) p->dy[i] = dx;
+    st = trace(s, p, ARPR_MODE_SIMD, NULL, occ, out);
+    expect(occ ? "simd wide alternating occ" : "simd wide alternating", &st, alt);
+    CHECKF(st.depth_active_rays[0] == 16 && st.depth_active_rays[1] == 16, "simd wide depth %lu %lu",
+           (unsigned long)st.depth_active_rays[0], (unsigned long)st.depth_active_rays[1]);
+    check_hits(p, out, occ, "simd wide alternating");
+  }
   arpr_scene_destroy(s);
   tm_free(&m);
   free(p); free(out);
