@@ -140,7 +140,11 @@
                             leaf's triangles W at a time), or with
                             branching 2 on the binary tree, scalar code (the
                             paper's SINGLE); the same as arpr_intersect1
-        ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE)
+        ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE,
+                            8 AVX2, 16 AVX-512), on the wide tree (each
+                            child box of a node tested with the register,
+                            children entered nearest first), or with
+                            branching 2 on the binary tree
         ARPR_MODE_PACKET    Wald/Boulos/Shirley 2007 large packets: speculative
                             first-ray test, interval all-miss, first-hit sweep
         ARPR_MODE_ADAPTIVE  Boulos/Wald/Benthin 2008: interval all-hit and
@@ -244,7 +248,10 @@
       add the top level's nodes (traversal steps) and leaves (primitive
       visits) to those of the instances' scenes. SINGLE on the wide tree counts
       a traversal step per node or leaf visited and a box test per SIMD
-      step over a node's children (use branching 2 for the paper's counts).
+      step over a node's children; SIMD on the wide tree a step per node
+      or leaf a register of rays visits and a box test per used child
+      slot it tests, its depths those of the wide tree (use branching 2
+      for the paper's counts).
 
   10. LIMITS
    ----------
@@ -4071,9 +4078,12 @@ static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
-/* Child pairs as above, with the lanes that hit each child and their entry
-   distances on the stack; the nearer child is the one most lanes enter
-   first. */
+/* Two traversals of one register of rays. On the binary tree (scenes of
+   branching 2, and the continuation of PACKET, ADAPTIVE and EXACT from a
+   binary node): child pairs as above, with the lanes that hit each child
+   and their entry distances on the stack; the nearer child is the one
+   most lanes enter first. On the wide tree (ARPR_MODE_SIMD from the root
+   of a scene that has one): arpr__trace_simd_wide below. */
 typedef struct arpr__ventry { arpr__vf tnear; uint32_t node; int mask, depth; } arpr__ventry;
 
 /* The lanes m of the W rays at p against the leaf (first, count) (a
