@@ -4215,16 +4215,15 @@ ARPR__INLINE int arpr__wused(const float *nd, int S) {
   return m;
 }
 
-/* The hit children (slots j[], lanes m[], entries tn[]) ordered by key[]
-   (the nearest entry over their lanes), the farthest first. */
-ARPR__INLINE void arpr__wsimd_sort(int *j, int *m, float *key, arpr__vf *tn, int n) {
+/* The order o[0..n) of the hit children by key[] (the nearest entry over
+   their lanes), the farthest first (the vectors stay where they are). */
+ARPR__INLINE void arpr__wsimd_sort(int *o, const float *key, int n) {
   int a, b;
+  for (a = 0; a < n; a++) o[a] = a;
   for (a = 1; a < n; a++) {
-    int ja = j[a], ma = m[a];
-    float ka = key[a];
-    arpr__vf ta = tn[a];
-    for (b = a; b > 0 && key[b - 1] < ka; b--) { j[b] = j[b - 1]; m[b] = m[b - 1]; key[b] = key[b - 1]; tn[b] = tn[b - 1]; }
-    j[b] = ja; m[b] = ma; key[b] = ka; tn[b] = ta;
+    int oa = o[a];
+    for (b = a; b > 0 && key[o[b - 1]] < key[oa]; b--) o[b] = o[b - 1];
+    o[b] = oa;
   }
 }
 
@@ -4232,7 +4231,7 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
   const arpr_scene *s = r->scene;
   arpr__vf stn[ARPR__WSTACK], ctn[8];
   arpr__wsentry se[ARPR__WSTACK];
-  int cj[8], cm[8];
+  int cj[8], cm[8], o[8];
   float key[8];
   arpr__vf tc = arpr__vld(r->tcull + p);
   arpr__vray v;
@@ -4260,18 +4259,21 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
         int i;
         if (n > 1 && !r->occlusion) {
           for (i = 0; i < n; i++) key[i] = arpr__vminof(ctn[i], cm[i]);
-          arpr__wsimd_sort(cj, cm, key, ctn, n);
+          arpr__wsimd_sort(o, key, n);
+        } else {
+          for (i = 0; i < n; i++) o[i] = i;
         }
         for (i = 0; i < n - 1; i++) {
-          stn[sp] = ctn[i];
-          se[sp].ref = arpr__wchild(nd, cj[i], S);
-          se[sp].count = arpr__wcount(nd, cj[i], S);
-          se[sp].mask = cm[i];
+          stn[sp] = ctn[o[i]];
+          se[sp].ref = arpr__wchild(nd, cj[o[i]], S);
+          se[sp].count = arpr__wcount(nd, cj[o[i]], S);
+          se[sp].mask = cm[o[i]];
           se[sp++].depth = depth;
         }
-        ref = arpr__wchild(nd, cj[n - 1], S);
-        count = arpr__wcount(nd, cj[n - 1], S);
-        m = cm[n - 1];
+        i = o[n - 1];
+        ref = arpr__wchild(nd, cj[i], S);
+        count = arpr__wcount(nd, cj[i], S);
+        m = cm[i];
         continue;
       }
     }
