@@ -1004,8 +1004,16 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return (arpr__vm)bits; }
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
   return _mm512_maskz_loadu_ps((__mmask16)((1u << n) - 1), p);
 }
-/* the least of the lanes in bits (not NaN), +inf when bits is 0 */
-ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) { return _mm512_mask_reduce_min_ps((__mmask16)bits, a); }
+/* the least of the lanes in bits (not NaN), +inf when bits is 0 (maskz
+   shuffles: gcc 12's _mm512_mask_reduce_min_ps warns as the plain min) */
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) {
+  __m512 x = _mm512_mask_blend_ps((__mmask16)bits, _mm512_set1_ps(INFINITY), a);
+  x = arpr__vmin(x, _mm512_maskz_shuffle_f32x4((__mmask16)0xFFFF, x, x, _MM_SHUFFLE(1, 0, 3, 2)));
+  x = arpr__vmin(x, _mm512_maskz_shuffle_f32x4((__mmask16)0xFFFF, x, x, _MM_SHUFFLE(2, 3, 0, 1)));
+  x = arpr__vmin(x, _mm512_maskz_permute_ps((__mmask16)0xFFFF, x, _MM_SHUFFLE(1, 0, 3, 2)));
+  x = arpr__vmin(x, _mm512_maskz_permute_ps((__mmask16)0xFFFF, x, _MM_SHUFFLE(2, 3, 0, 1)));
+  return _mm512_cvtss_f32(x);
+}
 #elif ARPR__BACKEND == 8
 typedef __m256 arpr__vf;
 typedef __m256 arpr__vm;
