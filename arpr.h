@@ -146,10 +146,13 @@
                             leaf's triangles W at a time), or with
                             branching 2 on the binary tree, scalar code (the
                             paper's SINGLE); the same as arpr_intersect1
-        ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE),
-                            on the wide tree when the scene has one; once at
-                            most 2 of its rays (4 of 16) are left each goes
-                            on alone (the one-ray kernel from that node)
+        ARPR_MODE_SIMD      one SIMD register of rays at a time (4 on SSE,
+                            8 AVX2, 16 AVX-512), on the wide tree (each
+                            child box of a node tested with the register,
+                            children entered nearest first; once at most 2
+                            of its rays (4 of 16) are left, each goes on
+                            alone with the one-ray kernel), or with
+                            branching 2 on the binary tree
         ARPR_MODE_PACKET    Wald/Boulos/Shirley 2007 large packets: speculative
                             first-ray test, interval all-miss, first-hit sweep
         ARPR_MODE_ADAPTIVE  Boulos/Wald/Benthin 2008: interval all-hit and
@@ -254,7 +257,10 @@
       add the top level's nodes (traversal steps) and leaves (primitive
       visits) to those of the instances' scenes. SINGLE on the wide tree counts
       a traversal step per node or leaf visited and a box test per SIMD
-      step over a node's children (use branching 2 for the paper's counts).
+      step over a node's children; SIMD on the wide tree a step per node
+      or leaf a register of rays visits and a box test per used child
+      slot it tests, its depths those of the wide tree (use branching 2
+      for the paper's counts).
 
   10. LIMITS
    ----------
@@ -1041,8 +1047,16 @@ ARPR__INLINE arpr__vm arpr__vlanes(int bits) { return (arpr__vm)bits; }
 ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) {
   return _mm512_maskz_loadu_ps((__mmask16)((1u << n) - 1), p);
 }
-/* the least of the lanes in bits (not NaN), +inf when bits is 0 */
-ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) { return _mm512_mask_reduce_min_ps((__mmask16)bits, a); }
+/* the least of the lanes in bits (not NaN), +inf when bits is 0 (maskz
+   shuffles: gcc 12's _mm512_mask_reduce_min_ps warns as the plain min) */
+ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) {
+  __m512 x = _mm512_mask_blend_ps((__mmask16)bits, _mm512_set1_ps(INFINITY), a);
+  x = arpr__vmin(x, _mm512_maskz_shuffle_f32x4((__mmask16)0xFFFF, x, x, _MM_SHUFFLE(1, 0, 3, 2)));
+  x = arpr__vmin(x, _mm512_maskz_shuffle_f32x4((__mmask16)0xFFFF, x, x, _MM_SHUFFLE(2, 3, 0, 1)));
+  x = arpr__vmin(x, _mm512_maskz_permute_ps((__mmask16)0xFFFF, x, _MM_SHUFFLE(1, 0, 3, 2)));
+  x = arpr__vmin(x, _mm512_maskz_permute_ps((__mmask16)0xFFFF, x, _MM_SHUFFLE(2, 3, 0, 1)));
+  return _mm512_cvtss_f32(x);
+}
 #elif ARPR__BACKEND == 8
 typedef __m256 arpr__vf;
 typedef __m256 arpr__vm;
@@ -4095,7 +4109,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       const float *nd = arpr__wnode_s(s, ref, S);
       ARPR__STAT(st, traversal_steps, 1);
       for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, c, &w, flags, tn) << c;
-      ARPR__STAT(st, box_tests, S / ARPR__NL);
+      ARPR__STAT(st, box_tests, (S + ARPR__NL - 1) / ARPR__NL); /* one test of up to NL slots */
       if (!m) goto pop;
       c = arpr__ctz((unsigned)m);
       m &= m - 1;
@@ -4177,9 +4191,12 @@ static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
 }
 
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
-/* Child pairs as above, with the lanes that hit each child and their entry
-   distances on the stack; the nearer child is the one most lanes enter
-   first. */
+/* Two traversals of one register of rays. On the binary tree (scenes of
+   branching 2, and the continuation of PACKET, ADAPTIVE and EXACT from a
+   binary node): child pairs as above, with the lanes that hit each child
+   and their entry distances on the stack; the nearer child is the one
+   most lanes enter first. On the wide tree (ARPR_MODE_SIMD from the root
+   of a scene that has one): arpr__trace_simd_wide below. */
 typedef struct arpr__ventry { arpr__vf tnear; uint32_t node; int mask, depth; } arpr__ventry;
 
 /* The lanes m of the W rays at p against the leaf (first, count) (a
@@ -4318,16 +4335,15 @@ ARPR__INLINE int arpr__wused(const float *nd, int S) {
   return m;
 }
 
-/* The hit children (slots j[], lanes m[], entries tn[]) ordered by key[]
-   (the nearest entry over their lanes), the farthest first. */
-ARPR__INLINE void arpr__wsimd_sort(int *j, int *m, float *key, arpr__vf *tn, int n) {
+/* The order o[0..n) of the hit children by key[] (the nearest entry over
+   their lanes), the farthest first (the vectors stay where they are). */
+ARPR__INLINE void arpr__wsimd_sort(int *o, const float *key, int n) {
   int a, b;
+  for (a = 0; a < n; a++) o[a] = a;
   for (a = 1; a < n; a++) {
-    int ja = j[a], ma = m[a];
-    float ka = key[a];
-    arpr__vf ta = tn[a];
-    for (b = a; b > 0 && key[b - 1] < ka; b--) { j[b] = j[b - 1]; m[b] = m[b - 1]; key[b] = key[b - 1]; tn[b] = tn[b - 1]; }
-    j[b] = ja; m[b] = ma; key[b] = ka; tn[b] = ta;
+    int oa = o[a];
+    for (b = a; b > 0 && key[o[b - 1]] < key[oa]; b--) o[b] = o[b - 1];
+    o[b] = oa;
   }
 }
 
@@ -4338,7 +4354,7 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
   const arpr_scene *s = r->scene;
   arpr__vf stn[ARPR__WSTACK], ctn[8];
   arpr__wsentry se[ARPR__WSTACK];
-  int cj[8], cm[8];
+  int cj[8], cm[8], o[8];
   float key[8];
   arpr__vf tc = arpr__vld(r->tcull + p);
   arpr__vray v;
@@ -4381,18 +4397,21 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
         int i;
         if (n > 1 && !r->occlusion) {
           for (i = 0; i < n; i++) key[i] = arpr__vminof(ctn[i], cm[i]);
-          arpr__wsimd_sort(cj, cm, key, ctn, n);
+          arpr__wsimd_sort(o, key, n);
+        } else {
+          for (i = 0; i < n; i++) o[i] = i;
         }
         for (i = 0; i < n - 1; i++) {
-          stn[sp] = ctn[i];
-          se[sp].ref = arpr__wchild(nd, cj[i], S);
-          se[sp].count = arpr__wcount(nd, cj[i], S);
-          se[sp].mask = cm[i];
+          stn[sp] = ctn[o[i]];
+          se[sp].ref = arpr__wchild(nd, cj[o[i]], S);
+          se[sp].count = arpr__wcount(nd, cj[o[i]], S);
+          se[sp].mask = cm[o[i]];
           se[sp++].depth = depth;
         }
-        ref = arpr__wchild(nd, cj[n - 1], S);
-        count = arpr__wcount(nd, cj[n - 1], S);
-        m = cm[n - 1];
+        i = o[n - 1];
+        ref = arpr__wchild(nd, cj[i], S);
+        count = arpr__wcount(nd, cj[i], S);
+        m = cm[i];
         continue;
       }
     }
