@@ -4213,7 +4213,13 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    arpr__triv). Pushes at a node are at most its used slots - 1, so the
    stack holds ARPR__WSTACK entries (the bound the build keeps along every
    path, >>bvh_wide); the entry distances are kept apart from the rest
-   (W floats each, no padding to the vector's alignment). */
+   (W floats each, no padding to the vector's alignment).
+   Measured against the binary tree's SIMD traversal (Conference, captured
+   2-bounce diffuse and 5-bounce specular rays, packets of 64, both in one
+   process, gcc 12 -O3, two runs): SSE intersection +6-14%, occlusion
+   +25-33%; AVX-512 (-march=native) +5-12% and +20-25%. SINGLE (the one-ray
+   kernel on the wide tree) stays faster on SSE (intersection 2-17%,
+   occlusion 4-11%) and is even with it on AVX-512 (-5% to +20%). */
 typedef struct arpr__wsentry { uint32_t ref, count; int mask, depth; } arpr__wsentry;
 
 /* The slots of wide node nd whose box is not empty (lo x <= hi x). */
