@@ -4217,9 +4217,10 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    Measured against the binary tree's SIMD traversal (Conference, captured
    2-bounce diffuse and 5-bounce specular rays, packets of 64, both in one
    process, gcc 12 -O3, two runs): SSE intersection +6-14%, occlusion
-   +25-33%; AVX-512 (-march=native) +5-12% and +20-25%. SINGLE (the one-ray
-   kernel on the wide tree) stays faster on SSE (intersection 2-17%,
-   occlusion 4-11%) and is even with it on AVX-512 (-5% to +20%). */
+   +25-33%; AVX-512 (-march=native) +5-12% and +20-25%. Against SINGLE
+   (the one-ray kernel on the wide tree) of the same build it is slower on
+   SSE (intersection 2-17%, occlusion 4-11%) and even on AVX-512
+   (intersection -5% to +20%, occlusion -6% to +11%). */
 typedef struct arpr__wsentry { uint32_t ref, count; int mask, depth; } arpr__wsentry;
 
 /* The slots of wide node nd whose box is not empty (lo x <= hi x). */
