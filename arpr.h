@@ -4322,7 +4322,14 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    mode's continuation (sim), which keeps its simulated-width counts. Pushes at a node are at most its used slots - 1, so the
    stack holds ARPR__WSTACK entries (the bound the build keeps along every
    path, >>bvh_wide); the entry distances are kept apart from the rest
-   (W floats each, no padding to the vector's alignment). */
+   (W floats each, no padding to the vector's alignment).
+   Measured against the binary tree's SIMD traversal (Conference, captured
+   2-bounce diffuse and 5-bounce specular rays, packets of 64, both in one
+   process, gcc 12 -O3, two runs): SSE intersection +6-14%, occlusion
+   +25-33%; AVX-512 (-march=native) +5-12% and +20-25%. Against SINGLE
+   (the one-ray kernel on the wide tree) of the same build it is slower on
+   SSE (intersection 2-17%, occlusion 4-11%) and even on AVX-512
+   (intersection -5% to +20%, occlusion -6% to +11%). */
 typedef struct arpr__wsentry { uint32_t ref, count; int mask, depth; } arpr__wsentry;
 #ifndef ARPR__SIMD_ALONE
 #define ARPR__SIMD_ALONE (ARPR__W >= 16 ? 4 : 2)
