@@ -5145,8 +5145,10 @@ static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o
   }
 }
 
-/* ADAPTIVE or EXACT with the working state on the stack (the packet calls) */
-static void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
+/* ADAPTIVE or EXACT with the working state on the stack (the packet calls;
+   never inlined, so that the stream calls, which bring their own, do not
+   get this frame too) */
+ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
   arpr__awork w;
   if (r->scene->wide) arpr__trace_adaptive_wide(r, o, exact, &w);
   else arpr__trace_adaptive_w(r, o, exact, &w);
