@@ -74,8 +74,9 @@
       default: malloc, except that on Linux (x86, arm64) blocks of 4 MB and
       more are mapped 2 MB aligned and offered to transparent huge pages
       with madvise; ARPR_NO_HUGEPAGES turns that off). Huge pages spare the
-      build most of its page faults: Conference builds in 0.11 s instead of
-      0.19 s (SSE, one thread, repeated builds; bench/RESULTS.md).
+      build most of its page faults: Conference built in 0.16 s instead of
+      0.26 s (in one process, repeated builds, SSE, 8 slots: 0.11 against
+      0.19 s 4 wide; bench/BUILD.md has the build times beside Embree's).
       Packet and one-ray traversal allocate nothing: their working set
       lives on the caller's stack. The stream calls allocate their packet,
       its working copy, ADAPTIVE's state, an instance scene's per-ray state
@@ -94,7 +95,8 @@
       padding), which the binary leaves then name too; the wide tree adds
       128 or 256 bytes per node. The copy of the indices is 12 bytes per
       triangle. Measured (arpr_scene_get_info): Conference 87.2 bytes per
-      triangle binary only, 114.8 at 4 wide, 148.7 at 8; Sponza 88.7,
+      triangle binary only, 114.8 at 4 wide, 148.7 at 8 (the default on
+      every SIMD back end); Sponza 88.7,
       116.9, 124.8; Sibenik 89.8, 119.1, 125.8. Degenerate triangles count
       like the others (they keep their place in the tree for
       arpr_scene_refit). The copy of the positions is 12 bytes per vertex
@@ -588,12 +590,14 @@ typedef struct arpr_trace_options {
   int switch_to_simd; /* 0: never; n: a range of at most max(n, lanes) rays
                           continues on its own (1: the paper's "one SIMD
                           group"; default 32) ... */
-  int hybrid;         /* ... 1: ray by ray on the wide tree (the one-ray
-                          kernel); 0 (default), or a scene of branching 2:
-                          as SIMD traversal of each group on the binary tree
+  int hybrid;         /* ... 1: ray by ray on the wide tree from the
+                          range's node (the one-ray kernel); 0 (default):
+                          as SIMD traversal of each group, on the wide tree
+                          when the scene has one, else on the binary tree
                           (the paper's; measured faster, section 6) */
   int stream_sort;    /* streams: 1 sorts the rays into packets (direction
-                          octant, origin cell, direction); 0 caller order */
+                          octant, origin cell, direction); 0 caller order
+                          (the default: faster with AUTO, measured) */
 } arpr_trace_options;
 
 ARPR_API arpr_trace_options arpr_trace_options_default(void);
@@ -5255,17 +5259,27 @@ static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
      traversal; on conference 2-bounce diffuse rays, against one group,
      +7-9% on SSE (j = 2..16 groups measured, 8 best) and +15-18% on AVX-512
      (2 groups best).
-   - hybrid off: continuing each ray of such a range on the wide tree (the
+   - hybrid off: on wide scenes (ADAPTIVE on the wide tree), continuing each
+     ray of a range of 32 from the range's node with the one-ray kernel was
+     slower than wide SIMD groups (in-process, captured Conference diffuse-1
+     rays, SSE: -13% intersection, -4% occlusion; 2026-12-20). Before, on
+     the binary tree: continuing each ray of such a range on the wide tree (the
      one-ray kernel, measured starting from the exact subtree on the
-     issue11 branch; on main it starts from the root) was slower than SIMD groups on
+     issue11 branch; on main it started from the root) was slower than SIMD groups on
      the binary tree at every switch point tried (8 to 128 rays), on
      conference with SSE (geometric mean over the nine workloads 12-18%
      slower) and AVX-512 (19-26% slower) (bench_embree, 256x256).
-   - stream_sort on: on conference (bench/EMBREE-stream.md, 512x512) the
-     sorted streams trace diffuse bounce, shadow and specular-chain rays
-     21-36% faster than unsorted ones on SSE and AVX-512; the geometric
-     mean over the nine workloads: +6% on SSE, even on AVX-512 (windows of
-     camera tiles are left unsorted). */
+   - stream_sort off: with AUTO sending every packet but camera tiles to
+     the one-ray kernel (SSE) or to SIMD (AVX-512), sorting no longer pays
+     for itself: on conference (bench/EMBREE-sse.md and EMBREE-native.md,
+     2026-12-20, 512x512) the geometric mean over the nine workloads of
+     best Embree / stream AUTO was 0.563 unsorted against 0.508 sorted on
+     SSE (shadow rays 5.43 against 4.95 Mrays/s, second diffuse bounces
+     2.88 against 2.76), 0.530 against 0.537 on AVX-512 (within noise).
+     Before that change (AUTO picking ADAPTIVE) sorting was 21-36% faster
+     on bounce and shadow rays (bench/EMBREE-stream.md); a caller who
+     streams ADAPTIVE or EXACT packets should turn it on (sorted ADAPTIVE
+     0.430 against ADAPTIVE packets 0.411 on SSE). */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   arpr_trace_options o;
   o.reorder_threshold = 0.5f;
@@ -5275,7 +5289,7 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   o.recompute = ARPR_RECOMPUTE_TIGHT;
   o.switch_to_simd = 32;
   o.hybrid = 0;
-  o.stream_sort = 1;
+  o.stream_sort = 0;
   return o;
 }
 
