@@ -74,9 +74,10 @@
       default: malloc, except that on Linux (x86, arm64) blocks of 4 MB and
       more are mapped 2 MB aligned and offered to transparent huge pages
       with madvise; ARPR_NO_HUGEPAGES turns that off). Huge pages spare the
-      build most of its page faults: Conference built in 0.16 s instead of
-      0.26 s (in one process, repeated builds, SSE, 8 slots: 0.11 against
-      0.19 s 4 wide; bench/BUILD.md has the build times beside Embree's).
+      build most of its page faults: Conference built in 0.11 s instead of
+      0.22 s (SSE, 8 slots, one process, median of 9 builds alternating with
+      the plain malloc allocator; the first builds 0.23 and 0.27 s);
+      bench/BUILD.md has the build times beside Embree's.
       Packet and one-ray traversal allocate nothing: their working set
       lives on the caller's stack. The stream calls allocate their packet,
       its working copy, ADAPTIVE's state, an instance scene's per-ray state
