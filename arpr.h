@@ -5169,9 +5169,9 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
    groups go on ray by ray once at most 4 of their lanes are left.
    Measured on conference (bench_embree, 512x512, SSE against Embree
    isa=sse4.2, 2026-12-20, bench/EMBREE-sse.md): on primary tiles PACKET
-   traced 12.5 Mrays/s, ADAPTIVE 9.8, SINGLE 5.6; on shadow rays SINGLE
-   5.3, SIMD 4.0, ADAPTIVE 3.4, PACKET 1.9; on second diffuse bounces
-   SINGLE 2.8, SIMD 1.8, ADAPTIVE 1.6 (until the one-ray kernel moved to
+   traced 12.3 Mrays/s, ADAPTIVE 10.1, SINGLE 5.8; on shadow rays SINGLE
+   5.5, SIMD 4.8, ADAPTIVE 3.3, PACKET 1.9; on second diffuse bounces
+   SINGLE 2.9, SIMD 2.3, ADAPTIVE 1.6 (until the one-ray kernel moved to
    8 slots on SSE, ADAPTIVE was picked there: it was 0-25% ahead). With
    16 lanes (in-process, captured Conference rays in 256-ray packets of
    one kind) SIMD traced 1.24x (intersection) and 1.13x (occlusion)
