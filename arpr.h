@@ -3519,13 +3519,12 @@ ARPR__NOINLINE void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__v
 }
 
 /* Hands the lanes that passed to arpr__accept (front: the lanes that
-   met the front face); returns the recorded ones. */
+   met the front face; t already within [tmin, the hit so far]); returns
+   the recorded ones. */
 static int arpr__accept_lanes(arpr__rays *r, uint32_t id, int p, int ok, arpr__vf t,
                               arpr__vf u, arpr__vf v, int front) {
   float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
   int got = 0;
-  ok &= arpr__vbits(arpr__vand(arpr__vle(arpr__vld(r->tmin + p), t), arpr__vle(t, arpr__vld(r->t + p))));
-  if (!ok) return 0;
   arpr__vst(tt, t); arpr__vst(uu, u); arpr__vst(vv, v);
   while (ok) {
     int l = arpr__ctz((unsigned)ok);
@@ -3651,11 +3650,21 @@ static int arpr__tri_mtv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   if (!ok) return 0;
   tx = arpr__vmulx(arpr__vdot(e2x, e2y, e2z, qx, qy, qz), inv); /* t; +-0 is no hit */
   ok &= ~arpr__vbits(arpr__veq(tx, zero));
+  ok &= arpr__vbits(arpr__vand(arpr__vle(arpr__vld(r->tmin + p), tx), arpr__vle(tx, arpr__vld(r->t + p))));
   return ok ? arpr__accept_lanes(r, T->id, p, ok, tx, u, v, arpr__vbits(arpr__vlt(zero, det))) : 0;
 }
 
 ARPR__INLINE int arpr__triv(arpr__rays *r, const arpr__tri *T, int p, int mask) {
   return r->moller ? arpr__tri_mtv(r, T, p, mask) : arpr__tri_wtv(r, T, p, mask);
+}
+
+/* Triangle k of the leaf (first, c) against the lanes mask of the W rays
+   at p: a wide scene's leaf block read in place (watertight), else its
+   record (arpr__leaf_tri). */
+ARPR__INLINE int arpr__leaf_triv(arpr__rays *r, uint32_t first, uint32_t c, uint32_t k, int p, int mask) {
+  arpr__tri tmp;
+  if (!r->scene->tris && !r->moller) return arpr__block_wtv(r, arpr__block(r->scene, first), c, k, p, mask);
+  return arpr__triv(r, arpr__leaf_tri(r->scene, first, c, k, &tmp), p, mask);
 }
 
 /* >>leaf_block: one ray against W triangles of a leaf block at once ------ */
@@ -4195,6 +4204,17 @@ static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
   else arpr__trace1_from(s, q, st, 0, 0);
 }
 
+/* Record i of a working copy goes on alone from (ref, count) of the wide
+   tree (a packet mode's or SIMD's switch to the one-ray kernel); 1 when it
+   is an occlusion ray that is now done. */
+static int arpr__ray_alone(arpr__rays *r, int i, uint32_t ref, uint32_t count) {
+  arpr__ray1 q;
+  arpr__ray1_get(r, i, &q);
+  arpr__trace1_from(r->scene, &q, r->stats, ref, count);
+  arpr__ray1_put(r, i, &q);
+  return r->occlusion && q.hit;
+}
+
 /* >>trav_simd: W rays at a time, descending where any of them hits ------- */
 /* Two traversals of one register of rays. On the binary tree (scenes of
    branching 2, and the continuation of PACKET, ADAPTIVE and EXACT from a
@@ -4208,15 +4228,12 @@ typedef struct arpr__ventry { arpr__vf tnear; uint32_t node; int mask, depth; } 
    binary leaf, or a leaf slot of the wide tree: its block); returns the
    lanes an occlusion ray is done in. */
 static int arpr__simd_tris(arpr__rays *r, uint32_t first, uint32_t c, int p, int m) {
-  const arpr_scene *s = r->scene;
   uint32_t k;
   int done = 0;
   ARPR__STAT(r->stats, primitive_visits, 1);
   ARPR__STAT(r->stats, triangle_tests, c);
   for (k = 0; k < c && m; k++) {
-    arpr__tri tmp;
-    int got = !s->tris && !r->moller ? arpr__block_wtv(r, arpr__block(s, first), c, k, p, m)
-                                     : arpr__triv(r, arpr__leaf_tri(s, first, c, k, &tmp), p, m);
+    int got = arpr__leaf_triv(r, first, c, k, p, m);
     if (r->occlusion) { done |= got; m &= ~got; }
   }
   return done;
@@ -4319,12 +4336,13 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    order, measured faster); the others are pushed with their lanes and
    entry distances, farthest first, and a popped entry keeps the lanes
    still live whose entry is within their culling distance. A leaf slot's
-   block is tested triangle by triangle (arpr__leaf_tri's record,
-   arpr__triv). Once at most ARPR__SIMD_ALONE lanes enter an inner node,
-   each goes on alone from it with the one-ray kernel (Benthin et al.
-   2012's hybrid; in-process on captured Conference rays: +9-15% on SSE,
-   +12-18% with 16 lanes over the group going on), except in a packet
-   mode's continuation (sim), which keeps its simulated-width counts. Pushes at a node are at most its used slots - 1, so the
+   block is tested triangle by triangle, read in place (arpr__leaf_triv).
+   Once at most ARPR__SIMD_ALONE lanes enter an inner node, each goes on
+   alone from it with the one-ray kernel (Benthin et al. 2012's hybrid;
+   in-process on captured Conference rays: +9-15% on SSE, +12-18% with 16
+   lanes over the group going on), except in a packet mode's continuation
+   (sim), which keeps its simulated-width counts. Pushes at a node are at
+   most its used slots - 1, so the
    stack holds ARPR__WSTACK entries (the bound the build keeps along every
    path, >>bvh_wide); the entry distances are kept apart from the rest
    (W floats each, no padding to the vector's alignment).
@@ -4372,7 +4390,6 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
   arpr__vray v;
   int sp = 0, m = lanes;
   arpr__vray_load(&v, r, p);
-  (void)sim;
   for (;;) {
     ARPR__STAT(r->stats, traversal_steps, 1);
     ARPR__STAT(r->stats, depth_active_rays[arpr__depth_bucket(depth)], arpr__popcount((unsigned)m));
@@ -4384,13 +4401,9 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
     } else if (arpr__popcount((unsigned)m) <= ARPR__SIMD_ALONE && ARPR__W > 1 && !sim) { /* few lanes: alone */
       int mm = m;
       while (mm) {
-        arpr__ray1 q;
-        int l = arpr__ctz((unsigned)mm), i = p + l;
+        int l = arpr__ctz((unsigned)mm);
         mm &= mm - 1;
-        arpr__ray1_get(r, i, &q);
-        arpr__trace1_from(s, &q, r->stats, ref, count);
-        arpr__ray1_put(r, i, &q);
-        if (r->occlusion && q.hit) lanes &= ~(1 << l);
+        if (arpr__ray_alone(r, p + l, ref, count)) lanes &= ~(1 << l);
       }
       if (!lanes) return;
       tc = arpr__vld(r->tcull + p);
@@ -4693,16 +4706,12 @@ static int arpr__packet_sweep(arpr__rays *r, const arpr__node *n, int first, int
 static void arpr__leaf_groups(arpr__rays *r, const arpr__node *n, int p0, int *gm, int ng) {
   uint32_t c = arpr__node_count(n), k;
   int g, p;
-  const int in_place = !r->scene->tris && !r->moller; /* watertight on leaf blocks: read them in place */
-  const float *b = in_place ? arpr__block(r->scene, arpr__node_first(n)) : NULL;
   for (k = 0; k < c; k++) {
-    arpr__tri tmp;
-    const arpr__tri *T = in_place ? NULL : arpr__leaf_tri(r->scene, arpr__node_first(n), c, k, &tmp);
     for (g = 0, p = p0; g < ng; p += ARPR__W, g++) {
       int got;
       if (!gm[g]) continue;
       ARPR__STAT(r->stats, triangle_tests, 1);
-      got = in_place ? arpr__block_wtv(r, b, c, k, p, gm[g]) : arpr__triv(r, T, p, gm[g]);
+      got = arpr__leaf_triv(r, arpr__node_first(n), c, k, p, gm[g]);
       if (r->occlusion) gm[g] &= ~got;
     }
   }
@@ -4974,6 +4983,22 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
   w->all_miss = o->all_miss;
 }
 
+/* The hybrid: rays first..last-1 of a range go on alone from (ref, count)
+   of the wide tree (Benthin et al. 2012), counted in the simulated widths. */
+static void arpr__rays_alone(arpr__rays *r, int first, int last, uint32_t ref, uint32_t count) {
+  int i;
+  for (i = first; i < last; i++) {
+#ifdef ARPR_STATS
+    uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
+#endif
+    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
+    (void)arpr__ray_alone(r, i, ref, count);
+#ifdef ARPR_STATS
+    arpr__sim_ray(r->stats, steps, tris);
+#endif
+  }
+}
+
 /* The range of e continues without the packet: ray by ray on the wide tree
    (hybrid) or as SIMD traversal of each group of the binary tree. */
 static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e) {
@@ -4983,31 +5008,25 @@ static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const a
       arpr__trace_simd(r, i, arpr__tail(e->last - i), e->node, e->depth, 1);
     return;
   }
-  for (i = e->first; i < e->last; i++) {
-    arpr__ray1 q;
-#ifdef ARPR_STATS
-    uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
-#endif
-    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
-    arpr__ray1_get(r, i, &q);
-    arpr__trace1(r->scene, &q, r->stats); /* from the wide root: the closest hit does not depend on where */
-    arpr__ray1_put(r, i, &q);
-#ifdef ARPR_STATS
-    arpr__sim_ray(r->stats, steps, tris);
-#endif
-  }
+  arpr__rays_alone(r, e->first, e->last, 0, 0); /* from the wide root: the closest hit does not depend on where */
 }
 
 /* w: the working state (the caller's: the stream calls keep it in the heap) */
-static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
-  arpr__aentry *stack = w->stack;
-  int sp = 0;
+/* The working state for a trace, the whole packet on the stack as one
+   entry naming `root`; returns the stack's size (1). */
+static int arpr__adaptive_start(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w, uint32_t root) {
+  arpr__aentry *e = &w->stack[0];
   arpr__awork_init(w, o, exact);
   w->hybrid = o->hybrid && r->scene->wide != NULL;
   arpr__ia_compute(&w->pool[0], r, NULL, 0, r->n);
-  stack[0].node = 0; stack[0].first = 0; stack[0].last = r->n; stack[0].active = r->n;
-  stack[0].exact = 1; stack[0].depth = 0; stack[0].slot = 0;
-  sp = 1;
+  e->node = root; e->first = 0; e->last = r->n; e->active = r->n;
+  e->exact = 1; e->depth = 0; e->slot = 0;
+  return 1;
+}
+
+static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
+  arpr__aentry *stack = w->stack;
+  int sp = arpr__adaptive_start(r, o, exact, w, 0);
   while (sp && r->live) {
     arpr__aentry e = stack[--sp], next;
     const arpr__node *n = &r->scene->nodes[e.node];
@@ -5044,7 +5063,7 @@ static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, i
    pushes the used slots of its wide node, the farthest first for the
    range's first ray (its direction dotted with the boxes' centres); a
    range of at most switch_to_simd rays continues group by group as wide
-   SIMD traversal from its slot (or ray by ray from the root, hybrid). A
+   SIMD traversal from its slot (or, hybrid, ray by ray from it). A
    node pushes at most its used slots and pops one, so along any path the
    stack holds at most ARPR__WSTACK + 1 entries (the collapse's bound,
    >>bvh_wide). */
@@ -5093,7 +5112,7 @@ static int arpr__apush(const arpr__rays *r, uint32_t node, const arpr__aentry *e
 }
 
 /* The range of e continues without the packet from its slot (ref, count):
-   group by group as wide SIMD traversal, or ray by ray from the root. */
+   group by group as wide SIMD traversal, or ray by ray (hybrid). */
 static void arpr__adaptive_continue_wide(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e, uint32_t ref,
                                          uint32_t count) {
   int i;
@@ -5102,30 +5121,12 @@ static void arpr__adaptive_continue_wide(arpr__rays *r, const arpr__awork *w, co
       arpr__trace_simd_from(r, i, arpr__tail(e->last - i), ref, count, e->depth, 1);
     return;
   }
-  for (i = e->first; i < e->last; i++) { /* the hybrid: ray by ray from the slot (Benthin et al. 2012) */
-    arpr__ray1 q;
-#ifdef ARPR_STATS
-    uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
-#endif
-    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
-    arpr__ray1_get(r, i, &q);
-    arpr__trace1_from(r->scene, &q, r->stats, ref, count);
-    arpr__ray1_put(r, i, &q);
-#ifdef ARPR_STATS
-    arpr__sim_ray(r->stats, steps, tris);
-#endif
-  }
+  arpr__rays_alone(r, e->first, e->last, ref, count);
 }
 
 static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
   arpr__aentry *stack = w->stack;
-  int sp;
-  arpr__awork_init(w, o, exact);
-  w->hybrid = o->hybrid;
-  arpr__ia_compute(&w->pool[0], r, NULL, 0, r->n);
-  stack[0].node = ARPR__AROOT; stack[0].first = 0; stack[0].last = r->n; stack[0].active = r->n;
-  stack[0].exact = 1; stack[0].depth = 0; stack[0].slot = 0;
-  sp = 1;
+  int sp = arpr__adaptive_start(r, o, exact, w, ARPR__AROOT);
   while (sp && r->live) {
     arpr__aentry e = stack[--sp], next;
     arpr__node box;
@@ -5153,10 +5154,13 @@ static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o
 /* ADAPTIVE or EXACT with the working state on the stack (the packet calls;
    never inlined, so that the stream calls, which bring their own, do not
    get this frame too) */
+static void arpr__adaptive_run(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
+  if (r->scene->wide) arpr__trace_adaptive_wide(r, o, exact, w);
+  else arpr__trace_adaptive_w(r, o, exact, w);
+}
 ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options *o, int exact) {
   arpr__awork w;
-  if (r->scene->wide) arpr__trace_adaptive_wide(r, o, exact, &w);
-  else arpr__trace_adaptive_w(r, o, exact, &w);
+  arpr__adaptive_run(r, o, exact, &w);
 }
 
 /* >>auto: the traversal ARPR_MODE_AUTO picks for a packet ------------------- */
@@ -5333,9 +5337,8 @@ static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o
     break;
   case ARPR_MODE_PACKET: arpr__trace_packet(r, o); break;
   default:
-    if (!w) arpr__trace_adaptive(r, o, mode == ARPR_MODE_EXACT);
-    else if (r->scene->wide) arpr__trace_adaptive_wide(r, o, mode == ARPR_MODE_EXACT, w);
-    else arpr__trace_adaptive_w(r, o, mode == ARPR_MODE_EXACT, w);
+    if (w) arpr__adaptive_run(r, o, mode == ARPR_MODE_EXACT, w);
+    else arpr__trace_adaptive(r, o, mode == ARPR_MODE_EXACT);
     break;
   }
 }
@@ -5674,7 +5677,6 @@ ARPR__NOINLINE void arpr__inst_trace(const arpr_scene *s, arpr_packet *p, arpr_m
   arpr__inst_run(&c);
 }
 
-/* The packet entry point's frame for a plain scene. */
 /* SINGLE on a plain scene straight from the caller's packet: each valid
    ray made ready (arpr__ray1_init, as the working copy's records are) and
    traced by the one-ray kernel, its answer written back; no working copy,
@@ -5717,6 +5719,7 @@ static void arpr__plain_run(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
   arpr__rays_store(r);
 }
 
+/* The packet entry point's frame for a plain scene. */
 ARPR__NOINLINE void arpr__trace_plain(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
                                       const arpr_trace_options *o, arpr_stats *st, int occlusion) {
   arpr__rays r;
