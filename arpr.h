@@ -1419,9 +1419,8 @@ typedef struct arpr__box { float lo[4], hi[4]; } arpr__box; /* [3] unused (0) */
 typedef struct arpr__bins arpr__bins;
 
 typedef struct arpr__builder {
-  const arpr__box *tb;   /* bounds per triangle */
-  const float *cen;      /* centroid per triangle (4 floats, [3] = 0) */
-  uint32_t *ids;         /* triangle permutation, partitioned in place */
+  arpr__box *refs;       /* per triangle its bounds, id in lo[3]'s bits
+                            (arpr__ref_id), partitioned in place */
   arpr__node *nodes;
   uint32_t node_count;
   int bins, leaf_max;
@@ -1430,9 +1429,14 @@ typedef struct arpr__builder {
   arpr__bins *bs;        /* the bins, one set for the whole build (7 KB) */
 } arpr__builder;
 
-static void arpr__box_empty(arpr__box *b) {
+ARPR__INLINE void arpr__box_empty(arpr__box *b) {
+#if ARPR__BACKEND >= 4
+  _mm_storeu_ps(b->lo, _mm_set1_ps(FLT_MAX));
+  _mm_storeu_ps(b->hi, _mm_set1_ps(-FLT_MAX));
+#else
   int k;
   for (k = 0; k < 4; k++) { b->lo[k] = FLT_MAX; b->hi[k] = -FLT_MAX; }
+#endif
 }
 /* b grows to hold the box (lo, hi) */
 ARPR__INLINE void arpr__box_grow4(arpr__box *b, const float *lo, const float *hi) {
@@ -1445,6 +1449,60 @@ ARPR__INLINE void arpr__box_grow4(arpr__box *b, const float *lo, const float *hi
 #endif
 }
 ARPR__INLINE void arpr__box_grow(arpr__box *b, const arpr__box *o) { arpr__box_grow4(b, o->lo, o->hi); }
+
+/* The builder moves references (arpr__box records whose lo[3] holds the
+   triangle's or instance's index), not indices into a table of bounds:
+   every pass over a node reads them in memory order. The centroid is
+   lo/2 + hi/2 (no overflow at any box), each half rounded on its own
+   (never fused), in arpr__ref_cen and in the SSE binning alike, so the
+   partition sends each triangle to the side its bin says. */
+ARPR__INLINE uint32_t arpr__ref_id(const arpr__box *r) {
+  uint32_t v;
+  memcpy(&v, &r->lo[3], sizeof v);
+  return v;
+}
+ARPR__INLINE void arpr__ref_set(arpr__box *r, const float *lo, const float *hi, uint32_t id) {
+  int k;
+  for (k = 0; k < 3; k++) { r->lo[k] = lo[k]; r->hi[k] = hi[k]; }
+  memcpy(&r->lo[3], &id, sizeof id);
+  r->hi[3] = 0;
+}
+ARPR__INLINE float arpr__half(float x) {
+  float h = x * 0.5f;
+  ARPR__NOFUSE(h);
+  return h;
+}
+#if ARPR__BACKEND >= 4
+/* lo with lane 3 (the index) cleared, and the centroid of (lo, hi) */
+ARPR__INLINE __m128 arpr__ref_lo4(const arpr__box *r) {
+  return _mm_and_ps(_mm_loadu_ps(r->lo), _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0)));
+}
+ARPR__INLINE __m128 arpr__cen4(__m128 lo, __m128 hi) {
+  __m128 a = _mm_mul_ps(lo, _mm_set1_ps(0.5f)), b = _mm_mul_ps(hi, _mm_set1_ps(0.5f));
+  ARPR__NOFUSE_V(a);
+  ARPR__NOFUSE_V(b);
+  return _mm_add_ps(a, b);
+}
+#endif
+ARPR__INLINE void arpr__ref_cen(const arpr__box *r, float c[4]) {
+#if ARPR__BACKEND >= 4
+  _mm_storeu_ps(c, arpr__cen4(arpr__ref_lo4(r), _mm_loadu_ps(r->hi)));
+#else
+  int k;
+  for (k = 0; k < 3; k++) c[k] = arpr__half(r->lo[k]) + arpr__half(r->hi[k]);
+  c[3] = 0;
+#endif
+}
+/* box grows to hold ref r's bounds (not its index lane) */
+ARPR__INLINE void arpr__ref_grow(arpr__box *box, const arpr__box *r) {
+#if ARPR__BACKEND >= 4
+  _mm_storeu_ps(box->lo, _mm_min_ps(_mm_loadu_ps(box->lo), arpr__ref_lo4(r)));
+  _mm_storeu_ps(box->hi, _mm_max_ps(_mm_loadu_ps(box->hi), _mm_loadu_ps(r->hi)));
+#else
+  int k;
+  for (k = 0; k < 3; k++) { box->lo[k] = arpr__minf(box->lo[k], r->lo[k]); box->hi[k] = arpr__maxf(box->hi[k], r->hi[k]); }
+#endif
+}
 /* Half the surface area, in double so that scenes at 1e-30 or 3e37 do not
    underflow or overflow it. */
 static double arpr__box_area(const arpr__box *b) {
@@ -1494,58 +1552,74 @@ struct arpr__bins {
   arpr__task task[ARPR_STACK_MAX];
 };
 
+static void arpr__bins_clear(arpr__box (*bx)[64], uint32_t (*cn)[64], int nb) {
+  int a, k;
+  for (a = 0; a < 3; a++) {
+    for (k = 0; k < nb; k++) arpr__box_empty(&bx[a][k]);
+    memset(cn[a], 0, sizeof(uint32_t) * (size_t)nb);
+  }
+}
+
+#if ARPR__BACKEND >= 4
+/* Ref r grows the bins (bx, cn) of its centroid's bin on each axis, from
+   registers (arpr__bin3's bins). */
+ARPR__INLINE void arpr__bin_ref(const arpr__box *r, __m128 cmin, __m128 sc, __m128 top, arpr__box (*bx)[64],
+                                uint32_t (*cn)[64]) {
+  __m128 lo = arpr__ref_lo4(r), hi = _mm_loadu_ps(r->hi);
+  __m128 f = _mm_mul_ps(_mm_sub_ps(arpr__cen4(lo, hi), cmin), sc);
+  __m128i bi = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top));
+  int b0 = _mm_cvtsi128_si32(bi), b1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0x55)),
+      b2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0xAA));
+  arpr__box *x = &bx[0][b0], *y = &bx[1][b1], *z = &bx[2][b2];
+  cn[0][b0]++; cn[1][b1]++; cn[2][b2]++;
+  _mm_storeu_ps(x->lo, _mm_min_ps(_mm_loadu_ps(x->lo), lo));
+  _mm_storeu_ps(x->hi, _mm_max_ps(_mm_loadu_ps(x->hi), hi));
+  _mm_storeu_ps(y->lo, _mm_min_ps(_mm_loadu_ps(y->lo), lo));
+  _mm_storeu_ps(y->hi, _mm_max_ps(_mm_loadu_ps(y->hi), hi));
+  _mm_storeu_ps(z->lo, _mm_min_ps(_mm_loadu_ps(z->lo), lo));
+  _mm_storeu_ps(z->hi, _mm_max_ps(_mm_loadu_ps(z->hi), hi));
+}
+#endif
+
 static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
                           const arpr__box *cb, int nb, arpr__bins *bs) {
   uint32_t i;
-  int a, k;
+  int a;
   for (a = 0; a < 3; a++) {
     double ext = (double)cb->hi[a] - (double)cb->lo[a], sc = ext > 0 ? (double)nb / ext : 0.0;
     bs->scale[a] = sc < (double)FLT_MAX ? (float)sc : FLT_MAX;
-    for (k = 0; k < nb; k++) { arpr__box_empty(&bs->box[a][k]); bs->cnt[a][k] = 0; }
   }
   bs->scale[3] = 0;
+  arpr__bins_clear(bs->box, bs->cnt, nb);
 #if ARPR__BACKEND >= 4
   {
-    /* each triangle's box is loaded once and grows the bins of all three
-       axes from registers (arpr__bin3's bins); in a large node every other
-       triangle goes to a second set of bins, merged at the end, so that
-       neighbours falling into the same bins (the common case) do not wait
-       on each other's stores */
+    /* in a large node every other triangle goes to a second set of bins,
+       merged at the end, so that neighbours falling into the same bins
+       (the common case) do not wait on each other's stores */
     const __m128 cmin = _mm_loadu_ps(cb->lo), sc = _mm_loadu_ps(bs->scale), top = _mm_set1_ps((float)(nb - 1));
-    int two = end - begin >= 8 * (uint32_t)nb;
-    if (two)
-      for (a = 0; a < 3; a++)
-        for (k = 0; k < nb; k++) { arpr__box_empty(&bs->box2[a][k]); bs->cnt2[a][k] = 0; }
-    for (i = begin; i < end; i++) {
-      uint32_t t = b->ids[i];
-      __m128 lo = _mm_loadu_ps(b->tb[t].lo), hi = _mm_loadu_ps(b->tb[t].hi);
-      __m128 f = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(b->cen + 4 * (size_t)t), cmin), sc);
-      __m128i bi = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top));
-      int b0 = _mm_cvtsi128_si32(bi), b1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0x55)),
-          b2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0xAA)), odd = two & (int)(i - begin);
-      arpr__box(*bx)[64] = odd ? bs->box2 : bs->box;
-      uint32_t(*cn)[64] = odd ? bs->cnt2 : bs->cnt;
-      arpr__box *x = &bx[0][b0], *y = &bx[1][b1], *z = &bx[2][b2];
-      cn[0][b0]++; cn[1][b1]++; cn[2][b2]++;
-      _mm_storeu_ps(x->lo, _mm_min_ps(_mm_loadu_ps(x->lo), lo));
-      _mm_storeu_ps(x->hi, _mm_max_ps(_mm_loadu_ps(x->hi), hi));
-      _mm_storeu_ps(y->lo, _mm_min_ps(_mm_loadu_ps(y->lo), lo));
-      _mm_storeu_ps(y->hi, _mm_max_ps(_mm_loadu_ps(y->hi), hi));
-      _mm_storeu_ps(z->lo, _mm_min_ps(_mm_loadu_ps(z->lo), lo));
-      _mm_storeu_ps(z->hi, _mm_max_ps(_mm_loadu_ps(z->hi), hi));
-    }
-    if (two)
+    int k;
+    i = begin;
+    if (end - begin >= 8 * (uint32_t)nb) {
+      arpr__bins_clear(bs->box2, bs->cnt2, nb);
+      for (; i + 1 < end; i += 2) {
+        arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
+        arpr__bin_ref(&b->refs[i + 1], cmin, sc, top, bs->box2, bs->cnt2);
+      }
       for (a = 0; a < 3; a++)
         for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[a][k]); bs->cnt[a][k] += bs->cnt2[a][k]; }
+    }
+    for (; i < end; i++) arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
   }
 #else
   for (i = begin; i < end; i++) {
-    uint32_t t = b->ids[i];
+    const arpr__box *r = &b->refs[i];
     int bin[4];
-    arpr__bin3(b->cen + 4 * (size_t)t, cb->lo, bs->scale, (float)(nb - 1), bin);
+    float c[4];
+    arpr__ref_cen(r, c);
+    arpr__bin3(c, cb->lo, bs->scale, (float)(nb - 1), bin);
     for (a = 0; a < 3; a++) {
       bs->cnt[a][bin[a]]++;
-      arpr__box_grow(&bs->box[a][bin[a]], &b->tb[t]);
+      arpr__ref_grow(&bs->box[a][bin[a]], r);
     }
   }
 #endif
@@ -1606,16 +1680,17 @@ static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end, 
   arpr__box_empty(lc);
   arpr__box_empty(rc);
   while (i < j) {
-    uint32_t t = b->ids[i];
-    const float *c = b->cen + 4 * (size_t)t;
+    arpr__box r = b->refs[i];
+    float c[4];
+    arpr__ref_cen(&r, c);
     if (!((c[axis] - cmin) * scale >= thr)) {
       arpr__box_grow4(lc, c, c);
       i++;
       continue;
     }
     arpr__box_grow4(rc, c, c);
-    b->ids[i] = b->ids[--j];
-    b->ids[j] = t;
+    b->refs[i] = b->refs[--j];
+    b->refs[j] = r;
   }
   return i;
 }
@@ -1643,9 +1718,10 @@ static void arpr__range_bounds(const arpr__builder *b, uint32_t begin, uint32_t 
   arpr__box_empty(box);
   arpr__box_empty(cb);
   for (i = begin; i < end; i++) {
-    uint32_t t = b->ids[i];
-    const float *c = b->cen + 4 * (size_t)t;
-    arpr__box_grow(box, &b->tb[t]);
+    const arpr__box *r = &b->refs[i];
+    float c[4];
+    arpr__ref_cen(r, c);
+    arpr__ref_grow(box, r);
     arpr__box_grow4(cb, c, c);
   }
 }
@@ -1767,19 +1843,16 @@ static uint32_t arpr__quiet_leaf(const arpr__builder *b, uint32_t limit, uint32_
   return best;
 }
 
-/* The tree of the m triangles: the SAH tree of the real ones; the
+/* The tree of the m triangles: the SAH tree of the real ones (the first
+   nl references, arpr__prepare); the
    degenerate ones (zero area, kept for refit) hang in their index-order
    tree beside the real leaf with the smallest box, so they cost the build
    no binning and the traversal nothing (empty boxes, which every box test
    rejects: arpr__node_empty; the wide test by its near/far planes) and
    take no slot of the busy top of the wide tree. */
-static void arpr__build_tree(arpr__builder *b, uint32_t m) {
-  uint32_t i, nl = 0, j, leaf, depth, p;
+static void arpr__build_tree(arpr__builder *b, uint32_t m, uint32_t nl) { /* nl: the real ones, first */
+  uint32_t leaf, depth, p;
   arpr__box box, cb;
-  for (i = 0; i < m; i++)
-    if (b->tb[i].lo[0] <= b->tb[i].hi[0]) b->ids[nl++] = i;
-  for (i = 0, j = nl; i < m; i++)
-    if (!(b->tb[i].lo[0] <= b->tb[i].hi[0])) b->ids[j++] = i;
   if (nl == 0) nl = m; /* nothing real: one tree of them all */
   arpr__range_bounds(b, 0, nl, &box, &cb);
   arpr__build_node(b, 0, 0, nl, 0, &box, &cb);
@@ -1968,12 +2041,10 @@ static int arpr__branching(const arpr_scene_options *o) {
 
 /* The wide tree's plan (c->kid == NULL when there is nothing to plan:
    branching 2 or no triangles). Its arrays take the build's temporaries
-   that are no longer read (scratch: kid and wid, scratch2: height, of the
-   given bytes, 16-byte aligned) when they fit, else are allocated here, so
-   they cost no fresh pages. */
+   that are no longer read (scratch, of the given bytes, 16-byte aligned)
+   when they fit, else are allocated here, so they cost no fresh pages. */
 static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
-                                   const arpr_scene_options *o, void *scratch, size_t bytes, void *scratch2,
-                                   size_t bytes2, arpr__collapse *c) {
+                                   const arpr_scene_options *o, void *scratch, size_t bytes, arpr__collapse *c) {
   size_t bound = (size_t)(b->node_count - 1 - b->leaf_count) + 1, per;
   int br = arpr__branching(o);
   memset(c, 0, sizeof(*c));
@@ -1982,10 +2053,10 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   c->branching = (uint32_t)br;
   c->slots = (uint32_t)(br > ARPR__NL ? br : ARPR__NL);
   per = sizeof(uint32_t) * c->slots * bound;
-  if (2 * per <= bytes && b->node_count <= bytes2) {
+  if (2 * per + b->node_count <= bytes) {
     c->kid = (uint32_t *)scratch;
     c->wid = (uint32_t *)(void *)((char *)scratch + per);
-    c->height = (uint8_t *)scratch2;
+    c->height = (uint8_t *)scratch + 2 * per;
   } else {
     c->own = 1;
     c->height = (uint8_t *)arpr__alloc(al, b->node_count);
@@ -2009,12 +2080,12 @@ static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
 /* 1 when the non-degenerate triangles' bounds are at least 2^-40 across
    (the degenerate ones' boxes are empty: they add nothing); live: how many
    are not degenerate. */
-static int arpr__extent_ok(const arpr__box *tb, uint32_t m, uint32_t live) {
+static int arpr__extent_ok(const arpr__box *tb, uint32_t live) { /* the live ones come first */
   float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
   uint32_t i;
   int k;
   if (live == 0) return 1;
-  for (i = 0; i < m; i++)
+  for (i = 0; i < live; i++)
     for (k = 0; k < 3; k++) { lo[k] = arpr__minf(lo[k], tb[i].lo[k]); hi[k] = arpr__maxf(hi[k], tb[i].hi[k]); }
   return hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN || hi[2] - lo[2] >= ARPR__EXTENT_MIN;
 }
@@ -2043,16 +2114,23 @@ static int arpr__degenerate(const float *a, const float *b, const float *c) {
 }
 
 typedef struct arpr__temp {
-  arpr__box *tb;
-  float *cen;
-  uint32_t *ids;
+  arpr__box *refs;  /* the builder's references (arpr__ref_id) */
+  uint32_t *ids;    /* after the build: the leaf order, over refs (arpr__leaf_order) */
   arpr__node *nodes;
   arpr__bins *bins;
 } arpr__temp;
 
 static void arpr__temp_free(const arpr_allocator *a, arpr__temp *t) {
-  arpr__free(a, t->tb); arpr__free(a, t->cen); arpr__free(a, t->ids);
-  arpr__free(a, t->nodes); arpr__free(a, t->bins);
+  arpr__free(a, t->refs); arpr__free(a, t->nodes); arpr__free(a, t->bins);
+}
+
+/* The indices of the built references in leaf order, written over the
+   first 4 * m bytes of the references (ids[i] lands in reference i / 8,
+   already read), so the leaf order costs no fresh pages. */
+static void arpr__leaf_order(arpr__temp *t, uint32_t m) {
+  uint32_t i;
+  t->ids = (uint32_t *)(void *)t->refs;
+  for (i = 0; i < m; i++) t->ids[i] = arpr__ref_id(&t->refs[i]);
 }
 
 /* The three vertices of triangle id of (pos, idx). */
@@ -2063,28 +2141,31 @@ ARPR__INLINE void arpr__tri_verts(const float *pos, const uint32_t *idx, uint32_
   *c = pos + 3 * (size_t)idx[3 * (size_t)id + 2];
 }
 
-/* Bounds and centroids of every triangle. A degenerate one stays in the
-   tree (a refit may make it real) with an empty box, so it adds nothing
-   to any node's bounds, and its vertices' centroid; returns the count of
-   the non-degenerate ones. */
+/* A reference per triangle: the non-degenerate ones first, in index
+   order, then the degenerate ones in index order. A degenerate one stays
+   in the tree (a refit may make it real) with an empty box, so it adds
+   nothing to any node's bounds. Returns the count of the non-degenerate
+   ones. */
 static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt,
                               arpr__temp *t) {
-  uint32_t i, live = 0;
-  int k;
+  static const float none_lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, none_hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+  uint32_t i, live = 0, back = nt;
   for (i = 0; i < nt; i++) {
     const float *a, *b, *c;
-    int deg;
+    float lo[3], hi[3];
+    int k;
     arpr__tri_verts(pos, idx, i, &a, &b, &c);
-    deg = arpr__degenerate(a, b, c);
+    if (arpr__degenerate(a, b, c)) { arpr__ref_set(&t->refs[--back], none_lo, none_hi, i); continue; }
     for (k = 0; k < 3; k++) {
-      float lo = arpr__minf(a[k], arpr__minf(b[k], c[k])), hi = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
-      t->tb[i].lo[k] = deg ? FLT_MAX : lo;
-      t->tb[i].hi[k] = deg ? -FLT_MAX : hi;
-      t->cen[4 * (size_t)i + k] = (lo + hi) * 0.5f;
+      lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
+      hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
     }
-    t->tb[i].lo[3] = t->tb[i].hi[3] = t->cen[4 * (size_t)i + 3] = 0;
-    t->ids[i] = i;
-    live += !deg;
+    arpr__ref_set(&t->refs[live++], lo, hi, i);
+  }
+  for (i = live; i < live + (nt - live) / 2; i++) { /* the degenerate ones back in index order */
+    arpr__box x = t->refs[i];
+    t->refs[i] = t->refs[nt - 1 - (i - live)];
+    t->refs[nt - 1 - (i - live)] = x;
   }
   return live;
 }
@@ -2105,8 +2186,11 @@ static void arpr__tri_set(arpr__tri *T, const float *pos, const uint32_t *idx, u
 }
 
 /* 1 when every extent and coordinate lies within 1e-15..1e15 in magnitude
-   (or is 0), so that float areas neither overflow nor lose all precision. */
-static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
+   (or is 0), so that float areas neither overflow nor lose all precision;
+   the largest |coordinate| of the non-empty boxes in *maxabs (a triangle's
+   box holds its vertices' least and largest coordinates, so this is
+   arpr__maxabs at creation). */
+static int arpr__float_areas(const arpr__box *tb, uint32_t m, float *maxabs) {
   float lo = FLT_MAX, hi = 0;
   uint32_t i;
   int k;
@@ -2116,6 +2200,7 @@ static int arpr__float_areas(const arpr__box *tb, uint32_t m) {
       hi = arpr__maxf(hi, a);
       if (e > 0) lo = arpr__minf(lo, e);
     }
+  *maxabs = hi;
   return hi < 1e15f && lo > 1e-15f;
 }
 
@@ -2133,11 +2218,9 @@ static void arpr__block_lane(float *dst, uint32_t count, uint32_t j, const arpr_
 }
 
 /* Writes wide node w of the plan into s (S = c->slots floats per plane),
-   its leaves' blocks from unit *unit on (their triangles from the
-   builder's leaf order ids: the first `live` positions are the
-   non-degenerate ones), and points those binary leaves at their blocks. */
-static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s, uint32_t *unit, const arpr__temp *t,
-                             uint32_t live, const float *pos, const uint32_t *idx) {
+   gives its leaves the blocks from unit *unit on and points those binary
+   leaves at them (arpr__fill_blocks writes the blocks). */
+static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s, uint32_t *unit) {
   int S = (int)c->slots, j, k;
   float *dst = s->wide + (size_t)w * 8 * c->slots;
   for (j = 0; j < S; j++) {
@@ -2150,18 +2233,46 @@ static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s,
       cnt = arpr__node_count(n);
       ref = cnt ? *unit : c->wid[(size_t)w * c->slots + j];
       if (cnt) {
-        uint32_t i;
-        for (i = 0; i < cnt; i++) {
-          arpr__tri T;
-          arpr__tri_set(&T, pos, idx, t->ids[n->first + i], n->first + i < live);
-          arpr__block_lane(s->blocks + (size_t)*unit * ARPR__UNIT, cnt, i, &T);
-        }
         s->nodes[b].first = *unit;
         *unit += cnt;
       }
     }
     memcpy(dst + 6 * S + j, &ref, sizeof ref);
     memcpy(dst + 7 * S + j, &cnt, sizeof cnt);
+  }
+}
+
+#if defined(__GNUC__) || defined(__clang__)
+#define ARPR__PREFETCH(p) __builtin_prefetch(p)
+#else
+#define ARPR__PREFETCH(p) ((void)(p))
+#endif
+
+/* The leaf blocks of the wide tree from the builder's leaf order (ids:
+   the first `live` positions are the non-degenerate triangles). Binary
+   leaves come in index order, whose positions increase, so the indices
+   and vertices of the triangles ahead are prefetched: the leaf order
+   jumps about the caller's arrays. tn: the builder's nodes (leaf order
+   positions); s->nodes: the same leaves pointing at their blocks. */
+static void arpr__fill_blocks(arpr_scene *s, const arpr__node *tn, uint32_t count, const arpr__temp *t, uint32_t m,
+                              uint32_t live, const float *pos, const uint32_t *idx) {
+  uint32_t b, i;
+  for (b = 0; b < count; b++) {
+    uint32_t cnt = arpr__node_count(&tn[b]), first = tn[b].first;
+    float *dst = s->blocks + (size_t)s->nodes[b].first * ARPR__UNIT;
+    for (i = 0; i < cnt; i++) {
+      uint32_t p = first + i;
+      arpr__tri T;
+      if (p + 16 < m) ARPR__PREFETCH(idx + 3 * (size_t)t->ids[p + 16]);
+      if (p + 8 < m) {
+        const uint32_t *q = idx + 3 * (size_t)t->ids[p + 8];
+        ARPR__PREFETCH(pos + 3 * (size_t)q[0]);
+        ARPR__PREFETCH(pos + 3 * (size_t)q[1]);
+        ARPR__PREFETCH(pos + 3 * (size_t)q[2]);
+      }
+      arpr__tri_set(&T, pos, idx, t->ids[p], p < live);
+      arpr__block_lane(dst, cnt, i, &T);
+    }
   }
 }
 
@@ -2210,7 +2321,8 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
     memset(s->blocks + ARPR__UNIT * c->units, 0, sizeof(float) * ARPR__W);
     s->wide_count = c->count;
     s->wide_slots = c->slots;
-    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit, t, live, pos, idx);
+    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit);
+    arpr__fill_blocks(s, t->nodes, b->node_count, t, m, live, pos, idx);
   }
   s->block = raw;
   return s;
@@ -2238,8 +2350,9 @@ static float arpr__maxabs(const arpr_scene *s) {
 }
 
 /* The info fields that follow from the tree and the triangles (creation
-   and refit): bounds (0 when nothing can be hit), SAH cost, maxabs. */
-static void arpr__fill_geometry(arpr_scene *s, uint32_t live) {
+   and refit): bounds (0 when nothing can be hit), SAH cost, and maxabs
+   (given, or computed when it is negative). */
+static void arpr__fill_geometry(arpr_scene *s, uint32_t live, float maxabs) {
   arpr_scene_info *in = &s->info;
   int k;
   in->degenerate_count = in->triangle_count - live;
@@ -2248,11 +2361,11 @@ static void arpr__fill_geometry(arpr_scene *s, uint32_t live) {
     in->bounds_min[k] = live ? s->nodes[0].lo[k] : 0;
     in->bounds_max[k] = live ? s->nodes[0].hi[k] : 0;
   }
-  s->maxabs = arpr__maxabs(s);
+  s->maxabs = maxabs >= 0 ? maxabs : arpr__maxabs(s);
 }
 
 static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt, uint32_t live,
-                            const arpr_scene_options *o, double seconds) {
+                            const arpr_scene_options *o, double seconds, float maxabs) {
   arpr_scene_info *in = &s->info;
   in->triangle_count = nt;
   in->node_count = b->node_count - 1; /* without the empty slot 1 */
@@ -2265,7 +2378,7 @@ static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt, 
   in->leaf_max = b->leaf_max;
   in->branching = s->wide ? arpr__branching(o) : 2;
   in->wide_node_count = s->wide_count;
-  arpr__fill_geometry(s, live);
+  arpr__fill_geometry(s, live, maxabs);
   s->triangle_test = o ? (int)o->triangle_test : 0;
   s->box_test = o ? (int)o->box_test : 0;
   s->cull_back = o ? o->cull_back != 0 : 0;
@@ -2282,6 +2395,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   arpr__collapse plan;
   arpr_status st;
   uint32_t m = nt, live;
+  float maxabs;
   double t0 = arpr__now();
   if (!out) return ARPR_ERR_NULL;
   *out = NULL;
@@ -2290,39 +2404,41 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   memset(&al, 0, sizeof(al));
   if (o) al = o->allocator;
   memset(&t, 0, sizeof(t));
-  t.tb = (arpr__box *)arpr__alloc(&al, sizeof(arpr__box) * (size_t)nt);
-  t.cen = (float *)arpr__alloc(&al, sizeof(float) * 4 * (size_t)nt);
-  t.ids = (uint32_t *)arpr__alloc(&al, sizeof(uint32_t) * (size_t)nt);
+  t.refs = (arpr__box *)arpr__alloc(&al, sizeof(arpr__box) * (size_t)nt);
   t.nodes = (arpr__node *)arpr__alloc(&al, sizeof(arpr__node) * 2 * (size_t)nt);
   t.bins = (arpr__bins *)arpr__alloc(&al, sizeof(arpr__bins));
-  if (!t.tb || !t.cen || !t.ids || !t.nodes || !t.bins) {
+  if (!t.refs || !t.nodes || !t.bins) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_OUT_OF_MEMORY;
   }
   live = arpr__prepare(pos, idx, nt, &t);
-  if (!arpr__extent_ok(t.tb, m, live)) {
+  if (!arpr__extent_ok(t.refs, live)) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_RANGE;
   }
   memset(&b, 0, sizeof(b));
-  b.tb = t.tb; b.cen = t.cen; b.ids = t.ids; b.nodes = t.nodes; b.bs = t.bins;
+  b.refs = t.refs; b.nodes = t.nodes; b.bs = t.bins;
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
-  b.in_float = arpr__float_areas(t.tb, m);
+  b.in_float = arpr__float_areas(t.refs, m, &maxabs);
   b.node_count = 2; /* slot 1 stays empty: child pairs start at even slots */
-  if (m) arpr__build_tree(&b, m);
+  if (m) arpr__build_tree(&b, m, live);
   else memset(t.nodes, 0, sizeof(arpr__node));
   memset(&t.nodes[1], 0, sizeof(arpr__node));
-  /* the boxes and centroids are not read from here on */
-  st = arpr__plan_wide(&al, &b, m, o, t.tb, sizeof(arpr__box) * (size_t)nt, t.cen, sizeof(float) * 4 * (size_t)nt,
-                       &plan);
+  /* the references' bounds are not read from here on: the leaf order
+     takes their first 4 * m bytes, the plan what follows */
+  arpr__leaf_order(&t, m);
+  {
+    size_t off = arpr__round64(sizeof(uint32_t) * (size_t)nt), all = sizeof(arpr__box) * (size_t)nt;
+    st = arpr__plan_wide(&al, &b, m, o, (char *)t.refs + off, all > off ? all - off : 0, &plan);
+  }
   if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, live, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
                                         o && o->share_positions);
   arpr__plan_free(&al, &plan);
   arpr__temp_free(&al, &t);
   if (st != ARPR_OK) return st;
   if (!*out) return ARPR_ERR_OUT_OF_MEMORY;
-  arpr__fill_info(*out, &b, nt, live, o, arpr__now() - t0);
+  arpr__fill_info(*out, &b, nt, live, o, arpr__now() - t0, maxabs);
   (*out)->info.build_seconds = arpr__now() - t0;
   return ARPR_OK;
 }
@@ -2479,7 +2595,7 @@ ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
   } else s->positions = positions;
   live = s->wide ? arpr__refit_wide(s) : arpr__refit_tris(s);
   arpr__refit_binary(s);
-  arpr__fill_geometry(s, live);
+  arpr__fill_geometry(s, live, -1.0f);
   return ARPR_OK;
 }
 /* >>instances: two-level scenes, their instances and top-level tree ------- */
@@ -2669,32 +2785,25 @@ static void arpr__itree_grow(arpr__itree *x, const arpr__inst *recs) {
 static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst *recs, uint32_t count,
                                      const arpr_scene_options *o, arpr__itree *x) {
   uint32_t i, m = 0, n = count ? count : 1;
-  int k;
+  float maxabs; /* not needed here */
   memset(x, 0, sizeof(*x));
-  x->t.tb = (arpr__box *)arpr__alloc(al, sizeof(arpr__box) * (size_t)n);
-  x->t.cen = (float *)arpr__alloc(al, sizeof(float) * 4 * (size_t)n);
-  x->t.ids = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
+  x->t.refs = (arpr__box *)arpr__alloc(al, sizeof(arpr__box) * (size_t)n);
   x->live = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
   x->t.nodes = (arpr__node *)arpr__alloc(al, sizeof(arpr__node) * (2 * (size_t)n + 2));
   x->t.bins = (arpr__bins *)arpr__alloc(al, sizeof(arpr__bins));
   x->grow = (double *)arpr__alloc(al, sizeof(double) * 2 * (2 * (size_t)n + 2));
   x->order = (uint32_t *)arpr__alloc(al, sizeof(uint32_t) * (size_t)n);
-  if (!x->t.tb || !x->t.cen || !x->t.ids || !x->live || !x->t.nodes || !x->t.bins || !x->grow || !x->order)
+  if (!x->t.refs || !x->live || !x->t.nodes || !x->t.bins || !x->grow || !x->order)
     return ARPR_ERR_OUT_OF_MEMORY;
   for (i = 0; i < count; i++) {
     if (!recs[i].live) continue;
-    for (k = 0; k < 3; k++) {
-      x->t.tb[m].lo[k] = recs[i].lo[k]; x->t.tb[m].hi[k] = recs[i].hi[k];
-      x->t.cen[4 * (size_t)m + k] = recs[i].lo[k] * 0.5f + recs[i].hi[k] * 0.5f;
-    }
-    x->t.tb[m].lo[3] = x->t.tb[m].hi[3] = x->t.cen[4 * (size_t)m + 3] = 0;
-    x->t.ids[m] = m;
+    arpr__ref_set(&x->t.refs[m], recs[i].lo, recs[i].hi, m);
     x->live[m++] = i;
   }
-  x->b.tb = x->t.tb; x->b.cen = x->t.cen; x->b.ids = x->t.ids; x->b.nodes = x->t.nodes; x->b.bs = x->t.bins;
+  x->b.refs = x->t.refs; x->b.nodes = x->t.nodes; x->b.bs = x->t.bins;
   x->b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   x->b.leaf_max = (o && o->leaf_max) ? o->leaf_max : 1;
-  x->b.in_float = arpr__float_areas(x->t.tb, m);
+  x->b.in_float = arpr__float_areas(x->t.refs, m, &maxabs);
   x->b.node_count = 2;
   memset(x->t.nodes, 0, 2 * sizeof(arpr__node));
   if (m) {
@@ -2702,7 +2811,7 @@ static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst 
     arpr__range_bounds(&x->b, 0, m, &box, &cb);
     arpr__build_node(&x->b, 0, 0, m, 0, &box, &cb);
   }
-  for (i = 0; i < m; i++) x->order[i] = x->live[x->t.ids[i]];
+  for (i = 0; i < m; i++) x->order[i] = x->live[arpr__ref_id(&x->t.refs[i])];
   x->b.leaf_count += m == 0; /* an empty tree: one empty leaf */
   arpr__itree_grow(x, recs);
   return ARPR_OK;
