@@ -1677,22 +1677,31 @@ static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end, 
   uint32_t i = begin, j = end;
   const float thr = (float)(s->bin + 1);
   const int axis = s->axis;
+  float ci[4], cj[4];
   arpr__box_empty(lc);
   arpr__box_empty(rc);
-  while (i < j) {
-    arpr__box r = b->refs[i];
-    float c[4];
-    arpr__ref_cen(&r, c);
-    if (!((c[axis] - cmin) * scale >= thr)) {
-      arpr__box_grow4(lc, c, c);
-      i++;
-      continue;
+  for (;;) { /* left-goers from the front, right-goers from the back; the others swap */
+    for (; i < j; i++) {
+      arpr__ref_cen(&b->refs[i], ci);
+      if ((ci[axis] - cmin) * scale >= thr) break;
+      arpr__box_grow4(lc, ci, ci);
     }
-    arpr__box_grow4(rc, c, c);
-    b->refs[i] = b->refs[--j];
-    b->refs[j] = r;
+    for (; i < j; j--) {
+      arpr__ref_cen(&b->refs[j - 1], cj);
+      if (!((cj[axis] - cmin) * scale >= thr)) break;
+      arpr__box_grow4(rc, cj, cj);
+    }
+    if (i >= j) return i;
+    {
+      arpr__box x = b->refs[i];
+      b->refs[i] = b->refs[j - 1];
+      b->refs[j - 1] = x;
+    }
+    arpr__box_grow4(lc, cj, cj);
+    arpr__box_grow4(rc, ci, ci);
+    i++;
+    j--;
   }
-  return i;
 }
 
 /* The bounds of the triangles in bins [k0, k1) of an axis. */
@@ -1920,30 +1929,47 @@ static double arpr__node_area(const arpr__node *n) {
   return arpr__box_area(&b);
 }
 
-/* Largest binary height of the inner kids, kid `skip` replaced by heights hs. */
-static uint32_t arpr__kids_height(const arpr__collapse *c, const uint32_t *kid, int nk, int skip, uint32_t hs) {
-  uint32_t h = hs;
-  int j;
-  for (j = 0; j < nk; j++)
-    if (j != skip && !arpr__node_count(&c->nodes[kid[j]]) && c->height[kid[j]] > h) h = c->height[kid[j]];
-  return h;
+/* The kids of a wide node being planned: binary node, and for an inner
+   one its area and the larger binary height of its inner children (what
+   expanding it leaves below); area -1 marks a leaf. */
+typedef struct arpr__kids {
+  uint32_t node[8], below[8];
+  double area[8];
+  int n;
+} arpr__kids;
+
+static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_t bn) {
+  const arpr__node *n = &c->nodes[bn];
+  uint32_t h = 0;
+  k->node[j] = bn;
+  k->area[j] = -1;
+  k->below[j] = 0;
+  if (arpr__node_count(n)) return;
+  k->area[j] = arpr__node_area(n);
+  if (!arpr__node_count(&c->nodes[n->first])) h = c->height[n->first];
+  if (!arpr__node_count(&c->nodes[n->first + 1]) && c->height[n->first + 1] > h) h = c->height[n->first + 1];
+  k->below[j] = h;
 }
 
-/* The kid to expand next, or -1: largest area among those allowed. */
-static int arpr__expand_pick(const arpr__collapse *c, const uint32_t *kid, int nk, uint32_t acc) {
+/* The kid to expand next, or -1: largest area among those allowed. With
+   kid j expanded, the node's tallest inner kid is below[j] or the tallest
+   of the others (the first or second tallest of all). */
+static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint32_t acc) {
   double best_area = -1;
-  int j, best = -1;
-  for (j = 0; j < nk; j++) {
-    const arpr__node *n = &c->nodes[kid[j]];
-    uint32_t hs, h;
-    double a;
-    if (arpr__node_count(n)) continue;
-    hs = arpr__node_count(&c->nodes[n->first]) ? 0 : c->height[n->first];
-    if (!arpr__node_count(&c->nodes[n->first + 1]) && c->height[n->first + 1] > hs) hs = c->height[n->first + 1];
-    h = arpr__kids_height(c, kid, nk, j, hs);
-    if (acc + (uint32_t)nk + h > ARPR__WSTACK) continue;
-    a = arpr__node_area(n);
-    if (a > best_area) { best_area = a; best = j; }
+  uint32_t h1 = 0, h2 = 0;
+  int j, best = -1, top = -1;
+  for (j = 0; j < k->n; j++) {
+    uint32_t h = c->height[k->node[j]];
+    if (k->area[j] < 0) continue;
+    if (top < 0 || h > h1) { h2 = h1; h1 = h; top = j; }
+    else if (h > h2) h2 = h;
+  }
+  for (j = 0; j < k->n; j++) {
+    uint32_t h = j == top ? h2 : h1;
+    if (k->area[j] < 0) continue;
+    if (k->below[j] > h) h = k->below[j];
+    if (acc + (uint32_t)k->n + h > ARPR__WSTACK) continue;
+    if (k->area[j] > best_area) { best_area = k->area[j]; best = j; }
   }
   return best;
 }
@@ -1951,23 +1977,25 @@ static int arpr__expand_pick(const arpr__collapse *c, const uint32_t *kid, int n
 /* Plans wide node w from binary inner node bn, with acc stack entries
    possibly pending above it; returns w. */
 static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc) {
-  uint32_t w = c->count++, kid[8], *slot = c->kid + (size_t)w * c->slots;
-  int nk = 2, j;
-  kid[0] = arpr__node_child(&c->nodes[bn], 0);
-  kid[1] = arpr__node_child(&c->nodes[bn], 1);
-  while ((uint32_t)nk < c->branching) {
-    int e = arpr__expand_pick(c, kid, nk, acc);
+  uint32_t w = c->count++, *slot = c->kid + (size_t)w * c->slots;
+  arpr__kids k;
+  int j;
+  k.n = 2;
+  arpr__kid_set(c, &k, 0, arpr__node_child(&c->nodes[bn], 0));
+  arpr__kid_set(c, &k, 1, arpr__node_child(&c->nodes[bn], 1));
+  while ((uint32_t)k.n < c->branching) {
+    int e = arpr__expand_pick(c, &k, acc);
     uint32_t n;
     if (e < 0) break;
-    n = kid[e];
-    kid[e] = arpr__node_child(&c->nodes[n], 0);
-    kid[nk] = arpr__node_child(&c->nodes[n], 1);
-    nk++;
+    n = k.node[e];
+    arpr__kid_set(c, &k, e, arpr__node_child(&c->nodes[n], 0));
+    arpr__kid_set(c, &k, k.n, arpr__node_child(&c->nodes[n], 1));
+    k.n++;
   }
-  for (j = 0; j < (int)c->slots; j++) slot[j] = j < nk ? kid[j] : ARPR__EMPTY;
-  for (j = 0; j < nk; j++)
-    if (!arpr__node_count(&c->nodes[kid[j]]))
-      c->wid[(size_t)w * c->slots + j] = arpr__collapse_node(c, kid[j], acc + (uint32_t)nk - 1);
+  for (j = 0; j < (int)c->slots; j++) slot[j] = j < k.n ? k.node[j] : ARPR__EMPTY;
+  for (j = 0; j < k.n; j++)
+    if (k.area[j] >= 0)
+      c->wid[(size_t)w * c->slots + j] = arpr__collapse_node(c, k.node[j], acc + (uint32_t)k.n - 1);
   return w;
 }
 
