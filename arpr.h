@@ -1355,11 +1355,15 @@ ARPR__INLINE const arpr__tri *arpr__leaf_tri(const arpr_scene *s, uint32_t first
    ARPR__HUGEPAGES (the header then holds the mapping's size). */
 #define ARPR__HUGE 2097152u
 #define ARPR__HEAD 64u
-static void *arpr__sys_alloc(size_t size) {
+/* Blocks of at least `huge` bytes go on huge pages (4 MB for what a scene
+   keeps, so that the rounding to 2 MB costs it at most half as much
+   again; 1 MB for a build's temporaries, freed when it returns: 256 fresh
+   4 KB pages cost 2.4 ms here, one 2 MB huge page about 0.12 ms). */
+static void *arpr__sys_alloc_at(size_t size, size_t huge) {
   char *p;
   if (size > (size_t)-1 - 2 * ARPR__HUGE) return NULL;
 #ifdef ARPR__HUGEPAGES
-  if (size >= 2 * ARPR__HUGE) {
+  if (size >= huge) {
     size_t len = (size + ARPR__HEAD + ARPR__HUGE - 1) / ARPR__HUGE * ARPR__HUGE;
     char *raw = (char *)mmap(NULL, len + ARPR__HUGE, PROT_READ | PROT_WRITE, MAP_PRIVATE | ARPR__MAP_ANON, -1, 0);
     if (raw != (char *)MAP_FAILED) {
@@ -1372,12 +1376,15 @@ static void *arpr__sys_alloc(size_t size) {
       return p + ARPR__HEAD;
     }
   }
+#else
+  (void)huge;
 #endif
   p = (char *)malloc(size + ARPR__HEAD);
   if (!p) return NULL;
   *(size_t *)(void *)p = 0;
   return p + ARPR__HEAD;
 }
+static void *arpr__sys_alloc(size_t size) { return arpr__sys_alloc_at(size, 2 * ARPR__HUGE); }
 static void arpr__sys_free(void *ptr) {
   char *p = (char *)ptr - ARPR__HEAD;
   size_t len = *(size_t *)(void *)p;
@@ -1398,6 +1405,14 @@ static void arpr__free(const arpr_allocator *a, void *p) {
   if (!p) return;
   if (a->free) a->free(p, a->user);
   else ARPR_FREE(p, a->user);
+}
+/* A build's temporary (freed before it returns): huge pages from 1 MB on
+   with the default allocator (arpr__sys_alloc_at), freed by arpr__free. */
+static void *arpr__alloc_temp(const arpr_allocator *a, size_t size) {
+#ifdef ARPR__HUGEPAGES
+  if (!a->alloc && size >= ARPR__HUGE / 2) return arpr__sys_alloc_at(size, ARPR__HUGE / 2);
+#endif
+  return arpr__alloc(a, size);
 }
 
 static double arpr__now(void) {
@@ -2087,9 +2102,9 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
     c->height = (uint8_t *)scratch + 2 * per;
   } else {
     c->own = 1;
-    c->height = (uint8_t *)arpr__alloc(al, b->node_count);
-    c->kid = (uint32_t *)arpr__alloc(al, per);
-    c->wid = (uint32_t *)arpr__alloc(al, per);
+    c->height = (uint8_t *)arpr__alloc_temp(al, b->node_count);
+    c->kid = (uint32_t *)arpr__alloc_temp(al, per);
+    c->wid = (uint32_t *)arpr__alloc_temp(al, per);
     if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
   }
   arpr__heights(b->nodes, b->node_count, c->height);
@@ -2432,8 +2447,8 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   memset(&al, 0, sizeof(al));
   if (o) al = o->allocator;
   memset(&t, 0, sizeof(t));
-  t.refs = (arpr__box *)arpr__alloc(&al, sizeof(arpr__box) * (size_t)nt);
-  t.nodes = (arpr__node *)arpr__alloc(&al, sizeof(arpr__node) * 2 * (size_t)nt);
+  t.refs = (arpr__box *)arpr__alloc_temp(&al, sizeof(arpr__box) * (size_t)nt);
+  t.nodes = (arpr__node *)arpr__alloc_temp(&al, sizeof(arpr__node) * 2 * (size_t)nt);
   t.bins = (arpr__bins *)arpr__alloc(&al, sizeof(arpr__bins));
   if (!t.refs || !t.nodes || !t.bins) {
     arpr__temp_free(&al, &t);

@@ -365,5 +365,27 @@ void test_whitebox_sys_alloc(void) {
 #endif
   (void)mapped;
   CHECK(arpr__sys_alloc((size_t)-1) == NULL); /* no overflow of the size */
+  { /* a build's temporaries: huge pages from 1 MB on (default allocator only) */
+    static const size_t tsizes[] = { ARPR__HUGE / 2 - 1, ARPR__HUGE / 2, 3 * ARPR__HUGE };
+    arpr_allocator none;
+    memset(&none, 0, sizeof none);
+    for (i = 0; i < 3; i++) {
+      size_t n = tsizes[i], len;
+      unsigned char *p = (unsigned char *)arpr__alloc_temp(&none, n);
+      CHECKF(p != NULL, "temporary of %zu bytes", n);
+      if (!p) continue;
+      memset(p, 5, n);
+      CHECK(p[0] == 5 && p[n - 1] == 5);
+      len = *(size_t *)(void *)(p - ARPR__HEAD);
+#ifdef ARPR__HUGEPAGES
+      CHECKF(i == 0 ? len == 0 : (len >= n + ARPR__HEAD && len % ARPR__HUGE == 0 &&
+                                  (uintptr_t)(p - ARPR__HEAD) % ARPR__HUGE == 0),
+             "temporary of %zu bytes: mapping of %zu", n, len);
+#else
+      CHECKF(len == 0, "temporary of %zu bytes mapped without ARPR__HUGEPAGES (%zu)", n, len);
+#endif
+      arpr__free(&none, p);
+    }
+  }
 #endif
 }
