@@ -1570,8 +1570,10 @@ struct arpr__bins {
 static void arpr__bins_clear(arpr__box (*bx)[64], uint32_t (*cn)[64], int nb) {
   int a, k;
   for (a = 0; a < 3; a++) {
-    for (k = 0; k < nb; k++) arpr__box_empty(&bx[a][k]);
-    memset(cn[a], 0, sizeof(uint32_t) * (size_t)nb);
+    for (k = 0; k < nb; k++) {
+      arpr__box_empty(&bx[a][k]);
+      cn[a][k] = 0;
+    }
   }
 }
 
@@ -1656,14 +1658,61 @@ ARPR__INLINE double arpr__area(const arpr__box *b, int in_float) {
    caller turns the best into 1 + sum / parent area). Only the non-empty
    bins are swept: a split after an empty bin has the boxes and counts of
    the split before it, so it never costs strictly less. */
+#if ARPR__BACKEND >= 4
+/* arpr__box_areaf of a non-empty box in registers: the same products and
+   sums, in the same order */
+ARPR__INLINE float arpr__areaf4(__m128 lo, __m128 hi) {
+  __m128 d = _mm_sub_ps(hi, lo);
+  __m128 p = _mm_mul_ps(d, _mm_shuffle_ps(d, d, _MM_SHUFFLE(3, 0, 2, 1))); /* xy, yz, zx */
+  __m128 t = _mm_add_ss(p, _mm_shuffle_ps(p, p, _MM_SHUFFLE(1, 1, 1, 1)));
+  return _mm_cvtss_f32(_mm_add_ss(t, _mm_movehl_ps(p, p)));
+}
+
+/* arpr__split_axis's sweeps with float areas and the boxes in registers. */
+static void arpr__split_axis4(const arpr__bins *bs, int axis, const int *idx, int n, arpr__split *best) {
+  double rarea[64];
+  uint32_t rcnt[64], nl = 0;
+  __m128 lo = _mm_set1_ps(FLT_MAX), hi = _mm_set1_ps(-FLT_MAX);
+  int j;
+  for (j = n - 1; j > 0; j--) {
+    const arpr__box *x = &bs->box[axis][idx[j]];
+    lo = _mm_min_ps(lo, _mm_loadu_ps(x->lo));
+    hi = _mm_max_ps(hi, _mm_loadu_ps(x->hi));
+    nl += bs->cnt[axis][idx[j]];
+    rcnt[j - 1] = nl;
+    rarea[j - 1] = (double)arpr__areaf4(lo, hi);
+  }
+  nl = 0;
+  lo = _mm_set1_ps(FLT_MAX);
+  hi = _mm_set1_ps(-FLT_MAX);
+  for (j = 0; j < n - 1; j++) {
+    const arpr__box *x = &bs->box[axis][idx[j]];
+    double cost;
+    lo = _mm_min_ps(lo, _mm_loadu_ps(x->lo));
+    hi = _mm_max_ps(hi, _mm_loadu_ps(x->hi));
+    nl += bs->cnt[axis][idx[j]];
+    cost = (double)arpr__areaf4(lo, hi) * nl + rarea[j] * rcnt[j];
+    if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
+  }
+}
+#endif
+
 static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_float, arpr__split *best) {
   arpr__box right, left;
   double rarea[64];
   uint32_t rcnt[64], nl = 0;
   int k, j, n = 0, idx[64];
-  for (k = 0; k < nb; k++)
-    if (bs->cnt[axis][k]) idx[n++] = k;
+  for (k = 0; k < nb; k++) {
+    idx[n] = k;
+    n += bs->cnt[axis][k] != 0;
+  }
   if (n < 2) return;
+#if ARPR__BACKEND >= 4
+  if (in_float) {
+    arpr__split_axis4(bs, axis, idx, n, best);
+    return;
+  }
+#endif
   arpr__box_empty(&right);
   for (j = n - 1; j > 0; j--) {
     arpr__box_grow(&right, &bs->box[axis][idx[j]]);
