@@ -1679,13 +1679,13 @@ static void arpr__split_axis4(const arpr__bins *bs, int axis, const int *idx, in
     lo = _mm_min_ps(lo, _mm_loadu_ps(x->lo));
     hi = _mm_max_ps(hi, _mm_loadu_ps(x->hi));
     nl += bs->cnt[axis][idx[j]];
-    rcnt[j - 1] = nl;
+    rcnt[j - 1] = nl; /* references in bins idx[j..n-1] */
     rarea[j - 1] = (double)arpr__areaf4(lo, hi);
   }
   nl = 0;
   lo = _mm_set1_ps(FLT_MAX);
   hi = _mm_set1_ps(-FLT_MAX);
-  for (j = 0; j < n - 1; j++) {
+  for (j = 0; j < n - 1; j++) { /* the left side: bins idx[0..j] */
     const arpr__box *x = &bs->box[axis][idx[j]];
     double cost;
     lo = _mm_min_ps(lo, _mm_loadu_ps(x->lo));
@@ -1731,8 +1731,10 @@ static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_floa
   }
 }
 
-/* Partitions ids[begin,end) by the split; returns the first right index.
-   lc, rc: the centroid bounds of the two sides. A triangle goes left when
+/* Partitions refs[begin,end) by the split; returns the first right index.
+   Two-sided: a right-goer found from the front swaps with a left-goer
+   found from the back, so a reference in place does not move. lc, rc:
+   the centroid bounds of the two sides. A triangle goes left when
    its bin (arpr__bin) is at most s->bin, that is unless (c - cmin) * scale
    >= s->bin + 1 (s->bin < nb - 1: the clamp to nb - 1 goes right too, a
    negative or NaN product left as bin 0). */
@@ -1784,7 +1786,7 @@ static void arpr__make_leaf(arpr__builder *b, arpr__node *n, uint32_t begin,
   if (depth > b->max_depth) b->max_depth = depth;
 }
 
-/* Bounds of the triangles of ids[begin,end) and of their centroids. */
+/* Bounds of the triangles of refs[begin,end) and of their centroids. */
 static void arpr__range_bounds(const arpr__builder *b, uint32_t begin, uint32_t end, arpr__box *box,
                                arpr__box *cb) {
   uint32_t i;
@@ -1799,7 +1801,7 @@ static void arpr__range_bounds(const arpr__builder *b, uint32_t begin, uint32_t 
   }
 }
 
-/* Node ni over ids[begin,end), whose triangles' bounds are box and their
+/* Node ni over refs[begin,end), whose triangles' bounds are box and their
    centroids' cb: a leaf, or a split whose children's bounds come from the
    bins (triangle boxes) and the partition (centroids), so each level reads
    every triangle twice (binning, partition), not three times. The subtree
