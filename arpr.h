@@ -72,12 +72,17 @@
       A scene owns one block for nodes and triangles, allocated through the
       allocator in arpr_scene_options (or ARPR_MALLOC/ARPR_FREE, or the
       default: malloc, except that on Linux (x86, arm64) blocks of 4 MB and
-      more are mapped 2 MB aligned and offered to transparent huge pages
-      with madvise; ARPR_NO_HUGEPAGES turns that off). Huge pages spare the
-      build most of its page faults: Conference built in 0.11 s instead of
-      0.22 s (SSE, 8 slots, one process, median of 9 builds alternating with
-      the plain malloc allocator; the first builds 0.23 and 0.27 s);
-      bench/BUILD.md has the build times beside Embree's.
+      more, and a build's temporaries of 1 MB and more, are mapped 2 MB
+      aligned and offered to transparent huge pages with madvise;
+      ARPR_NO_HUGEPAGES turns that off). Huge pages spare the build most of
+      its page faults (about 9.5 us per fresh 4 KB page on this project's
+      VMs, against 0.12 ms for a 2 MB page when the kernel has one ready):
+      Conference built in 0.11 s instead of 0.22 s (SSE, 8 slots, one
+      process, median of 9 builds alternating with the plain malloc
+      allocator; the first builds 0.23 and 0.27 s). The build's
+      temporaries are 32 bytes per triangle of references (bounds and
+      index, partitioned in place) and room for 2 binary nodes per
+      triangle; bench/BUILD.md has the build times beside Embree's.
       Packet and one-ray traversal allocate nothing: their working set
       lives on the caller's stack. The stream calls allocate their packet,
       its working copy, ADAPTIVE's state, an instance scene's per-ray state
@@ -1016,6 +1021,35 @@ ARPR__INLINE float arpr__up(float x) {
 #define ARPR__ROBUST_SCALE 1.0000003576278687f
 
 /* >>simd: lane wrappers; kernels are written once against these --------- */
+/* Four SSE lanes (q) on every x86 SIMD back end: the SSE back end's own
+   lanes, and beside the W ones on AVX2 and AVX-512 the one-ray leaf-block
+   test's (ARPR__WT_KERNELS). On the scalar back end q is its one lane. */
+#if ARPR__BACKEND >= 4
+typedef __m128 arpr__qf;
+ARPR__INLINE arpr__qf arpr__q1(float x) { return _mm_set1_ps(x); }
+ARPR__INLINE arpr__qf arpr__qld(const float *p) { return _mm_loadu_ps(p); }
+ARPR__INLINE void arpr__qst(float *p, arpr__qf v) { _mm_storeu_ps(p, v); }
+ARPR__INLINE arpr__qf arpr__qadd(arpr__qf a, arpr__qf b) { return _mm_add_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qsub(arpr__qf a, arpr__qf b) { return _mm_sub_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qmulx(arpr__qf a, arpr__qf b) {
+  arpr__qf r = _mm_mul_ps(a, b);
+  ARPR__NOFUSE_V(r);
+  return r;
+}
+ARPR__INLINE arpr__qf arpr__qdiv(arpr__qf a, arpr__qf b) { return _mm_div_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qmin(arpr__qf a, arpr__qf b) { return _mm_min_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qmax(arpr__qf a, arpr__qf b) { return _mm_max_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qle(arpr__qf a, arpr__qf b) { return _mm_cmple_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qlt(arpr__qf a, arpr__qf b) { return _mm_cmplt_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qeq(arpr__qf a, arpr__qf b) { return _mm_cmpeq_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qand(arpr__qf a, arpr__qf b) { return _mm_and_ps(a, b); }
+ARPR__INLINE arpr__qf arpr__qor(arpr__qf a, arpr__qf b) { return _mm_or_ps(a, b); }
+ARPR__INLINE int arpr__qbits(arpr__qf m) { return _mm_movemask_ps(m); }
+ARPR__INLINE arpr__qf arpr__qabs(arpr__qf a) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), a); }
+/* 4 floats at p (a leaf block's plane: the lanes past its end are masked) */
+ARPR__INLINE arpr__qf arpr__qldn(const float *p, int n) { (void)n; return _mm_loadu_ps(p); }
+#endif
+
 #if ARPR__BACKEND == 16
 typedef __m512 arpr__vf;
 typedef __mmask16 arpr__vm;
@@ -1109,30 +1143,26 @@ ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) {
   return _mm_cvtss_f32(y);
 }
 #elif ARPR__SSE
-typedef __m128 arpr__vf;
-typedef __m128 arpr__vm;
-ARPR__INLINE arpr__vf arpr__v1(float x) { return _mm_set1_ps(x); }
-ARPR__INLINE arpr__vf arpr__vld(const float *p) { return _mm_loadu_ps(p); }
-ARPR__INLINE void arpr__vst(float *p, arpr__vf v) { _mm_storeu_ps(p, v); }
-ARPR__INLINE arpr__vf arpr__vadd(arpr__vf a, arpr__vf b) { return _mm_add_ps(a, b); }
-ARPR__INLINE arpr__vf arpr__vsub(arpr__vf a, arpr__vf b) { return _mm_sub_ps(a, b); }
+typedef arpr__qf arpr__vf; /* the four lanes above */
+typedef arpr__qf arpr__vm;
+#define arpr__v1 arpr__q1
+#define arpr__vld arpr__qld
+#define arpr__vst arpr__qst
+#define arpr__vadd arpr__qadd
+#define arpr__vsub arpr__qsub
+#define arpr__vmulx arpr__qmulx
+#define arpr__vdiv arpr__qdiv
+#define arpr__vmin arpr__qmin
+#define arpr__vmax arpr__qmax
+#define arpr__vle arpr__qle
+#define arpr__vlt arpr__qlt
+#define arpr__veq arpr__qeq
+#define arpr__vand arpr__qand
+#define arpr__vor arpr__qor
+#define arpr__vbits arpr__qbits
+#define arpr__vabs arpr__qabs
 ARPR__INLINE arpr__vf arpr__vmul(arpr__vf a, arpr__vf b) { return _mm_mul_ps(a, b); }
-ARPR__INLINE arpr__vf arpr__vmulx(arpr__vf a, arpr__vf b) {
-  arpr__vf r = _mm_mul_ps(a, b);
-  ARPR__NOFUSE_V(r);
-  return r;
-}
-ARPR__INLINE arpr__vf arpr__vdiv(arpr__vf a, arpr__vf b) { return _mm_div_ps(a, b); }
-ARPR__INLINE arpr__vf arpr__vmin(arpr__vf a, arpr__vf b) { return _mm_min_ps(a, b); }
-ARPR__INLINE arpr__vf arpr__vmax(arpr__vf a, arpr__vf b) { return _mm_max_ps(a, b); }
-ARPR__INLINE arpr__vm arpr__vle(arpr__vf a, arpr__vf b) { return _mm_cmple_ps(a, b); }
-ARPR__INLINE arpr__vm arpr__vlt(arpr__vf a, arpr__vf b) { return _mm_cmplt_ps(a, b); }
-ARPR__INLINE arpr__vm arpr__veq(arpr__vf a, arpr__vf b) { return _mm_cmpeq_ps(a, b); }
 ARPR__INLINE arpr__vm arpr__vunord(arpr__vf a, arpr__vf b) { return _mm_cmpunord_ps(a, b); }
-ARPR__INLINE arpr__vm arpr__vand(arpr__vm a, arpr__vm b) { return _mm_and_ps(a, b); }
-ARPR__INLINE arpr__vm arpr__vor(arpr__vm a, arpr__vm b) { return _mm_or_ps(a, b); }
-ARPR__INLINE int arpr__vbits(arpr__vm m) { return _mm_movemask_ps(m); }
-ARPR__INLINE arpr__vf arpr__vabs(arpr__vf a) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), a); }
 ARPR__INLINE arpr__vf arpr__vsel(arpr__vm m, arpr__vf a, arpr__vf b) {
   return _mm_or_ps(_mm_and_ps(m, a), _mm_andnot_ps(m, b));
 }
@@ -1187,6 +1217,20 @@ ARPR__INLINE arpr__vf arpr__vldn(const float *p, int n) { (void)n; return *p; }
 ARPR__INLINE float arpr__vminof(arpr__vf a, int bits) { return (bits & 1) ? a : INFINITY; }
 #endif
 #define ARPR__WMASK ((1 << ARPR__W) - 1)
+
+#if ARPR__BACKEND >= 4
+#define ARPR__QL 4
+#else /* the scalar back end: q is its one lane */
+typedef arpr__vf arpr__qf;
+#define ARPR__QL ARPR__W
+#define arpr__q1 arpr__v1
+#define arpr__qst arpr__vst
+#define arpr__qsub arpr__vsub
+#define arpr__qmulx arpr__vmulx
+#define arpr__qldn arpr__vldn
+#endif
+#define ARPR__QMASK ((1 << ARPR__QL) - 1)
+
 
 ARPR__INLINE int arpr__popcount(unsigned x) {
 #if defined(__GNUC__) || defined(__clang__)
@@ -3702,24 +3746,96 @@ ARPR__INLINE void arpr__wt_gather(const arpr__rays *r, const float *const *vs, s
   }
 }
 
-/* Lanes whose U, V or W came out exactly 0 are recomputed in double (rare:
-   kept out of line, so its buffers are no part of the kernels' frames). */
-ARPR__NOINLINE void arpr__wt_double(int lanes, arpr__vf *U, arpr__vf *V, arpr__vf *W, arpr__vf Ax,
-                            arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy) {
-  float ax[ARPR__W], ay[ARPR__W], bx[ARPR__W], by[ARPR__W], cx[ARPR__W], cy[ARPR__W];
-  float u[ARPR__W], v[ARPR__W], w[ARPR__W];
-  arpr__vst(ax, Ax); arpr__vst(ay, Ay); arpr__vst(bx, Bx); arpr__vst(by, By);
-  arpr__vst(cx, Cx); arpr__vst(cy, Cy);
-  arpr__vst(u, *U); arpr__vst(v, *V); arpr__vst(w, *W);
-  while (lanes) {
-    int l = arpr__ctz((unsigned)lanes);
-    lanes &= lanes - 1;
-    u[l] = (float)((double)cx[l] * (double)by[l] - (double)cy[l] * (double)bx[l]);
-    v[l] = (float)((double)ax[l] * (double)cy[l] - (double)ay[l] * (double)cx[l]);
-    w[l] = (float)((double)bx[l] * (double)ay[l] - (double)by[l] * (double)ax[l]);
-  }
-  *U = arpr__vld(u); *V = arpr__vld(v); *W = arpr__vld(w);
+/* The watertight test's lane-parallel parts, written once for two lane
+   sets P of N lanes: v, the back end's W lanes (the W-ray kernel: SIMD and
+   packet leaves), and q, 4 lanes on AVX2 and AVX-512 (the one-ray leaf
+   block test, arpr__block_wt: a block holds up to ARPR_LEAF_MAX = 4
+   triangles by default, and 16 lanes cost a 512-bit operation, two
+   256-bit ones on this project's machines, for at most 4 of them). Lane
+   by lane both are the same operations in the same order, so their bits
+   cannot diverge. */
+#define ARPR__WT_KERNELS(P, N) \
+/* Lanes whose U, V or W came out exactly 0 are recomputed in double (rare: \
+   kept out of line, so its buffers are no part of the kernels' frames). */ \
+ARPR__NOINLINE void arpr__wt_double_##P(int lanes, arpr__##P##f *U, arpr__##P##f *V, arpr__##P##f *W, arpr__##P##f Ax, \
+                            arpr__##P##f Ay, arpr__##P##f Bx, arpr__##P##f By, arpr__##P##f Cx, arpr__##P##f Cy) { \
+  float ax[N], ay[N], bx[N], by[N], cx[N], cy[N]; \
+  float u[N], v[N], w[N]; \
+  arpr__##P##st(ax, Ax); arpr__##P##st(ay, Ay); arpr__##P##st(bx, Bx); arpr__##P##st(by, By); \
+  arpr__##P##st(cx, Cx); arpr__##P##st(cy, Cy); \
+  arpr__##P##st(u, *U); arpr__##P##st(v, *V); arpr__##P##st(w, *W); \
+  while (lanes) { \
+    int l = arpr__ctz((unsigned)lanes); \
+    lanes &= lanes - 1; \
+    u[l] = (float)((double)cx[l] * (double)by[l] - (double)cy[l] * (double)bx[l]); \
+    v[l] = (float)((double)ax[l] * (double)cy[l] - (double)ay[l] * (double)cx[l]); \
+    w[l] = (float)((double)bx[l] * (double)ay[l] - (double)by[l] * (double)ax[l]); \
+  } \
+  *U = arpr__##P##ld(u); *V = arpr__##P##ld(v); *W = arpr__##P##ld(w); \
+} \
+\
+/* arpr__wt_dt on the lanes of P: the same operations in the same order. */ \
+ARPR__INLINE arpr__##P##f arpr__wt_dtv_##P(arpr__##P##f mx, arpr__##P##f my, arpr__##P##f mz, arpr__##P##f me, arpr__##P##f inv, \
+                                   arpr__##P##f asz) { \
+  arpr__##P##f e = arpr__##P##mulx(me, inv), dz = arpr__##P##mulx(arpr__##P##1(ARPR__GAMMA3), mz); \
+  arpr__##P##f dx = arpr__##P##mulx(arpr__##P##1(ARPR__GAMMA5), arpr__##P##add(mx, mz)); \
+  arpr__##P##f dy = arpr__##P##mulx(arpr__##P##1(ARPR__GAMMA5), arpr__##P##add(my, mz)); \
+  arpr__##P##f xi = arpr__##P##mulx(mx, inv), yi = arpr__##P##mulx(my, inv); \
+  arpr__##P##f dei = arpr__##P##add(arpr__##P##add(arpr__##P##mulx(arpr__##P##mulx(arpr__##P##1(ARPR__GAMMA2), xi), my), arpr__##P##mulx(dy, xi)), \
+                            arpr__##P##mulx(dx, yi)); \
+  arpr__##P##f du = arpr__##P##mulx(arpr__##P##1(3.0f), arpr__##P##add(arpr__##P##mulx(arpr__##P##mulx(arpr__##P##1(2.0f), dz), e), \
+                                                       arpr__##P##mulx(arpr__##P##mulx(arpr__##P##1(2.0f), dei), mz))); \
+  return arpr__##P##mulx(du, asz); \
+} \
+ARPR__INLINE arpr__##P##f arpr__##P##max3a(arpr__##P##f a, arpr__##P##f b, arpr__##P##f c) { \
+  return arpr__##P##max(arpr__##P##max(arpr__##P##abs(a), arpr__##P##abs(b)), arpr__##P##abs(c)); \
+} \
+\
+/* The rest of the watertight test on the lanes of P, from the sheared vertices: \
+   the lanes of mask that hit, with t, u, v in *out (arpr__tri_wt1's \
+   operations, lane by lane; shared by the W-ray kernel and the leaf \
+   blocks, so their bits cannot diverge). Lanes whose t falls outside \
+   [tmin, tcur] (tcur: the hit so far) are dropped before the error bound: \
+   they could not win anyway. */ \
+typedef struct arpr__bwt_##P { arpr__##P##f t, u, v; int front; } arpr__bwt_##P; /* front: lanes with det > 0 */ \
+\
+ARPR__INLINE int arpr__wt_solve_##P(arpr__##P##f Ax, arpr__##P##f Ay, arpr__##P##f Bx, arpr__##P##f By, arpr__##P##f Cx, arpr__##P##f Cy, \
+                                arpr__##P##f Akz, arpr__##P##f Bkz, arpr__##P##f Ckz, arpr__##P##f sz, arpr__##P##f tmin, arpr__##P##f tcur, \
+                                int mask, arpr__bwt_##P *out) { \
+  arpr__##P##f U = arpr__##P##sub(arpr__##P##mulx(Cx, By), arpr__##P##mulx(Cy, Bx)); \
+  arpr__##P##f V = arpr__##P##sub(arpr__##P##mulx(Ax, Cy), arpr__##P##mulx(Ay, Cx)); \
+  arpr__##P##f W = arpr__##P##sub(arpr__##P##mulx(Bx, Ay), arpr__##P##mulx(By, Ax)); \
+  arpr__##P##f det, T_, rcp, dt, zero = arpr__##P##1(0); \
+  int ok = arpr__##P##bits(arpr__##P##or(arpr__##P##or(arpr__##P##eq(U, zero), arpr__##P##eq(V, zero)), arpr__##P##eq(W, zero))) & mask; \
+  if (ARPR__UNLIKELY(ok)) arpr__wt_double_##P(ok, &U, &V, &W, Ax, Ay, Bx, By, Cx, Cy); \
+  /* mixed signs: the least below 0 and the largest above (a NaN lane is \
+     dropped by the det check below whatever this says) */ \
+  ok = arpr__##P##bits(arpr__##P##and(arpr__##P##lt(arpr__##P##min(arpr__##P##min(U, V), W), zero), \
+                              arpr__##P##lt(zero, arpr__##P##max(arpr__##P##max(U, V), W)))); \
+  det = arpr__##P##add(arpr__##P##add(U, V), W); \
+  ok = mask & ~ok & ~arpr__##P##bits(arpr__##P##eq(det, zero)) & arpr__##P##bits(arpr__##P##eq(arpr__##P##sub(det, det), zero)); \
+  if (!ok) return 0; \
+  T_ = arpr__##P##add(arpr__##P##add(arpr__##P##mulx(U, Akz), arpr__##P##mulx(V, Bkz)), arpr__##P##mulx(W, Ckz)); \
+  rcp = arpr__##P##div(arpr__##P##1(1.0f), det); \
+  out->t = arpr__##P##mulx(arpr__##P##mulx(T_, rcp), sz); \
+  /* outside [tmin, the hit so far]: no winner (arpr__wins), so no bound */ \
+  ok &= arpr__##P##bits(arpr__##P##and(arpr__##P##le(tmin, out->t), arpr__##P##le(out->t, tcur))); \
+  if (!ok) return 0; \
+  dt = arpr__wt_dtv_##P(arpr__##P##max3a(Ax, Bx, Cx), arpr__##P##max3a(Ay, By, Cy), arpr__##P##max3a(Akz, Bkz, Ckz), \
+                    arpr__##P##max3a(U, V, W), arpr__##P##abs(rcp), arpr__##P##abs(sz)); \
+  ok &= arpr__##P##bits(arpr__##P##lt(dt, arpr__##P##abs(out->t))); \
+  out->u = arpr__##P##mulx(V, rcp); \
+  out->v = arpr__##P##mulx(W, rcp); \
+  out->front = arpr__##P##bits(arpr__##P##lt(zero, det)); \
+  return ok; \
 }
+ARPR__WT_KERNELS(v, ARPR__W)
+#if ARPR__BACKEND >= 8
+ARPR__WT_KERNELS(q, 4)
+#else /* the 4-lane set is the W-lane one */
+typedef arpr__bwt_v arpr__bwt_q;
+#define arpr__wt_solve_q arpr__wt_solve_v
+#endif
 
 /* Hands the lanes that passed to arpr__accept (front: the lanes that
    met the front face; t already within [tmin, the hit so far]); returns
@@ -3737,61 +3853,7 @@ static int arpr__accept_lanes(arpr__rays *r, uint32_t id, int p, int ok, arpr__v
   return got;
 }
 
-/* arpr__wt_dt on W lanes: the same operations in the same order. */
-ARPR__INLINE arpr__vf arpr__wt_dtv(arpr__vf mx, arpr__vf my, arpr__vf mz, arpr__vf me, arpr__vf inv,
-                                   arpr__vf asz) {
-  arpr__vf e = arpr__vmulx(me, inv), dz = arpr__vmulx(arpr__v1(ARPR__GAMMA3), mz);
-  arpr__vf dx = arpr__vmulx(arpr__v1(ARPR__GAMMA5), arpr__vadd(mx, mz));
-  arpr__vf dy = arpr__vmulx(arpr__v1(ARPR__GAMMA5), arpr__vadd(my, mz));
-  arpr__vf xi = arpr__vmulx(mx, inv), yi = arpr__vmulx(my, inv);
-  arpr__vf dei = arpr__vadd(arpr__vadd(arpr__vmulx(arpr__vmulx(arpr__v1(ARPR__GAMMA2), xi), my), arpr__vmulx(dy, xi)),
-                            arpr__vmulx(dx, yi));
-  arpr__vf du = arpr__vmulx(arpr__v1(3.0f), arpr__vadd(arpr__vmulx(arpr__vmulx(arpr__v1(2.0f), dz), e),
-                                                       arpr__vmulx(arpr__vmulx(arpr__v1(2.0f), dei), mz)));
-  return arpr__vmulx(du, asz);
-}
-ARPR__INLINE arpr__vf arpr__vmax3a(arpr__vf a, arpr__vf b, arpr__vf c) {
-  return arpr__vmax(arpr__vmax(arpr__vabs(a), arpr__vabs(b)), arpr__vabs(c));
-}
 
-/* The rest of the watertight test on W lanes, from the sheared vertices:
-   the lanes of mask that hit, with t, u, v in *out (arpr__tri_wt1's
-   operations, lane by lane; shared by the W-ray kernel and the leaf
-   blocks, so their bits cannot diverge). Lanes whose t falls outside
-   [tmin, tcur] (tcur: the hit so far) are dropped before the error bound:
-   they could not win anyway. */
-typedef struct arpr__bwt { arpr__vf t, u, v; int front; } arpr__bwt; /* front: lanes with det > 0 */
-
-ARPR__INLINE int arpr__wt_solve(arpr__vf Ax, arpr__vf Ay, arpr__vf Bx, arpr__vf By, arpr__vf Cx, arpr__vf Cy,
-                                arpr__vf Akz, arpr__vf Bkz, arpr__vf Ckz, arpr__vf sz, arpr__vf tmin, arpr__vf tcur,
-                                int mask, arpr__bwt *out) {
-  arpr__vf U = arpr__vsub(arpr__vmulx(Cx, By), arpr__vmulx(Cy, Bx));
-  arpr__vf V = arpr__vsub(arpr__vmulx(Ax, Cy), arpr__vmulx(Ay, Cx));
-  arpr__vf W = arpr__vsub(arpr__vmulx(Bx, Ay), arpr__vmulx(By, Ax));
-  arpr__vf det, T_, rcp, dt, zero = arpr__v1(0);
-  int ok = arpr__vbits(arpr__vor(arpr__vor(arpr__veq(U, zero), arpr__veq(V, zero)), arpr__veq(W, zero))) & mask;
-  if (ARPR__UNLIKELY(ok)) arpr__wt_double(ok, &U, &V, &W, Ax, Ay, Bx, By, Cx, Cy);
-  /* mixed signs: the least below 0 and the largest above (a NaN lane is
-     dropped by the det check below whatever this says) */
-  ok = arpr__vbits(arpr__vand(arpr__vlt(arpr__vmin(arpr__vmin(U, V), W), zero),
-                              arpr__vlt(zero, arpr__vmax(arpr__vmax(U, V), W))));
-  det = arpr__vadd(arpr__vadd(U, V), W);
-  ok = mask & ~ok & ~arpr__vbits(arpr__veq(det, zero)) & arpr__vbits(arpr__veq(arpr__vsub(det, det), zero));
-  if (!ok) return 0;
-  T_ = arpr__vadd(arpr__vadd(arpr__vmulx(U, Akz), arpr__vmulx(V, Bkz)), arpr__vmulx(W, Ckz));
-  rcp = arpr__vdiv(arpr__v1(1.0f), det);
-  out->t = arpr__vmulx(arpr__vmulx(T_, rcp), sz);
-  /* outside [tmin, the hit so far]: no winner (arpr__wins), so no bound */
-  ok &= arpr__vbits(arpr__vand(arpr__vle(tmin, out->t), arpr__vle(out->t, tcur)));
-  if (!ok) return 0;
-  dt = arpr__wt_dtv(arpr__vmax3a(Ax, Bx, Cx), arpr__vmax3a(Ay, By, Cy), arpr__vmax3a(Akz, Bkz, Ckz),
-                    arpr__vmax3a(U, V, W), arpr__vabs(rcp), arpr__vabs(sz));
-  ok &= arpr__vbits(arpr__vlt(dt, arpr__vabs(out->t)));
-  out->u = arpr__vmulx(V, rcp);
-  out->v = arpr__vmulx(W, rcp);
-  out->front = arpr__vbits(arpr__vlt(zero, det));
-  return ok;
-}
 
 /* The watertight test of the triangle with vertices vs (stride: as
    arpr__wt_gather) and id. */
@@ -3799,10 +3861,10 @@ ARPR__INLINE int arpr__tri_wtv_at(arpr__rays *r, const float *const *vs, size_t 
                                   int mask) {
   arpr__wt_in w;
   arpr__vf sx = arpr__vld(r->sx + p), sy = arpr__vld(r->sy + p), sz = arpr__vld(r->sz + p);
-  arpr__bwt h;
+  arpr__bwt_v h;
   int ok;
   arpr__wt_gather(r, vs, stride, p, mask, &w);
-  ok = arpr__wt_solve(arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)), arpr__vsub(w.aky, arpr__vmulx(sy, w.akz)),
+  ok = arpr__wt_solve_v(arpr__vsub(w.akx, arpr__vmulx(sx, w.akz)), arpr__vsub(w.aky, arpr__vmulx(sy, w.akz)),
                       arpr__vsub(w.bkx, arpr__vmulx(sx, w.bkz)), arpr__vsub(w.bky, arpr__vmulx(sy, w.bkz)),
                       arpr__vsub(w.ckx, arpr__vmulx(sx, w.ckz)), arpr__vsub(w.cky, arpr__vmulx(sy, w.ckz)),
                       w.akz, w.bkz, w.ckz, sz, arpr__vld(r->tmin + p), arpr__vld(r->t + p), mask, &h);
@@ -3870,46 +3932,37 @@ ARPR__INLINE int arpr__leaf_triv(arpr__rays *r, uint32_t first, uint32_t c, uint
   return arpr__triv(r, arpr__leaf_tri(r->scene, first, c, k, &tmp), p, mask);
 }
 
-/* >>leaf_block: one ray against W triangles of a leaf block at once ------ */
-/* One ray's constants of the block test, broadcast once per ray on the SSE
-   and scalar back ends (on AVX2 and AVX-512 once per block: six 32- or
-   64-byte vectors would cost the one-ray stack 192 or 384 bytes, and a
-   broadcast from memory is one instruction there). */
-typedef struct arpr__bray { arpr__vf okx, oky, okz, sx, sy, sz; } arpr__bray;
-#define ARPR__BRAY_PER_RAY (ARPR__W <= 4)
+/* >>leaf_block: one ray against up to 4 triangles of a leaf block at once */
+/* (ARPR__QL lanes: 4 on every x86 SIMD back end, 1 on the scalar one.)
+   One ray's constants of the block test, broadcast once per ray. */
+typedef struct arpr__bray { arpr__qf okx, oky, okz, sx, sy, sz; } arpr__bray;
 
 ARPR__INLINE void arpr__bray_init(arpr__bray *w, const arpr__ray1 *q) {
-  w->okx = arpr__v1(q->o[q->kx]); w->oky = arpr__v1(q->o[q->ky]); w->okz = arpr__v1(q->o[q->kz]);
-  w->sx = arpr__v1(q->sx); w->sy = arpr__v1(q->sy); w->sz = arpr__v1(q->sz);
+  w->okx = arpr__q1(q->o[q->kx]); w->oky = arpr__q1(q->o[q->ky]); w->okz = arpr__q1(q->o[q->kz]);
+  w->sx = arpr__q1(q->sx); w->sy = arpr__q1(q->sy); w->sz = arpr__q1(q->sz);
 }
 
 /* Lane by lane the operations of arpr__tri_wt1 in its order (the vertex
    planes per lane, the ray's constants broadcast), products through
-   arpr__vmulx, exactly zero U, V or W recomputed in double, the error bound
-   by arpr__wt_dtv: the same bits as arpr__tri_wt1 on each triangle. The
+   arpr__qmulx, exactly zero U, V or W recomputed in double, the error bound
+   by arpr__wt_dtv_q: the same bits as arpr__tri_wt1 on each triangle. The
    lanes that pass go through arpr__accept1 in lane order (the winner does
    not depend on the order). Returns the lanes that hit; t, u, v in *out. */
 static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
-                          const arpr__bray *w, arpr__bwt *out) { /* stride: the block's triangle count */
+                          const arpr__bray *w, arpr__bwt_q *out) { /* stride: the block's triangle count */
   const float *p0 = b + c, *p1 = b + 3 * stride + c, *p2 = b + 6 * stride + c;
   size_t sx_ = q->kx * (size_t)stride, sy_ = q->ky * (size_t)stride, sz_ = q->kz * (size_t)stride;
-#if ARPR__BRAY_PER_RAY
-  arpr__vf okx = w->okx, oky = w->oky, okz = w->okz, sx = w->sx, sy = w->sy, sz = w->sz;
-#else /* broadcast here, so that nothing lives across the filter's call */
-  arpr__vf okx = arpr__v1(q->o[q->kx]), oky = arpr__v1(q->o[q->ky]), okz = arpr__v1(q->o[q->kz]);
-  arpr__vf sx = arpr__v1(q->sx), sy = arpr__v1(q->sy), sz = arpr__v1(q->sz);
-  (void)w;
-#endif
-  arpr__vf Akz = arpr__vsub(arpr__vldn(p0 + sz_, n), okz), Bkz = arpr__vsub(arpr__vldn(p1 + sz_, n), okz);
-  arpr__vf Ckz = arpr__vsub(arpr__vldn(p2 + sz_, n), okz);
-  arpr__vf Ax = arpr__vsub(arpr__vsub(arpr__vldn(p0 + sx_, n), okx), arpr__vmulx(sx, Akz));
-  arpr__vf Ay = arpr__vsub(arpr__vsub(arpr__vldn(p0 + sy_, n), oky), arpr__vmulx(sy, Akz));
-  arpr__vf Bx = arpr__vsub(arpr__vsub(arpr__vldn(p1 + sx_, n), okx), arpr__vmulx(sx, Bkz));
-  arpr__vf By = arpr__vsub(arpr__vsub(arpr__vldn(p1 + sy_, n), oky), arpr__vmulx(sy, Bkz));
-  arpr__vf Cx = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sx_, n), okx), arpr__vmulx(sx, Ckz));
-  arpr__vf Cy = arpr__vsub(arpr__vsub(arpr__vldn(p2 + sy_, n), oky), arpr__vmulx(sy, Ckz));
-  return arpr__wt_solve(Ax, Ay, Bx, By, Cx, Cy, Akz, Bkz, Ckz, sz, arpr__v1(q->tmin), arpr__v1(q->t),
-                        n >= ARPR__W ? ARPR__WMASK : (1 << n) - 1, out);
+  arpr__qf okx = w->okx, oky = w->oky, okz = w->okz, sx = w->sx, sy = w->sy, sz = w->sz;
+  arpr__qf Akz = arpr__qsub(arpr__qldn(p0 + sz_, n), okz), Bkz = arpr__qsub(arpr__qldn(p1 + sz_, n), okz);
+  arpr__qf Ckz = arpr__qsub(arpr__qldn(p2 + sz_, n), okz);
+  arpr__qf Ax = arpr__qsub(arpr__qsub(arpr__qldn(p0 + sx_, n), okx), arpr__qmulx(sx, Akz));
+  arpr__qf Ay = arpr__qsub(arpr__qsub(arpr__qldn(p0 + sy_, n), oky), arpr__qmulx(sy, Akz));
+  arpr__qf Bx = arpr__qsub(arpr__qsub(arpr__qldn(p1 + sx_, n), okx), arpr__qmulx(sx, Bkz));
+  arpr__qf By = arpr__qsub(arpr__qsub(arpr__qldn(p1 + sy_, n), oky), arpr__qmulx(sy, Bkz));
+  arpr__qf Cx = arpr__qsub(arpr__qsub(arpr__qldn(p2 + sx_, n), okx), arpr__qmulx(sx, Ckz));
+  arpr__qf Cy = arpr__qsub(arpr__qsub(arpr__qldn(p2 + sy_, n), oky), arpr__qmulx(sy, Ckz));
+  return arpr__wt_solve_q(Ax, Ay, Bx, By, Cx, Cy, Akz, Bkz, Ckz, sz, arpr__q1(q->tmin), arpr__q1(q->t),
+                          n >= ARPR__QL ? ARPR__QMASK : (1 << n) - 1, out);
 }
 
 /* The whole block (ref, count) against ray q (watertight); 1 when an
@@ -3917,13 +3970,13 @@ static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, co
 static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q, const arpr__bray *w) {
   const float *b = arpr__block(s, ref);
   uint32_t c;
-  for (c = 0; c < count; c += ARPR__W) {
-    arpr__bwt r;
-    float tt[ARPR__W], uu[ARPR__W], vv[ARPR__W];
-    int n = count - c < ARPR__W ? (int)(count - c) : ARPR__W;
+  for (c = 0; c < count; c += ARPR__QL) {
+    arpr__bwt_q r;
+    float tt[ARPR__QL], uu[ARPR__QL], vv[ARPR__QL];
+    int n = count - c < ARPR__QL ? (int)(count - c) : ARPR__QL;
     int ok = arpr__block_wt(b, count, c, n, q, w, &r);
     if (!ok) continue;
-    arpr__vst(tt, r.t); arpr__vst(uu, r.u); arpr__vst(vv, r.v);
+    arpr__qst(tt, r.t); arpr__qst(uu, r.u); arpr__qst(vv, r.v);
     while (ok) {
       int l = arpr__ctz((unsigned)ok);
       ok &= ok - 1;
@@ -4310,17 +4363,12 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
                                    uint32_t ref, uint32_t count) { /* from (ref, count); the root: (0, 0) */
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
-#if ARPR__BRAY_PER_RAY
   arpr__bray bw;
-#endif
-  const arpr__bray *bp = NULL;
+  const arpr__bray *bp = &bw;
   float tn[8];
   int sp = 0, c, m, n;
   arpr__wray_init(&w, q, S);
-#if ARPR__BRAY_PER_RAY
   arpr__bray_init(&bw, q);
-  bp = &bw;
-#endif
   for (;;) {
     while (!count && ref != ARPR__EMPTY) {
       const float *nd = arpr__wnode_s(s, ref, S);
