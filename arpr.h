@@ -63,7 +63,8 @@
       e.g. -march=native on this project's machines), AVX2 (8, -mavx2), SSE2
       (4, every x86-64 compiler), else the portable scalar one (1 lane).
       SIMD mode traces one register of rays; the packet modes sweep their
-      rays that many at a time. Results do not depend on the back end or on
+      rays that many at a time. The one-ray leaf test (SINGLE,
+      arpr_intersect1) takes 4 triangles at a time on every x86 back end. Results do not depend on the back end or on
       -ffp-contract/-mfma: the triangle test's products go through a
       barrier that keeps the compiler from fusing them.
 
