@@ -4365,7 +4365,6 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
   arpr__wentry stack[ARPR__WSTACK + 8];
   arpr__wray w;
   arpr__bray bw;
-  const arpr__bray *bp = &bw;
   float tn[8];
   int sp = 0, c, m, n;
   arpr__wray_init(&w, q, S);
@@ -4404,7 +4403,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       ARPR__STAT(st, traversal_steps, 1);
       ARPR__STAT(st, primitive_visits, 1);
       ARPR__STAT(st, triangle_tests, count);
-      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q, bp)) return;
+      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q, &bw)) return;
       w.tcull = arpr__n1(q->tcull);
     }
   pop:
