@@ -2012,8 +2012,13 @@ static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
    of children - 1 over its nodes) exceed ARPR__WSTACK: with h the binary
    height of a child, acc + (children - 1) + h <= ARPR__WSTACK is kept, which
    the plain binary split always satisfies (heights stay under
-   ARPR_STACK_MAX), so every tree collapses. The plan records, per wide slot,
-   the binary node it holds and (inner ones) the wide node made of it. */
+   ARPR_STACK_MAX), so every tree collapses. Above the lowest levels it
+   also keeps room for them to collapse whole (arpr__wreserve). A node's
+   children go into its slots inner ones first, largest box first: the
+   one-ray and SIMD kernels visit an occlusion ray's children from the
+   last slot, so leaves first, then the smallest boxes. The plan
+   records, per wide slot, the binary node it holds and (inner ones) the
+   wide node made of it. */
 typedef struct arpr__collapse {
   const arpr__node *nodes;
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
@@ -2062,6 +2067,22 @@ static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_
   k->below[j] = h;
 }
 
+/* The stack entries kept free, above a subtree of binary height h, for its
+   lowest ARPR__WRESERVE_LEVELS levels to collapse into full nodes: b - 1
+   entries per log2(b) levels instead of 1 per level. Without it the top
+   levels spend the bound and the deep parts of a tall tree collapse into
+   nodes of 2 children. Measured (Conference, binary height 34, 8 slots):
+   79589 -> 46673 wide nodes (148.7 -> 123.2 bytes per triangle) with the
+   expected inner nodes per ray (sum of their areas over the root's) 16.202
+   -> 16.204 and the same steps per ray on captured rays; 3 levels gave
+   56596 nodes, 9 gave 48435, 15 raised the expected steps to 16.46.
+   Sponza and Sibenik (heights under 30) do not meet the bound. */
+#define ARPR__WRESERVE_LEVELS 6u
+static uint32_t arpr__wreserve(uint32_t branching, uint32_t h) {
+  uint32_t levels = branching >= 8 ? 3u : branching >= 4 ? 2u : 1u, l = h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS;
+  return (l * (branching - 1u - levels) + levels - 1u) / levels;
+}
+
 /* The kid to expand next, or -1: largest area among those allowed. With
    kid j expanded, the node's tallest inner kid is below[j] or the tallest
    of the others (the first or second tallest of all). */
@@ -2079,10 +2100,32 @@ static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint3
     uint32_t h = j == top ? h2 : h1;
     if (k->area[j] < 0) continue;
     if (k->below[j] > h) h = k->below[j];
-    if (acc + (uint32_t)k->n + h > ARPR__WSTACK) continue;
+    if (acc + (uint32_t)k->n + h + arpr__wreserve(c->branching, h) > ARPR__WSTACK) continue;
     if (k->area[j] > best_area) { best_area = k->area[j]; best = j; }
   }
   return best;
+}
+
+/* The kids ordered for occlusion rays, which visit them from the last
+   slot: inner kids by area, the largest first, then the leaves (area -1).
+   So a shadow ray tests the leaves first, then the smallest boxes first:
+   on captured Conference shadow rays (diffuse 0 and 1, specular 5) 7.6-7.8
+   steps per ray instead of 8.5-8.8 in the order of expansion (areas alone:
+   7.7-7.9). */
+static void arpr__kids_order(arpr__kids *k) {
+  int i, j;
+  for (i = 1; i < k->n; i++) {
+    double ai = k->area[i];
+    uint32_t ni = k->node[i], bi = k->below[i];
+    for (j = i; j > 0 && k->area[j - 1] < ai; j--) {
+      k->node[j] = k->node[j - 1];
+      k->area[j] = k->area[j - 1];
+      k->below[j] = k->below[j - 1];
+    }
+    k->node[j] = ni;
+    k->area[j] = ai;
+    k->below[j] = bi;
+  }
 }
 
 /* Plans wide node w from binary inner node bn, with acc stack entries
@@ -2103,6 +2146,7 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
     arpr__kid_set(c, &k, k.n, arpr__node_child(&c->nodes[n], 1));
     k.n++;
   }
+  arpr__kids_order(&k);
   for (j = 0; j < (int)c->slots; j++) slot[j] = j < k.n ? k.node[j] : ARPR__EMPTY;
   for (j = 0; j < k.n; j++)
     if (k.area[j] >= 0)
@@ -4329,7 +4373,7 @@ ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
 }
 
 /* Pushes the hit children of node `node` (mask m, distances tn) but empty
-   slots; returns the entries pushed. */
+   slots, in slot order (the last on top); returns the entries pushed. */
 ARPR__INLINE int arpr__wpush(const float *nd, uint32_t node, int S, int m, const float *tn, arpr__wentry *top) {
   int n = 0;
   while (m) {
@@ -4356,7 +4400,8 @@ ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_
 
 /* The loop visits inner nodes until it holds a leaf: one hit child is
    taken at once, two are ordered (the farther pushed), more are pushed and
-   sorted; an empty slot (reference ARPR__EMPTY: planes +-inf, hit only by
+   sorted (occlusion rays: the hit children from the last slot to the
+   first: leaves, then the smallest boxes, >>bvh_wide); an empty slot (reference ARPR__EMPTY: planes +-inf, hit only by
    a ray whose direction flushed to zero) is never pushed and ends the
    descent when it is the one taken. The entries name slots: the reference
    and size are read again when one is popped (8 bytes an entry). */
@@ -4385,7 +4430,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       }
       if (!(m & (m - 1))) { /* two: the farther pushed, on to the nearer */
         int b = arpr__ctz((unsigned)m), t;
-        if (!(flags & ARPR__WOCCLUSION) && tn[b] < tn[c]) { t = c; c = b; b = t; }
+        if ((flags & ARPR__WOCCLUSION) || tn[b] < tn[c]) { t = c; c = b; b = t; } /* occlusion: the last slot */
         stack[sp].slot = ref * (uint32_t)S + (uint32_t)b;
         stack[sp].tnear = tn[b];
         sp += arpr__wchild(nd, b, S) != ARPR__EMPTY;
@@ -4583,8 +4628,8 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    it would enter that binary node; the slots whose box is empty (unused:
    +inf..-inf, or lo > hi) are masked by one compare of the x planes (no
    branch per slot). The hit children are visited in the order of their
-   nearest entry over the lanes that hit them (occlusion rays: in slot
-   order, measured faster); the others are pushed with their lanes and
+   nearest entry over the lanes that hit them (occlusion rays: from the
+   last slot to the first: leaves, then the smallest boxes, >>bvh_wide); the others are pushed with their lanes and
    entry distances, farthest first, and a popped entry keeps the lanes
    still live whose entry is within their culling distance. A leaf slot's
    block is tested triangle by triangle, read in place (arpr__leaf_triv).
@@ -4675,7 +4720,7 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
           for (i = 0; i < n; i++) key[i] = arpr__vminof(ctn[i], cm[i]);
           arpr__wsimd_sort(o, key, n);
         } else {
-          for (i = 0; i < n; i++) o[i] = i;
+          for (i = 0; i < n; i++) o[i] = i; /* the last slot taken first */
         }
         for (i = 0; i < n - 1; i++) {
           stn[sp] = ctn[o[i]];
