@@ -102,13 +102,13 @@
       padding), which the binary leaves then name too; the wide tree adds
       128 or 256 bytes per node. The copy of the indices is 12 bytes per
       triangle. Measured (arpr_scene_get_info): Conference 87.2 bytes per
-      triangle binary only, 114.8 at 4 wide, 148.7 at 8 (the default on
+      triangle binary only, 113.5 at 4 wide, 118.4 at 8 (the default on
       every SIMD back end); Sponza 88.7,
-      116.9, 124.8; Sibenik 89.8, 119.1, 125.8. Degenerate triangles count
+      116.3, 119.4; Sibenik 89.8, 118.4, 122.5. Degenerate triangles count
       like the others (they keep their place in the tree for
       arpr_scene_refit). The copy of the positions is 12 bytes per vertex
       (rounded up to 64): share_positions = 1 drops it (atrium, 44678
-      triangles, 26172 vertices: 121.4 -> 114.3 bytes per triangle at 4
+      triangles, 26172 vertices: 123.5 -> 116.4 bytes per triangle at 8
       wide; a triangle soup without shared vertices: 36 bytes per
       triangle; tests/test_refit.c prints the figures). arpr_scene_refit
       allocates nothing.
@@ -411,10 +411,10 @@ typedef struct arpr_scene_options {
   arpr_triangle_test triangle_test;
   arpr_box_test box_test;
   arpr_allocator allocator;
-  int branching;     /* children per node of the tree SINGLE traverses:
-                        0 = the fastest for the back end (8 on SSE, AVX2
-                        and AVX-512, 4 on the scalar one), 4, 8, or 2 = the paper's binary
-                        tree only (the packet modes always use it) */
+  int branching;     /* children per node of the wide tree: 0 = 8 (the
+                        fastest on every back end, measured), 4, 8, or 2 =
+                        the paper's binary tree only (every mode then
+                        traverses it; PACKET always does) */
   int cull_back;     /* 1: a triangle seen from its back (front = 0 in the
                         hit) is never hit, in every mode */
   int share_positions; /* 1: keep a pointer to the caller's positions
@@ -1291,13 +1291,15 @@ typedef struct arpr__tri {
 #else
 #define ARPR__NL 1
 #endif
-/* The default branching: 8 slots on every SIMD back end (two 4-lane
-   tests per node on SSE), 4 on the scalar one. Measured on SSE, one-ray
-   calls on captured Conference rays (diffuse 1 and 2, glossy 1, specular
-   5; old and new in one process): 8 slots trace 8-11% faster than 4
-   (intersection and occlusion), at 148.7 instead of 114.8 bytes per
-   triangle; on the scalar back end both trace at the same speed. */
-#define ARPR__BRANCH_DEFAULT (ARPR__NL >= 4 ? 8 : 4)
+/* The default branching: 8 slots on every back end (two 4-lane tests per
+   node on SSE, eight 1-lane ones on the scalar back end). Measured on
+   one-ray calls on captured Conference rays (diffuse 1 and 2, glossy 1,
+   specular 5; 4 and 8 as the default in one process), since the collapse
+   fills its nodes (>>bvh_wide): 8 slots trace 16-22% faster than 4 on SSE
+   and 12-18% on the scalar back end, at 118.4 instead of 113.5 bytes per
+   triangle. (With the largest-area collapse before it, 8-11% on SSE and
+   no difference on the scalar back end, at 148.7 against 114.8.) */
+#define ARPR__BRANCH_DEFAULT 8
 #define ARPR__EMPTY 0xFFFFFFFFu
 /* Entries of the wide traversal stack: the build keeps every path's sum of
    (children - 1) within this, so a one-ray trace never overflows. At least
@@ -2046,24 +2048,38 @@ static double arpr__node_area(const arpr__node *n) {
 }
 
 /* The kids of a wide node being planned: binary node, and for an inner
-   one its area and the larger binary height of its inner children (what
-   expanding it leaves below); area -1 marks a leaf. */
+   one its area, the gain of expanding it and the larger binary height of
+   its inner children (what expanding it leaves below); area -1 marks a
+   leaf. The gain is the kid's area less branching/16 of its inner
+   children's: expanding a kid saves its node but leaves its inner
+   children to be nodes or to take slots (a kid over two leaves gains its
+   whole area). Measured against the largest area first (8 slots; the sum
+   of the wide nodes' areas over the root's, the expected inner nodes per
+   ray): Conference 16.20 -> 14.13 (46673 -> 41841 nodes), Sponza 29.76
+   -> 28.51, Sibenik 21.92 -> 21.24; a half at 4 slots raised Conference's
+   (26.63 against 25.14 with a quarter). On captured Conference rays,
+   one-ray calls: intersection +2-7%, occlusion +13-17%, SSE and AVX-512
+   alike (old and new in one process). */
 typedef struct arpr__kids {
   uint32_t node[8], below[8];
-  double area[8];
+  double area[8], gain[8];
   int n;
 } arpr__kids;
 
 static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_t bn) {
   const arpr__node *n = &c->nodes[bn];
-  uint32_t h = 0;
+  uint32_t h = 0, i;
   k->node[j] = bn;
-  k->area[j] = -1;
+  k->area[j] = k->gain[j] = -1;
   k->below[j] = 0;
   if (arpr__node_count(n)) return;
-  k->area[j] = arpr__node_area(n);
-  if (!arpr__node_count(&c->nodes[n->first])) h = c->height[n->first];
-  if (!arpr__node_count(&c->nodes[n->first + 1]) && c->height[n->first + 1] > h) h = c->height[n->first + 1];
+  k->area[j] = k->gain[j] = arpr__node_area(n);
+  for (i = 0; i < 2; i++) {
+    uint32_t ch = arpr__node_child(n, (int)i);
+    if (arpr__node_count(&c->nodes[ch])) continue;
+    if (c->height[ch] > h) h = c->height[ch];
+    k->gain[j] -= (double)c->branching / 16 * arpr__node_area(&c->nodes[ch]);
+  }
   k->below[j] = h;
 }
 
@@ -2072,22 +2088,22 @@ static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_
    entries per log2(b) levels instead of 1 per level. Without it the top
    levels spend the bound and the deep parts of a tall tree collapse into
    nodes of 2 children. Measured (Conference, binary height 34, 8 slots):
-   79589 -> 46673 wide nodes (148.7 -> 123.2 bytes per triangle) with the
-   expected inner nodes per ray (sum of their areas over the root's) 16.202
-   -> 16.204 and the same steps per ray on captured rays; 3 levels gave
-   56596 nodes, 9 gave 48435, 15 raised the expected steps to 16.46.
-   Sponza and Sibenik (heights under 30) do not meet the bound. */
-#define ARPR__WRESERVE_LEVELS 6u
+   76492 -> 40368 wide nodes (146.3 -> 118.4 bytes per triangle) with the
+   same expected inner nodes per ray (14.125 -> 14.126, the sum of their
+   areas over the root's); 3 levels gave 52462 nodes, 6 gave 41841, 10
+   and 12 about 40000 with the expected steps rising (14.139, 14.151).
+   Sponza and Sibenik (heights under 30) barely meet the bound. */
+#define ARPR__WRESERVE_LEVELS 8u
 static uint32_t arpr__wreserve(uint32_t branching, uint32_t h) {
   uint32_t levels = branching >= 8 ? 3u : branching >= 4 ? 2u : 1u, l = h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS;
   return (l * (branching - 1u - levels) + levels - 1u) / levels;
 }
 
-/* The kid to expand next, or -1: largest area among those allowed. With
+/* The kid to expand next, or -1: the largest gain among those allowed. With
    kid j expanded, the node's tallest inner kid is below[j] or the tallest
    of the others (the first or second tallest of all). */
 static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint32_t acc) {
-  double best_area = -1;
+  double best_gain = 0;
   uint32_t h1 = 0, h2 = 0;
   int j, best = -1, top = -1;
   for (j = 0; j < k->n; j++) {
@@ -2101,7 +2117,7 @@ static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint3
     if (k->area[j] < 0) continue;
     if (k->below[j] > h) h = k->below[j];
     if (acc + (uint32_t)k->n + h + arpr__wreserve(c->branching, h) > ARPR__WSTACK) continue;
-    if (k->area[j] > best_area) { best_area = k->area[j]; best = j; }
+    if (best < 0 || k->gain[j] > best_gain) { best_gain = k->gain[j]; best = j; }
   }
   return best;
 }
@@ -2115,15 +2131,17 @@ static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint3
 static void arpr__kids_order(arpr__kids *k) {
   int i, j;
   for (i = 1; i < k->n; i++) {
-    double ai = k->area[i];
+    double ai = k->area[i], gi = k->gain[i];
     uint32_t ni = k->node[i], bi = k->below[i];
     for (j = i; j > 0 && k->area[j - 1] < ai; j--) {
       k->node[j] = k->node[j - 1];
       k->area[j] = k->area[j - 1];
+      k->gain[j] = k->gain[j - 1];
       k->below[j] = k->below[j - 1];
     }
     k->node[j] = ni;
     k->area[j] = ai;
+    k->gain[j] = gi;
     k->below[j] = bi;
   }
 }
@@ -4418,8 +4436,10 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
     while (!count && ref != ARPR__EMPTY) {
       const float *nd = arpr__wnode_s(s, ref, S);
       ARPR__STAT(st, traversal_steps, 1);
-      for (m = 0, c = 0; c < S; c += ARPR__NL) m |= arpr__wide_test(nd, c, &w, flags, tn) << c;
-      ARPR__STAT(st, box_tests, (S + ARPR__NL - 1) / ARPR__NL); /* one test of up to NL slots */
+      /* the used slots come first: a test group that starts empty ends them (SSE +0.5-2%, scalar +1-5%) */
+      for (m = 0, c = 0; c < S && (c == 0 || arpr__wchild(nd, c, S) != ARPR__EMPTY); c += ARPR__NL)
+        m |= arpr__wide_test(nd, c, &w, flags, tn) << c;
+      ARPR__STAT(st, box_tests, (c + ARPR__NL - 1) / ARPR__NL); /* the tests of up to NL slots made */
       if (!m) goto pop;
       c = arpr__ctz((unsigned)m);
       m &= m - 1;

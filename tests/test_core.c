@@ -208,7 +208,7 @@ void test_core_modes_branching(void) {
 void test_core_wide_validate(void) {
   static const int bad_branching[] = { 1, 3, 5, 16, -1, 64 };
   rng r = { 1003 };
-  int sc, b, expect_default = arpr_simd_width() >= 4 ? 8 : 4; /* ARPR__BRANCH_DEFAULT */
+  int sc, b, expect_default = 8; /* ARPR__BRANCH_DEFAULT, every back end */
   unsigned i;
   for (sc = 0; sc < 6; sc++) {
     tmesh m = { 0 };

@@ -282,7 +282,7 @@ void test_counters_simd_wide(void) {
   memset(&m, 0, sizeof m);
   mesh_two(&m, 0);
   memset(&so, 0, sizeof so);
-  so.branching = arpr_simd_width() >= 4 ? 8 : 4; /* the back end's default (ARPR__BRANCH_DEFAULT): its common-case variant */
+  so.branching = 8; /* the default (ARPR__BRANCH_DEFAULT): the common-case variant */
   s = counter_scene(&m, &so);
   CHECK(s != NULL);
   if (!s) { tm_free(&m); free(p); free(out); return; }
@@ -299,7 +299,7 @@ void test_counters_simd_wide(void) {
     if (TEST_W == 1) { alt.box = 32; alt.tri = 16; alt.steps = 32; alt.leaves = 16; }
     if (TEST_W > 1) { /* a lone lane goes on with the one-ray kernel from the root: its node test, its leaf */
       long nl = TEST_W < 8 ? TEST_W : 8; /* lanes of the one-ray child test */
-      one.box = ((long)in.branching + nl - 1) / nl;
+      one.box = (2 + nl - 1) / nl; /* the groups of nl slots up to the root's 2 used ones (the rest empty) */
       one.steps = 3;
     }
     rays(p, 1, NULL, dx);

@@ -22,6 +22,8 @@
 #include "arpr.h"
 #include "harness.h"
 #include "util.h"
+#include "obj.h"
+#include <math.h>
 
 static arpr_scene *wb_scene(float m, int plain) {
   float pos[9] = { -1, -1, 0, 1, -1, 0, 0, 1, 0 };
@@ -388,4 +390,125 @@ void test_whitebox_sys_alloc(void) {
     }
   }
 #endif
+}
+
+/* The wide trees' quality and slot order (>>bvh_wide), on this copy's
+   internals: per scene and branching, the wide node count and the
+   expected inner nodes a ray visits (1 + the areas of the inner slots over
+   the root's: the wide tree's share of the SAH cost) must stay within
+   0.5% of the values the collapse reached when the table was set (a
+   change either way fails, as in test_quality_sah: move the table on
+   purpose, with the reason). Every node must hold its inner slots before
+   its leaves, the inner ones by area, the largest first (an occlusion
+   ray visits the slots backwards), and no used slot after an empty one.
+   The deep scene (binary height at the stack bound's reach) is the one
+   where the collapse's stack reserve decides the fill. */
+typedef struct wb_wide_row {
+  const char *name;
+  int branching;
+  unsigned nodes;
+  double inner;
+} wb_wide_row;
+
+static double wb_slot_area(const float *nd, int j, int S) {
+  double d[3];
+  int k;
+  for (k = 0; k < 3; k++) {
+    d[k] = (double)nd[(2 * k + 1) * S + j] - (double)nd[2 * k * S + j];
+    if (!(d[k] >= 0)) return 0; /* empty box */
+  }
+  return 2 * (d[0] * d[1] + d[1] * d[2] + d[0] * d[2]);
+}
+
+/* 1 + sum of the inner slots' areas over the root's; order faults into *bad */
+static double wb_wide_inner(const arpr_scene *s, int *bad) {
+  const int S = (int)s->wide_slots;
+  double root, sum = 0;
+  arpr__box rb;
+  uint32_t i;
+  int k;
+  for (k = 0; k < 3; k++) { rb.lo[k] = s->nodes[0].lo[k]; rb.hi[k] = s->nodes[0].hi[k]; }
+  root = arpr__box_area(&rb);
+  for (i = 0; i < s->wide_count; i++) {
+    const float *nd = arpr__wnode(s, i);
+    double last = -1;
+    int j, leaf_seen = 0, empty_seen = 0;
+    for (j = 0; j < S; j++) {
+      uint32_t ref = arpr__wchild(nd, j, S);
+      if (ref == ARPR__EMPTY) { empty_seen = 1; continue; }
+      if (empty_seen) (*bad)++;
+      if (arpr__wcount(nd, j, S)) { leaf_seen = 1; continue; }
+      if (leaf_seen || (last >= 0 && wb_slot_area(nd, j, S) > last)) (*bad)++;
+      last = wb_slot_area(nd, j, S);
+      sum += last;
+    }
+  }
+  return 1 + sum / root;
+}
+
+static void wb_deep_mesh(tmesh *m) {
+  rng r = { 1003 };
+  int i, k;
+  for (i = -36; i <= 38; i++) {
+    float x = ldexpf(1.0f, i), sz = 0.05f * x;
+    for (k = 0; k < 8; k++) {
+      float cx = x + rng_range(&r, -2 * sz, 2 * sz), cy = rng_range(&r, -2 * sz, 2 * sz),
+            cz = rng_range(&r, -2 * sz, 2 * sz);
+      uint32_t a = tm_vert(m, cx, cy, cz), b = tm_vert(m, cx + sz, cy, cz + 0.3f * sz),
+               c = tm_vert(m, cx, cy + sz, cz - 0.2f * sz);
+      tm_tri(m, a, b, c);
+    }
+  }
+}
+
+void test_whitebox_wide_quality(void) {
+  /* Set with the collapse of the gain order and the 8-level stack reserve
+     (2026-12-20). The largest-area collapse before it gave: atrium 6690
+     nodes 17.8307 (8 slots), 10679 29.4402 (4); soup 760 55.9854, 1228
+     88.4841; deep 190 1.4553, 293 2.1002. */
+  static const wb_wide_row table[] = {
+    { "atrium", 8, 5706, 17.1475 }, { "atrium", 4, 10694, 29.3583 },
+    { "soup", 8, 723, 51.4413 },    { "soup", 4, 1224, 88.1154 },
+    { "deep", 8, 135, 1.4544 },     { "deep", 4, 287, 2.0852 },
+  };
+  int t, checked = 0;
+  for (t = 0; t < (int)(sizeof table / sizeof table[0]); t++) {
+    tmesh m;
+    obj_mesh om;
+    arpr_scene_options o;
+    arpr_scene *s = NULL;
+    int bad = 0;
+    double inner;
+    char err[256];
+    memset(&m, 0, sizeof m);
+    memset(&om, 0, sizeof om);
+    if (!strcmp(table[t].name, "atrium")) {
+      if (obj_load("scenes/atrium.obj", &om, err, sizeof err) != 0) { CHECKF(0, "%s", err); continue; }
+      m.p = om.positions; m.nv = om.vertex_count; m.ix = om.indices; m.nt = om.triangle_count;
+    } else if (!strcmp(table[t].name, "soup")) {
+      rng r = { 99 };
+      gen_soup(&m, &r, 3000, -10, 10, 1.5f);
+    } else {
+      wb_deep_mesh(&m);
+    }
+    memset(&o, 0, sizeof o);
+    o.branching = table[t].branching;
+    CHECK(arpr_scene_create(&s, m.p, m.nv, m.ix, m.nt, &o) == ARPR_OK);
+    if (s) {
+      inner = wb_wide_inner(s, &bad);
+      printf("  %s, %d slots: %u wide nodes (binary height %u), expected inner nodes %.4f\n", table[t].name,
+             table[t].branching, s->wide_count, s->info.max_depth, inner);
+      CHECKF(bad == 0, "%s, %d slots: %d slots out of order", table[t].name, table[t].branching, bad);
+      CHECKF(fabs((double)s->wide_count - table[t].nodes) <= 0.005 * table[t].nodes,
+             "%s, %d slots: %u wide nodes, table %u", table[t].name, table[t].branching, s->wide_count,
+             table[t].nodes);
+      CHECKF(fabs(inner - table[t].inner) <= 0.005 * table[t].inner, "%s, %d slots: expected inner nodes %.4f, table %.4f",
+             table[t].name, table[t].branching, inner, table[t].inner);
+      checked++;
+    }
+    arpr_scene_destroy(s);
+    if (om.positions) obj_free(&om);
+    else tm_free(&m);
+  }
+  CHECK(checked == 6);
 }
