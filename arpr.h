@@ -4437,7 +4437,8 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       const float *nd = arpr__wnode_s(s, ref, S);
       ARPR__STAT(st, traversal_steps, 1);
       /* the used slots come first: a test group that starts empty ends them (SSE +0.5-2%, scalar +1-5%) */
-      for (m = 0, c = 0; c < S && (c == 0 || arpr__wchild(nd, c, S) != ARPR__EMPTY); c += ARPR__NL)
+      m = arpr__wide_test(nd, 0, &w, flags, tn);
+      for (c = ARPR__NL; c < S && c < 8 && arpr__wchild(nd, c, S) != ARPR__EMPTY; c += ARPR__NL) /* S <= 8 */
         m |= arpr__wide_test(nd, c, &w, flags, tn) << c;
       ARPR__STAT(st, box_tests, (c + ARPR__NL - 1) / ARPR__NL); /* the tests of up to NL slots made */
       if (!m) goto pop;
