@@ -2021,11 +2021,30 @@ static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
    last slot, so leaves first, then the smallest boxes. The plan
    records, per wide slot, the binary node it holds and (inner ones) the
    wide node made of it. */
+
+/* The stack entries kept free, above a subtree of binary height h, for its
+   lowest ARPR__WRESERVE_LEVELS levels to collapse into full nodes: b - 1
+   entries per log2(b) levels instead of 1 per level. Without it the top
+   levels spend the bound and the deep parts of a tall tree collapse into
+   nodes of 2 children. Measured (Conference, binary height 34, 8 slots):
+   76492 -> 40368 wide nodes (146.3 -> 118.4 bytes per triangle) with the
+   same expected inner nodes per ray (14.125 -> 14.126, the sum of their
+   areas over the root's); 3 levels gave 52462 nodes, 6 gave 41841, 10
+   and 12 about 40000 with the expected steps rising (14.139, 14.151).
+   Sponza and Sibenik (heights under 30) barely meet the bound. */
+#define ARPR__WRESERVE_LEVELS 8u
+static uint32_t arpr__wreserve(uint32_t branching, uint32_t h) {
+  uint32_t levels = branching >= 8 ? 3u : branching >= 4 ? 2u : 1u, l = h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS;
+  return (l * (branching - 1u - levels) + levels - 1u) / levels;
+}
+
 typedef struct arpr__collapse {
   const arpr__node *nodes;
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
   uint32_t count, slots, branching;
+  uint32_t reserve[ARPR__WRESERVE_LEVELS + 1]; /* arpr__wreserve by min(height, the levels) */
+  double gain_share;    /* branching / 16 (arpr__kids) */
   size_t units;         /* 10-float units of the leaf blocks */
   int own;              /* 1: height, kid, wid allocated (else scratch) */
 } arpr__collapse;
@@ -2063,40 +2082,29 @@ static double arpr__node_area(const arpr__node *n) {
 typedef struct arpr__kids {
   uint32_t node[8], below[8];
   double area[8], gain[8];
+  double carea[8][2]; /* an inner kid's children's areas (-1: a leaf), for their own kid_set */
   int n;
 } arpr__kids;
 
-static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_t bn) {
+/* Kid j is binary node bn, of area `area` when an inner node (computed
+   here when negative: the first two kids). */
+static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_t bn, double area) {
   const arpr__node *n = &c->nodes[bn];
   uint32_t h = 0, i;
   k->node[j] = bn;
   k->area[j] = k->gain[j] = -1;
   k->below[j] = 0;
   if (arpr__node_count(n)) return;
-  k->area[j] = k->gain[j] = arpr__node_area(n);
+  k->area[j] = k->gain[j] = area >= 0 ? area : arpr__node_area(n);
   for (i = 0; i < 2; i++) {
     uint32_t ch = arpr__node_child(n, (int)i);
+    k->carea[j][i] = -1;
     if (arpr__node_count(&c->nodes[ch])) continue;
     if (c->height[ch] > h) h = c->height[ch];
-    k->gain[j] -= (double)c->branching / 16 * arpr__node_area(&c->nodes[ch]);
+    k->carea[j][i] = arpr__node_area(&c->nodes[ch]);
+    k->gain[j] -= c->gain_share * k->carea[j][i];
   }
   k->below[j] = h;
-}
-
-/* The stack entries kept free, above a subtree of binary height h, for its
-   lowest ARPR__WRESERVE_LEVELS levels to collapse into full nodes: b - 1
-   entries per log2(b) levels instead of 1 per level. Without it the top
-   levels spend the bound and the deep parts of a tall tree collapse into
-   nodes of 2 children. Measured (Conference, binary height 34, 8 slots):
-   76492 -> 40368 wide nodes (146.3 -> 118.4 bytes per triangle) with the
-   same expected inner nodes per ray (14.125 -> 14.126, the sum of their
-   areas over the root's); 3 levels gave 52462 nodes, 6 gave 41841, 10
-   and 12 about 40000 with the expected steps rising (14.139, 14.151).
-   Sponza and Sibenik (heights under 30) barely meet the bound. */
-#define ARPR__WRESERVE_LEVELS 8u
-static uint32_t arpr__wreserve(uint32_t branching, uint32_t h) {
-  uint32_t levels = branching >= 8 ? 3u : branching >= 4 ? 2u : 1u, l = h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS;
-  return (l * (branching - 1u - levels) + levels - 1u) / levels;
 }
 
 /* The kid to expand next, or -1: the largest gain among those allowed. With
@@ -2116,7 +2124,8 @@ static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint3
     uint32_t h = j == top ? h2 : h1;
     if (k->area[j] < 0) continue;
     if (k->below[j] > h) h = k->below[j];
-    if (acc + (uint32_t)k->n + h + arpr__wreserve(c->branching, h) > ARPR__WSTACK) continue;
+    if (acc + (uint32_t)k->n + h + c->reserve[h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS] > ARPR__WSTACK)
+      continue;
     if (best < 0 || k->gain[j] > best_gain) { best_gain = k->gain[j]; best = j; }
   }
   return best;
@@ -2128,21 +2137,17 @@ static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint3
    on captured Conference shadow rays (diffuse 0 and 1, specular 5) 7.6-7.8
    steps per ray instead of 8.5-8.8 in the order of expansion (areas alone:
    7.7-7.9). */
-static void arpr__kids_order(arpr__kids *k) {
+static void arpr__kids_order(arpr__kids *k) { /* node and area (what is read after it) */
   int i, j;
   for (i = 1; i < k->n; i++) {
-    double ai = k->area[i], gi = k->gain[i];
-    uint32_t ni = k->node[i], bi = k->below[i];
+    double ai = k->area[i];
+    uint32_t ni = k->node[i];
     for (j = i; j > 0 && k->area[j - 1] < ai; j--) {
       k->node[j] = k->node[j - 1];
       k->area[j] = k->area[j - 1];
-      k->gain[j] = k->gain[j - 1];
-      k->below[j] = k->below[j - 1];
     }
     k->node[j] = ni;
     k->area[j] = ai;
-    k->gain[j] = gi;
-    k->below[j] = bi;
   }
 }
 
@@ -2153,15 +2158,18 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
   arpr__kids k;
   int j;
   k.n = 2;
-  arpr__kid_set(c, &k, 0, arpr__node_child(&c->nodes[bn], 0));
-  arpr__kid_set(c, &k, 1, arpr__node_child(&c->nodes[bn], 1));
+  arpr__kid_set(c, &k, 0, arpr__node_child(&c->nodes[bn], 0), -1);
+  arpr__kid_set(c, &k, 1, arpr__node_child(&c->nodes[bn], 1), -1);
   while ((uint32_t)k.n < c->branching) {
     int e = arpr__expand_pick(c, &k, acc);
     uint32_t n;
     if (e < 0) break;
     n = k.node[e];
-    arpr__kid_set(c, &k, e, arpr__node_child(&c->nodes[n], 0));
-    arpr__kid_set(c, &k, k.n, arpr__node_child(&c->nodes[n], 1));
+    {
+      double a0 = k.carea[e][0], a1 = k.carea[e][1];
+      arpr__kid_set(c, &k, e, arpr__node_child(&c->nodes[n], 0), a0);
+      arpr__kid_set(c, &k, k.n, arpr__node_child(&c->nodes[n], 1), a1);
+    }
     k.n++;
   }
   arpr__kids_order(&k);
@@ -2253,6 +2261,8 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   c->nodes = b->nodes;
   c->branching = (uint32_t)br;
   c->slots = (uint32_t)(br > ARPR__NL ? br : ARPR__NL);
+  c->gain_share = (double)br / 16;
+  for (per = 0; per <= ARPR__WRESERVE_LEVELS; per++) c->reserve[per] = arpr__wreserve(c->branching, (uint32_t)per);
   per = sizeof(uint32_t) * c->slots * bound;
   if (2 * per + b->node_count <= bytes) {
     c->kid = (uint32_t *)scratch;
