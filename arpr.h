@@ -999,6 +999,17 @@ ARPR__INLINE float arpr__mulx(float a, float b) {
 }
 ARPR__INLINE int arpr__finitef(float x) { return x - x == 0.0f; }
 ARPR__INLINE float arpr__absf(float x) { return fabsf(x); } /* the sign bit cleared (-0 -> +0) */
+/* c ? b : a by the bits, without a branch (a ray's setup picks by the signs
+   of its direction, which incoherent rays would mispredict). */
+ARPR__INLINE float arpr__pickf(int c, float a, float b) {
+  uint32_t ua, ub, m = 0u - (uint32_t)(c != 0);
+  float r;
+  memcpy(&ua, &a, sizeof ua);
+  memcpy(&ub, &b, sizeof ub);
+  ua = (ua & ~m) | (ub & m);
+  memcpy(&r, &ua, sizeof r);
+  return r;
+}
 
 /* Rounding outward without changing the rounding mode: every interval bound
    is computed in round-to-nearest and then widened by a relative 2^-20 (far
@@ -3455,12 +3466,13 @@ typedef struct arpr__ray1 {
    order (swapped when d[kz] < 0); shear constants sx, sy, sz. */
 static void arpr__ray_shear(arpr__ray1 *q) {
   const float *d = q->d;
-  int kz = 0, kx, ky, t;
-  if (arpr__absf(d[1]) > arpr__absf(d[kz])) kz = 1;
-  if (arpr__absf(d[2]) > arpr__absf(d[kz])) kz = 2;
-  kx = kz == 2 ? 0 : kz + 1;
-  ky = kx == 2 ? 0 : kx + 1;
-  if (d[kz] < 0) { t = kx; kx = ky; ky = t; }
+  float a0 = arpr__absf(d[0]), a1 = arpr__absf(d[1]), a2 = arpr__absf(d[2]);
+  int k1 = a1 > a0, k2 = a2 > arpr__maxf(a1, a0), kz = k1 + k2 * (2 - k1); /* without branches */
+  static const signed char next[3] = { 1, 2, 0 }, prev[3] = { 2, 0, 1 };
+  int kx = next[kz], ky = prev[kz], neg = d[kz] < 0;
+  int sx = (kx ^ ky) & -neg; /* swapped when d[kz] < 0 */
+  kx ^= sx;
+  ky ^= sx;
   q->kx = kx; q->ky = ky; q->kz = kz;
   q->sx = d[kx] / d[kz];
   q->sy = d[ky] / d[kz];
@@ -4344,8 +4356,8 @@ static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
     float a = q->o[k] + q->pad, b = q->o[k] - q->pad; /* lo planes use a, hi planes b */
     w->pn[k] = (size_t)(2 * k + neg) * (size_t)S * sizeof(float);
     w->pf[k] = (size_t)(2 * k + !neg) * (size_t)S * sizeof(float);
-    w->on[k] = arpr__n1(neg ? b : a);
-    w->of[k] = arpr__n1(neg ? a : b);
+    w->on[k] = arpr__n1(arpr__pickf(neg, a, b));
+    w->of[k] = arpr__n1(arpr__pickf(neg, b, a));
     w->rcp[k] = arpr__n1(q->rcp[k]);
     w->rcpf[k] = arpr__n1(q->rcp[k] * ARPR__ROBUST_FAR);
   }
