@@ -130,7 +130,7 @@ bench-embree:
 # (bench_embree --one-ray): the default SSE build against Embree restricted to
 # SSE4.2, then the -march=native build (AVX-512 here) against Embree's default;
 # writes bench/EMBREE-one-ray.md and bench/EMBREE-one-ray-native.md
-ONE_RAY_RUN = --one-ray --scenes-dir $(SCENES_DIR) --scenes conference --res 512x512 --repeats 3
+ONE_RAY_RUN = --one-ray --scenes-dir $(SCENES_DIR) --scenes conference,sponza --res 512x512 --repeats 3
 bench-one-ray:
 	@if [ -z "$(EMBREE_FOUND)" ]; then echo "bench-one-ray: Embree is not installed (apt-get install libembree-dev)"; exit 1; fi
 	$(MAKE) --no-print-directory $(BUILD)/bench_embree

@@ -5511,16 +5511,18 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
    on the AVX-512 back end (16 lanes) to SIMD on the wide tree, whose
    groups go on ray by ray once at most 4 of their lanes are left.
    Measured on conference (bench_embree, 512x512, SSE against Embree
-   isa=sse4.2, 2026-12-20, bench/EMBREE-sse.md): on primary tiles PACKET
-   traced 12.3 Mrays/s, ADAPTIVE 10.1, SINGLE 5.8; on shadow rays SINGLE
-   5.5, SIMD 4.8, ADAPTIVE 3.3, PACKET 1.9; on second diffuse bounces
-   SINGLE 2.9, SIMD 2.3, ADAPTIVE 1.6 (until the one-ray kernel moved to
-   8 slots on SSE, ADAPTIVE was picked there: it was 0-25% ahead). With
-   16 lanes (in-process, captured Conference rays in 256-ray packets of
-   one kind) SIMD traced 1.24x (intersection) and 1.13x (occlusion)
-   SINGLE's speed on diffuse-1's rays, 1.9x and 1.4x on diffuse-0's
-   (primary and shadow rays); with 8 lanes 1.0x and 0.93x, with 4 0.99x
-   and 0.86x on diffuse-1. The 16
+   isa=sse4.2, 2026-12-20 20:07, bench/EMBREE-sse.md): on primary tiles
+   PACKET traced 10.5 Mrays/s, ADAPTIVE 9.4, SINGLE 5.6; on shadow rays
+   SINGLE 6.1, SIMD 4.5, ADAPTIVE 3.2, PACKET 1.6; on second diffuse
+   bounces SINGLE 2.5, SIMD 2.2, ADAPTIVE 1.4 (until the one-ray kernel
+   moved to 8 slots on SSE, ADAPTIVE was picked there: it was 0-25%
+   ahead). With 16 lanes (in-process, captured Conference rays in 256-ray
+   packets of one kind, after the collapse of 2026-12-20 made SINGLE
+   faster) SIMD traced 1.25x (intersection) and 1.10x (occlusion)
+   SINGLE's speed on diffuse-1's rays, 1.91x and 1.30x on diffuse-0's
+   (primary and shadow rays), 1.11x and 1.03x on diffuse-2's; before
+   it, with 8 lanes 1.0x and 0.93x, with 4 0.99x and 0.86x on diffuse-1.
+   The 16
    is not a measurement (the bench's packets are whole tiles): below it a
    packet fills few SIMD groups, and the one-ray kernel wastes no lanes. */
 #define ARPR__AUTO_MIN 16
