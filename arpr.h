@@ -999,17 +999,6 @@ ARPR__INLINE float arpr__mulx(float a, float b) {
 }
 ARPR__INLINE int arpr__finitef(float x) { return x - x == 0.0f; }
 ARPR__INLINE float arpr__absf(float x) { return fabsf(x); } /* the sign bit cleared (-0 -> +0) */
-/* c ? b : a by the bits, without a branch (a ray's setup picks by the signs
-   of its direction, which incoherent rays would mispredict). */
-ARPR__INLINE float arpr__pickf(int c, float a, float b) {
-  uint32_t ua, ub, m = 0u - (uint32_t)(c != 0);
-  float r;
-  memcpy(&ua, &a, sizeof ua);
-  memcpy(&ub, &b, sizeof ub);
-  ua = (ua & ~m) | (ub & m);
-  memcpy(&r, &ua, sizeof r);
-  return r;
-}
 
 /* Rounding outward without changing the rounding mode: every interval bound
    is computed in round-to-nearest and then widened by a relative 2^-20 (far
@@ -4353,11 +4342,14 @@ static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
   int k;
   for (k = 0; k < 3; k++) {
     int neg = q->rcp[k] < 0;
-    float a = q->o[k] + q->pad, b = q->o[k] - q->pad; /* lo planes use a, hi planes b */
+    /* lo planes use o + pad, hi planes o - pad: with p = pad signed as the
+       reciprocal (never 0 or NaN on a valid ray), the near planes o + p and
+       the far ones o - p, the same bits, without a branch on the sign */
+    float p = copysignf(q->pad, q->rcp[k]);
     w->pn[k] = (size_t)(2 * k + neg) * (size_t)S * sizeof(float);
     w->pf[k] = (size_t)(2 * k + !neg) * (size_t)S * sizeof(float);
-    w->on[k] = arpr__n1(arpr__pickf(neg, a, b));
-    w->of[k] = arpr__n1(arpr__pickf(neg, b, a));
+    w->on[k] = arpr__n1(q->o[k] + p);
+    w->of[k] = arpr__n1(q->o[k] - p);
     w->rcp[k] = arpr__n1(q->rcp[k]);
     w->rcpf[k] = arpr__n1(q->rcp[k] * ARPR__ROBUST_FAR);
   }
