@@ -64,9 +64,10 @@
       (4, every x86-64 compiler), else the portable scalar one (1 lane).
       SIMD mode traces one register of rays; the packet modes sweep their
       rays that many at a time. The one-ray leaf test (SINGLE,
-      arpr_intersect1) takes 4 triangles at a time on every x86 back end. Results do not depend on the back end or on
-      -ffp-contract/-mfma: the triangle test's products go through a
-      barrier that keeps the compiler from fusing them.
+      arpr_intersect1) takes 4 triangles at a time on every x86 back end.
+      Results do not depend on the back end or on -ffp-contract/-mfma: the
+      triangle test's products go through a barrier that keeps the
+      compiler from fusing them.
 
    3. MEMORY
    ---------
@@ -1232,7 +1233,6 @@ typedef arpr__vf arpr__qf;
 #endif
 #define ARPR__QMASK ((1 << ARPR__QL) - 1)
 
-
 ARPR__INLINE int arpr__popcount(unsigned x) {
 #if defined(__GNUC__) || defined(__clang__)
   return __builtin_popcount(x);
@@ -2034,7 +2034,8 @@ static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
    Sponza and Sibenik (heights under 30) barely meet the bound. */
 #define ARPR__WRESERVE_LEVELS 8u
 static uint32_t arpr__wreserve(uint32_t branching, uint32_t h) {
-  uint32_t levels = branching >= 8 ? 3u : branching >= 4 ? 2u : 1u, l = h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS;
+  uint32_t levels = branching >= 8 ? 3u : branching >= 4 ? 2u : 1u;
+  uint32_t l = h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS;
   return (l * (branching - 1u - levels) + levels - 1u) / levels;
 }
 
@@ -2044,7 +2045,6 @@ typedef struct arpr__collapse {
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
   uint32_t count, slots, branching;
   uint32_t reserve[ARPR__WRESERVE_LEVELS + 1]; /* arpr__wreserve by min(height, the levels) */
-  double gain_share;    /* branching / 16 (arpr__kids) */
   size_t units;         /* 10-float units of the leaf blocks */
   int own;              /* 1: height, kid, wid allocated (else scratch) */
 } arpr__collapse;
@@ -2102,7 +2102,7 @@ static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_
     if (arpr__node_count(&c->nodes[ch])) continue;
     if (c->height[ch] > h) h = c->height[ch];
     k->carea[j][i] = arpr__node_area(&c->nodes[ch]);
-    k->gain[j] -= c->gain_share * k->carea[j][i];
+    k->gain[j] -= (double)c->branching / 16 * k->carea[j][i];
   }
   k->below[j] = h;
 }
@@ -2261,7 +2261,6 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   c->nodes = b->nodes;
   c->branching = (uint32_t)br;
   c->slots = (uint32_t)(br > ARPR__NL ? br : ARPR__NL);
-  c->gain_share = (double)br / 16;
   for (per = 0; per <= ARPR__WRESERVE_LEVELS; per++) c->reserve[per] = arpr__wreserve(c->branching, (uint32_t)per);
   per = sizeof(uint32_t) * c->slots * bound;
   if (2 * per + b->node_count <= bytes) {
@@ -3459,9 +3458,9 @@ static void arpr__ray_shear(arpr__ray1 *q) {
   int k1 = a1 > a0, k2 = a2 > arpr__maxf(a1, a0), kz = k1 + k2 * (2 - k1); /* without branches */
   static const signed char next[3] = { 1, 2, 0 }, prev[3] = { 2, 0, 1 };
   int kx = next[kz], ky = prev[kz], neg = d[kz] < 0;
-  int sx = (kx ^ ky) & -neg; /* swapped when d[kz] < 0 */
-  kx ^= sx;
-  ky ^= sx;
+  int swap = (kx ^ ky) & -neg; /* kx and ky swapped when d[kz] < 0 */
+  kx ^= swap;
+  ky ^= swap;
   q->kx = kx; q->ky = ky; q->kz = kz;
   q->sx = d[kx] / d[kz];
   q->sy = d[ky] / d[kz];
@@ -3926,8 +3925,6 @@ static int arpr__accept_lanes(arpr__rays *r, uint32_t id, int p, int ok, arpr__v
   }
   return got;
 }
-
-
 
 /* The watertight test of the triangle with vertices vs (stride: as
    arpr__wt_gather) and id. */
@@ -4433,8 +4430,9 @@ ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_
 /* The loop visits inner nodes until it holds a leaf: one hit child is
    taken at once, two are ordered (the farther pushed), more are pushed and
    sorted (occlusion rays: the hit children from the last slot to the
-   first: leaves, then the smallest boxes, >>bvh_wide); an empty slot (reference ARPR__EMPTY: planes +-inf, hit only by
-   a ray whose direction flushed to zero) is never pushed and ends the
+   first: leaves, then the smallest boxes, >>bvh_wide); an empty slot
+   (reference ARPR__EMPTY: planes +-inf, hit only by a ray whose
+   direction flushed to zero) is never pushed and ends the
    descent when it is the one taken. The entries name slots: the reference
    and size are read again when one is popped (8 bytes an entry). */
 ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags,
@@ -4664,8 +4662,8 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    +inf..-inf, or lo > hi) are masked by one compare of the x planes (no
    branch per slot). The hit children are visited in the order of their
    nearest entry over the lanes that hit them (occlusion rays: from the
-   last slot to the first: leaves, then the smallest boxes, >>bvh_wide); the others are pushed with their lanes and
-   entry distances, farthest first, and a popped entry keeps the lanes
+   last slot to the first: leaves, then the smallest boxes, >>bvh_wide);
+   the others are pushed with their lanes and entry distances, farthest first, and a popped entry keeps the lanes
    still live whose entry is within their culling distance. A leaf slot's
    block is tested triangle by triangle, read in place (arpr__leaf_triv).
    Once at most ARPR__SIMD_ALONE lanes enter an inner node, each goes on

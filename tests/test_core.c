@@ -30,22 +30,13 @@ static arpr_scene *c_scene(const tmesh *m, int branching) {
    ties), duplicates, and clusters at 2^-36..2^38 (a deep, chain-like tree
    whose wide version meets the stack bound of the collapse). */
 static void c_mesh(tmesh *m, rng *r, int which) {
-  int i, k;
   switch (which % 6) {
   case 0: gen_soup(m, r, 1 + rng_int(r, 40), -2, 2, 1.5f); break;
   case 1: gen_soup(m, r, 2000, -10, 10, 0.6f); break;
   case 2: gen_sphere(m, 0.1f, -0.2f, 0.3f, 1.0f, 32, 16); break;
   case 3: gen_grid(m, 12, 12, 0.25f, r); break;
   case 4: gen_dups(m, r, 20, 5); gen_soup(m, r, 200, -3, 3, 0.5f); break;
-  default:
-    for (i = -36; i <= 38; i++) {
-      float x = ldexpf(1.0f, i), s = 0.05f * x;
-      for (k = 0; k < 8; k++) {
-        float cx = x + rng_range(r, -2 * s, 2 * s), cy = rng_range(r, -2 * s, 2 * s), cz = rng_range(r, -2 * s, 2 * s);
-        uint32_t a = tm_vert(m, cx, cy, cz), b = tm_vert(m, cx + s, cy, cz + 0.3f * s), c = tm_vert(m, cx, cy + s, cz - 0.2f * s);
-        tm_tri(m, a, b, c);
-      }
-    }
+  default: gen_deep(m, r);
   }
 }
 

@@ -446,21 +446,6 @@ static double wb_wide_inner(const arpr_scene *s, int *bad) {
   return 1 + sum / root;
 }
 
-static void wb_deep_mesh(tmesh *m) {
-  rng r = { 1003 };
-  int i, k;
-  for (i = -36; i <= 38; i++) {
-    float x = ldexpf(1.0f, i), sz = 0.05f * x;
-    for (k = 0; k < 8; k++) {
-      float cx = x + rng_range(&r, -2 * sz, 2 * sz), cy = rng_range(&r, -2 * sz, 2 * sz),
-            cz = rng_range(&r, -2 * sz, 2 * sz);
-      uint32_t a = tm_vert(m, cx, cy, cz), b = tm_vert(m, cx + sz, cy, cz + 0.3f * sz),
-               c = tm_vert(m, cx, cy + sz, cz - 0.2f * sz);
-      tm_tri(m, a, b, c);
-    }
-  }
-}
-
 void test_whitebox_wide_quality(void) {
   /* Set with the collapse of the gain order and the 8-level stack reserve
      (2026-12-20). The largest-area collapse before it gave: atrium 6690
@@ -489,7 +474,8 @@ void test_whitebox_wide_quality(void) {
       rng r = { 99 };
       gen_soup(&m, &r, 3000, -10, 10, 1.5f);
     } else {
-      wb_deep_mesh(&m);
+      rng r = { 1003 };
+      gen_deep(&m, &r);
     }
     memset(&o, 0, sizeof o);
     o.branching = table[t].branching;

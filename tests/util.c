@@ -137,6 +137,18 @@ void gen_grid(tmesh *m, int nx, int ny, float z, rng *r) {
     }
 }
 /* groups of exact duplicates and coplanar overlapping triangles */
+void gen_deep(tmesh *m, rng *r) {
+  int i, k;
+  for (i = -36; i <= 38; i++) {
+    float x = ldexpf(1.0f, i), s = 0.05f * x;
+    for (k = 0; k < 8; k++) {
+      float cx = x + rng_range(r, -2 * s, 2 * s), cy = rng_range(r, -2 * s, 2 * s), cz = rng_range(r, -2 * s, 2 * s);
+      uint32_t a = tm_vert(m, cx, cy, cz), b = tm_vert(m, cx + s, cy, cz + 0.3f * s), c = tm_vert(m, cx, cy + s, cz - 0.2f * s);
+      tm_tri(m, a, b, c);
+    }
+  }
+}
+
 void gen_dups(tmesh *m, rng *r, int groups, int copies) {
   int g, c, k;
   for (g = 0; g < groups; g++) {

@@ -36,6 +36,9 @@ void gen_sphere(tmesh *m, float cx, float cy, float cz, float rad, int slices, i
 void gen_box(tmesh *m, const float lo[3], const float hi[3], int n);
 void gen_grid(tmesh *m, int nx, int ny, float z, rng *r);
 void gen_dups(tmesh *m, rng *r, int groups, int copies);
+/* 8 small triangles at each power of two 2^-36..2^38 along x: a tree as deep
+   as the stack bound allows (binary height 34) */
+void gen_deep(tmesh *m, rng *r);
 arpr_scene *tm_scene(const tmesh *m, const arpr_scene_options *opt);
 /* the scenes of the counter and quality tests: binary tree, 16 bins, leaves
    of at most 4 (see util.c); o may be NULL; its zero fields are filled */
