@@ -1624,6 +1624,20 @@ static void arpr__bins_clear(arpr__box (*bx)[64], uint32_t (*cn)[64], int nb) {
   }
 }
 
+/* The bins of ref r on the three axes (arpr__bin_ref's, from memory). */
+ARPR__INLINE void arpr__ref_bins(const arpr__box *r, const arpr__box *cb, const float *scale, int nb, int out[4]) {
+#if ARPR__BACKEND >= 4
+  __m128 f = _mm_mul_ps(_mm_sub_ps(arpr__cen4(arpr__ref_lo4(r), _mm_loadu_ps(r->hi)), _mm_loadu_ps(cb->lo)),
+                        _mm_loadu_ps(scale));
+  f = _mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), _mm_set1_ps((float)(nb - 1)));
+  _mm_storeu_si128((__m128i *)(void *)out, _mm_cvttps_epi32(f));
+#else
+  float c[4];
+  arpr__ref_cen(r, c);
+  arpr__bin3(c, cb->lo, scale, (float)(nb - 1), out);
+#endif
+}
+
 #if ARPR__BACKEND >= 4
 /* Ref r grows the bins (bx, cn) of its centroid's bin on each axis, from
    registers (arpr__bin3's bins). */
@@ -1645,15 +1659,21 @@ ARPR__INLINE void arpr__bin_ref(const arpr__box *r, __m128 cmin, __m128 sc, __m1
 }
 #endif
 
-static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
-                          const arpr__box *cb, int nb, arpr__bins *bs) {
-  uint32_t i;
+/* The bin scale of each axis for nb bins over the centroid bounds cb. */
+static void arpr__bin_scale(const arpr__box *cb, int nb, arpr__bins *bs) {
   int a;
   for (a = 0; a < 3; a++) {
     double ext = (double)cb->hi[a] - (double)cb->lo[a], sc = ext > 0 ? (double)nb / ext : 0.0;
     bs->scale[a] = sc < (double)FLT_MAX ? (float)sc : FLT_MAX;
   }
   bs->scale[3] = 0;
+}
+
+static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
+                          const arpr__box *cb, int nb, arpr__bins *bs) {
+  uint32_t i;
+  int a;
+  arpr__bin_scale(cb, nb, bs);
   arpr__bins_clear(bs->box, bs->cnt, nb);
 #if ARPR__BACKEND >= 4
   {
@@ -1700,6 +1720,11 @@ ARPR__INLINE double arpr__area(const arpr__box *b, int in_float) {
   return in_float ? (double)arpr__box_areaf(b) : arpr__box_area(b);
 }
 
+/* The sum the split sweeps compare: area * count of each side. */
+ARPR__INLINE double arpr__side_cost(double left_area, uint32_t nl, double right_area, uint32_t nr) {
+  return left_area * nl + right_area * nr;
+}
+
 /* Best split of one axis's bins (C_trav = C_tri = 1); updates *best,
    whose cost here is the sum of area * count over the two sides (the
    caller turns the best into 1 + sum / parent area). Only the non-empty
@@ -1738,7 +1763,7 @@ static void arpr__split_axis4(const arpr__bins *bs, int axis, const int *idx, in
     lo = _mm_min_ps(lo, _mm_loadu_ps(x->lo));
     hi = _mm_max_ps(hi, _mm_loadu_ps(x->hi));
     nl += bs->cnt[axis][idx[j]];
-    cost = (double)arpr__areaf4(lo, hi) * nl + rarea[j] * rcnt[j];
+    cost = arpr__side_cost((double)arpr__areaf4(lo, hi), nl, rarea[j], rcnt[j]);
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
   }
 }
@@ -1773,9 +1798,44 @@ static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_floa
     double cost;
     arpr__box_grow(&left, &bs->box[axis][idx[j]]);
     nl += bs->cnt[axis][idx[j]];
-    cost = arpr__area(&left, in_float) * nl + rarea[j] * rcnt[j];
+    cost = arpr__side_cost(arpr__area(&left, in_float), nl, rarea[j], rcnt[j]);
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
   }
+}
+
+/* The area arpr__split_axis gives a union of bins, box x. */
+static double arpr__sweep_area(const arpr__box *x, int in_float) {
+#if ARPR__BACKEND >= 4
+  if (in_float) return (double)arpr__areaf4(_mm_loadu_ps(x->lo), _mm_loadu_ps(x->hi));
+#endif
+  return arpr__area(x, in_float);
+}
+
+/* The split that arpr__bin_all and arpr__split_axis find for the two
+   refs at begin, without the bins (nodes of two are 30% of those a
+   build bins: Conference 87553 of 290915): on each axis whose bins tell
+   them apart, the one split puts one triangle on each side at the cost
+   of the sum of their areas (the same on every such axis), so the first
+   such axis wins, split after the lower of the two bins; each side's box
+   is its triangle's. */
+static void arpr__split_pair(const arpr__builder *b, uint32_t begin, const arpr__box *cb, int nb, arpr__bins *bs,
+                             arpr__split *best, arpr__box side_box[2]) {
+  const arpr__box *r = &b->refs[begin];
+  int b0[4], b1[4], a;
+  arpr__bin_scale(cb, nb, bs);
+  arpr__ref_bins(&r[0], cb, bs->scale, nb, b0);
+  arpr__ref_bins(&r[1], cb, bs->scale, nb, b1);
+  for (a = 0; a < 3; a++) /* (an axis of scale 0 puts both in bin 0) */
+    if (b0[a] != b1[a]) break;
+  if (a == 3) return;
+  best->axis = a;
+  best->bin = b0[a] < b1[a] ? b0[a] : b1[a];
+  arpr__box_empty(&side_box[0]);
+  arpr__box_empty(&side_box[1]);
+  arpr__ref_grow(&side_box[b0[a] > b1[a]], &r[0]);
+  arpr__ref_grow(&side_box[b0[a] < b1[a]], &r[1]);
+  best->cost = arpr__side_cost(arpr__sweep_area(&side_box[0], b->in_float), 1,
+                               arpr__sweep_area(&side_box[1], b->in_float), 1);
 }
 
 /* Partitions refs[begin,end) by the split; returns the first right index.
@@ -1877,9 +1937,13 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint
       if (nb < 4) nb = 4;
       area = arpr__area(&cur.box, b->in_float);
       if (!(area > 0)) area = 1;
-      arpr__bin_all(b, cur.begin, cur.end, &cur.cb, nb, bs);
-      for (k = 0; k < 3; k++)
-        if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, &best);
+      if (count == 2) {
+        arpr__split_pair(b, cur.begin, &cur.cb, nb, bs, &best, cbox);
+      } else {
+        arpr__bin_all(b, cur.begin, cur.end, &cur.cb, nb, bs);
+        for (k = 0; k < 3; k++)
+          if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, &best);
+      }
       if (best.axis >= 0) best.cost = 1.0 + best.cost / area;
       leaf = count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost);
     }
@@ -1895,8 +1959,10 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint
                                    &ccen[0], &ccen[1]);
       if (m > cur.begin && m < cur.end) {
         mid = m;
-        arpr__bins_box(bs, best.axis, 0, best.bin + 1, &cbox[0]);
-        arpr__bins_box(bs, best.axis, best.bin + 1, nb, &cbox[1]);
+        if (count > 2) { /* (else arpr__split_pair gave them) */
+          arpr__bins_box(bs, best.axis, 0, best.bin + 1, &cbox[0]);
+          arpr__bins_box(bs, best.axis, best.bin + 1, nb, &cbox[1]);
+        }
       }
     }
     if (!mid) { /* the bins could not separate them: the middle of the current order */

@@ -498,3 +498,81 @@ void test_whitebox_wide_quality(void) {
   }
   CHECK(checked == 6);
 }
+
+/* test_whitebox_split_pair: the builder's shortcut for a node of two
+   triangles (arpr__split_pair) against the binned path it replaces
+   (arpr__bin_all, arpr__split_axis on each axis, arpr__bins_box): the
+   same axis, bin and cost, and the same bits in the two sides' boxes,
+   signed zeros included, with float and with double areas, for pairs
+   drawn from a small set of coordinates (zeros of both signs, equal
+   centroids on some or all axes, ties between axes) and at 2^-60 and
+   2^30 scales. */
+static float wb_pair_coord(rng *g, float scale) {
+  static const float set[8] = { 0.0f, -0.0f, 1.0f, -1.0f, 0.5f, 2.0f, -3.0f, 0.25f };
+  float x = set[rng_int(g, 8)];
+  if (rng_int(g, 4) == 0) x = rng_range(g, -4, 4);
+  return x * scale;
+}
+
+static int wb_box_same(const arpr__box *a, const arpr__box *b) {
+  return memcmp(a->lo, b->lo, 3 * sizeof(float)) == 0 && memcmp(a->hi, b->hi, 3 * sizeof(float)) == 0;
+}
+
+void test_whitebox_split_pair(void) {
+  static arpr__bins bins; /* 20 KB: static */
+  static const float scales[3] = { 1.0f, 8.673617379884035e-19f, 1073741824.0f }; /* 1, 2^-60, 2^30 */
+  rng g = { 77 };
+  int trial, splits = 0, ties = 0, zeros = 0, none = 0, in_float, sc;
+  for (in_float = 0; in_float < 2; in_float++)
+    for (sc = 0; sc < 3; sc++)
+      for (trial = 0; trial < 4000; trial++) {
+        arpr__box refs[2], copy[2], cb, box, fast[2], slow[2];
+        arpr__builder b;
+        arpr__split f, s;
+        int k, j, nb = 4 + 2 * rng_int(&g, 2), axes = 0; /* 4 or 6 bins (bins option 4..64: 2 * count or fewer) */
+        for (j = 0; j < 2; j++) {
+          float lo[3], hi[3];
+          for (k = 0; k < 3; k++) {
+            float x = wb_pair_coord(&g, scales[sc]), y = rng_int(&g, 3) ? wb_pair_coord(&g, scales[sc]) : x;
+            lo[k] = x < y ? x : y;
+            hi[k] = x < y ? y : x;
+            zeros += (lo[k] == 0 || hi[k] == 0);
+          }
+          if (j == 1 && trial % 6 == 0) /* the same centroid: no split */
+            for (k = 0; k < 3; k++) {
+              float c = refs[0].lo[k] * 0.5f + refs[0].hi[k] * 0.5f, w = (float)(1 + trial % 3) * scales[sc];
+              lo[k] = c - w;
+              hi[k] = c + w;
+            }
+          arpr__ref_set(&refs[j], lo, hi, (uint32_t)j);
+        }
+        memcpy(copy, refs, sizeof refs);
+        memset(&b, 0, sizeof b);
+        b.refs = refs; b.bs = &bins; b.bins = nb; b.in_float = in_float;
+        arpr__range_bounds(&b, 0, 2, &box, &cb);
+        f.axis = s.axis = -1; f.bin = s.bin = 0; f.cost = s.cost = DBL_MAX;
+        arpr__split_pair(&b, 0, &cb, nb, &bins, &f, fast);
+        CHECK(memcmp(copy, refs, sizeof refs) == 0); /* reads only */
+        arpr__bin_all(&b, 0, 2, &cb, nb, &bins);
+        for (k = 0; k < 3; k++)
+          if (bins.scale[k] > 0) {
+            arpr__split s1;
+            s1.axis = -1; s1.bin = 0; s1.cost = DBL_MAX;
+            arpr__split_axis(&bins, k, nb, in_float, &s1);
+            axes += s1.axis >= 0;
+            arpr__split_axis(&bins, k, nb, in_float, &s);
+          }
+        CHECKF(f.axis == s.axis && f.bin == s.bin && memcmp(&f.cost, &s.cost, sizeof f.cost) == 0,
+               "trial %d: pair axis %d bin %d cost %.17g, bins axis %d bin %d cost %.17g\n", trial, f.axis, f.bin,
+               f.cost, s.axis, s.bin, s.cost);
+        if (s.axis < 0) { none++; continue; }
+        splits++;
+        ties += axes > 1;
+        arpr__bins_box(&bins, s.axis, 0, s.bin + 1, &slow[0]);
+        arpr__bins_box(&bins, s.axis, s.bin + 1, nb, &slow[1]);
+        CHECKF(wb_box_same(&fast[0], &slow[0]) && wb_box_same(&fast[1], &slow[1]), "trial %d: side boxes differ\n",
+               trial);
+      }
+  printf("  %d pairs split (%d with ties between axes), %d not, %d zero coordinates\n", splits, ties, none, zeros);
+  CHECK(splits > 10000 && ties > 2000 && none > 500 && zeros > 10000); /* the cases happened */
+}
