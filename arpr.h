@@ -2146,10 +2146,11 @@ static double arpr__node_area(const arpr__node *n) {
    one-ray calls: intersection +2-7%, occlusion +13-17%, SSE and AVX-512
    alike (old and new in one process). */
 typedef struct arpr__kids {
-  uint32_t node[8], below[8];
+  uint32_t node[8], below[8], height[8];
   double area[8], gain[8];
   double carea[8][2]; /* an inner kid's children's areas (-1: a leaf), for their own kid_set */
   int n;
+  unsigned inner; /* bit j: kid j is an inner node */
 } arpr__kids;
 
 /* Kid j is binary node bn, of area `area` when an inner node (computed
@@ -2160,7 +2161,10 @@ static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_
   k->node[j] = bn;
   k->area[j] = k->gain[j] = -1;
   k->below[j] = 0;
+  k->inner &= ~(1u << j);
   if (arpr__node_count(n)) return;
+  k->inner |= 1u << j;
+  k->height[j] = c->height[bn];
   k->area[j] = k->gain[j] = area >= 0 ? area : arpr__node_area(n);
   for (i = 0; i < 2; i++) {
     uint32_t ch = arpr__node_child(n, (int)i);
@@ -2179,16 +2183,17 @@ static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_
 static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint32_t acc) {
   double best_gain = 0;
   uint32_t h1 = 0, h2 = 0;
-  int j, best = -1, top = -1;
-  for (j = 0; j < k->n; j++) {
-    uint32_t h = c->height[k->node[j]];
-    if (k->area[j] < 0) continue;
+  unsigned u;
+  int best = -1, top = -1;
+  for (u = k->inner; u; u &= u - 1) {
+    int j = arpr__ctz(u);
+    uint32_t h = k->height[j];
     if (top < 0 || h > h1) { h2 = h1; h1 = h; top = j; }
     else if (h > h2) h2 = h;
   }
-  for (j = 0; j < k->n; j++) {
+  for (u = k->inner; u; u &= u - 1) {
+    int j = arpr__ctz(u);
     uint32_t h = j == top ? h2 : h1;
-    if (k->area[j] < 0) continue;
     if (k->below[j] > h) h = k->below[j];
     if (acc + (uint32_t)k->n + h + c->reserve[h < ARPR__WRESERVE_LEVELS ? h : ARPR__WRESERVE_LEVELS] > ARPR__WSTACK)
       continue;
@@ -2224,6 +2229,7 @@ static uint32_t arpr__collapse_node(arpr__collapse *c, uint32_t bn, uint32_t acc
   arpr__kids k;
   int j;
   k.n = 2;
+  k.inner = 0;
   arpr__kid_set(c, &k, 0, arpr__node_child(&c->nodes[bn], 0), -1);
   arpr__kid_set(c, &k, 1, arpr__node_child(&c->nodes[bn], 1), -1);
   while ((uint32_t)k.n < c->branching) {
