@@ -2265,14 +2265,6 @@ static void arpr__collapse_tree(arpr__collapse *c) {
   for (j = 0; j < c->slots; j++) c->kid[j] = j ? ARPR__EMPTY : 0;
 }
 
-/* The units of the leaf blocks of the plan. */
-static void arpr__plan_units(arpr__collapse *c) {
-  size_t i, n = (size_t)c->count * c->slots;
-  c->units = 0;
-  for (i = 0; i < n; i++)
-    if (c->kid[i] != ARPR__EMPTY) c->units += arpr__node_count(&c->nodes[c->kid[i]]);
-}
-
 /* >>scene_create: input validation, build, packing ------------------------ */
 static arpr_status arpr__check_options(const arpr_scene_options *o) {
   if (!o) return ARPR_OK;
@@ -2348,7 +2340,7 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   }
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
-  arpr__plan_units(c);
+  c->units = m; /* every binary leaf is one slot: the blocks hold every triangle once */
   /* stack entries name slots (node * S + slot) and blocks units: 32 bits */
   if ((double)c->units > 4294967295.0 || (double)c->count * c->slots > 4294967295.0) return ARPR_ERR_TOO_LARGE;
   return ARPR_OK;
