@@ -389,7 +389,7 @@ typedef struct arpr_allocator {
 
 typedef enum arpr_triangle_test {
   ARPR_TRIANGLE_WATERTIGHT = 0, /* Woop, Benthin, Wald 2013 (default) */
-  ARPR_TRIANGLE_MOLLER = 1      /* Moller-Trumbore: faster, can leak */
+  ARPR_TRIANGLE_MOLLER = 1      /* Moller-Trumbore: can leak, and is not faster (README) */
 } arpr_triangle_test;
 
 typedef enum arpr_box_test {
@@ -4100,16 +4100,77 @@ static int arpr__block_wt(const float *b, uint32_t stride, uint32_t c, int n, co
                           n >= ARPR__QL ? ARPR__QMASK : (1 << n) - 1, out);
 }
 
-/* The whole block (ref, count) against ray q (watertight); 1 when an
-   occlusion ray is done. */
-static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q, const arpr__bray *w) {
+#if ARPR__BACKEND >= 4
+/* Lane by lane the operations of arpr__tri_mt1 in its order (the block's
+   vertex planes per lane, the ray broadcast): the same bits per triangle.
+   Lanes whose t lies outside [tmin, tcur] are dropped (they cannot win:
+   arpr__wins). Returns the lanes that pass; t, u, v in *out. */
+static int arpr__block_mt(const float *b, uint32_t stride, uint32_t c, int n, const arpr__ray1 *q,
+                          arpr__bwt_q *out) { /* stride: the block's triangle count */
+  const float *p = b + c;
+  arpr__qf v0x = arpr__qldn(p, n), v0y = arpr__qldn(p + stride, n), v0z = arpr__qldn(p + 2 * stride, n);
+  arpr__qf e1x = arpr__qsub(arpr__qldn(p + 3 * stride, n), v0x), e1y = arpr__qsub(arpr__qldn(p + 4 * stride, n), v0y);
+  arpr__qf e1z = arpr__qsub(arpr__qldn(p + 5 * stride, n), v0z), e2x = arpr__qsub(arpr__qldn(p + 6 * stride, n), v0x);
+  arpr__qf e2y = arpr__qsub(arpr__qldn(p + 7 * stride, n), v0y), e2z = arpr__qsub(arpr__qldn(p + 8 * stride, n), v0z);
+  arpr__qf dx = arpr__q1(q->d[0]), dy = arpr__q1(q->d[1]), dz = arpr__q1(q->d[2]), zero = arpr__q1(0), one = arpr__q1(1);
+  arpr__qf px = arpr__qsub(arpr__qmulx(dy, e2z), arpr__qmulx(dz, e2y));
+  arpr__qf py = arpr__qsub(arpr__qmulx(dz, e2x), arpr__qmulx(dx, e2z));
+  arpr__qf pz = arpr__qsub(arpr__qmulx(dx, e2y), arpr__qmulx(dy, e2x));
+  arpr__qf det = arpr__qadd(arpr__qadd(arpr__qmulx(e1x, px), arpr__qmulx(e1y, py)), arpr__qmulx(e1z, pz));
+  arpr__qf inv, tx, ty, tz, qx, qy, qz, u, v, t;
+  int ok = (n >= ARPR__QL ? ARPR__QMASK : (1 << n) - 1) & ~arpr__qbits(arpr__qeq(det, zero)) &
+           arpr__qbits(arpr__qeq(arpr__qsub(det, det), zero)); /* det 0, inf or NaN: no hit */
+  if (!ok) return 0;
+  inv = arpr__qdiv(one, det);
+  tx = arpr__qsub(arpr__q1(q->o[0]), v0x);
+  ty = arpr__qsub(arpr__q1(q->o[1]), v0y);
+  tz = arpr__qsub(arpr__q1(q->o[2]), v0z);
+  u = arpr__qmulx(arpr__qadd(arpr__qadd(arpr__qmulx(tx, px), arpr__qmulx(ty, py)), arpr__qmulx(tz, pz)), inv);
+  ok &= arpr__qbits(arpr__qand(arpr__qle(zero, u), arpr__qle(u, one)));
+  if (!ok) return 0;
+  qx = arpr__qsub(arpr__qmulx(ty, e1z), arpr__qmulx(tz, e1y));
+  qy = arpr__qsub(arpr__qmulx(tz, e1x), arpr__qmulx(tx, e1z));
+  qz = arpr__qsub(arpr__qmulx(tx, e1y), arpr__qmulx(ty, e1x));
+  v = arpr__qmulx(arpr__qadd(arpr__qadd(arpr__qmulx(dx, qx), arpr__qmulx(dy, qy)), arpr__qmulx(dz, qz)), inv);
+  ok &= arpr__qbits(arpr__qand(arpr__qle(zero, v), arpr__qle(arpr__qadd(u, v), one)));
+  if (!ok) return 0;
+  t = arpr__qmulx(arpr__qadd(arpr__qadd(arpr__qmulx(e2x, qx), arpr__qmulx(e2y, qy)), arpr__qmulx(e2z, qz)), inv);
+  ok &= ~arpr__qbits(arpr__qeq(t, zero)) & /* +-0: on the origin, either side */
+        arpr__qbits(arpr__qand(arpr__qle(arpr__q1(q->tmin), t), arpr__qle(t, arpr__q1(q->t))));
+  out->t = t;
+  out->u = u;
+  out->v = v;
+  out->front = arpr__qbits(arpr__qlt(zero, det));
+  return ok;
+}
+#endif
+
+/* The whole block (ref, count) against ray q, with the watertight test or
+   (moller) Moller-Trumbore, 4 triangles at a time (the scalar back end:
+   one); 1 when an occlusion ray is done. */
+ARPR__INLINE int arpr__block1_test(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q,
+                                   const arpr__bray *w, int moller) {
   const float *b = arpr__block(s, ref);
   uint32_t c;
+#if ARPR__BACKEND < 4
+  if (moller) { /* triangle by triangle as arpr__tri1 */
+    for (c = 0; c < count; c++) {
+      arpr__tri T;
+      arpr__block_tri(b, count, c, &T);
+      if (arpr__tri1(q, &T) && q->occlusion) return 1;
+    }
+    return 0;
+  }
+#endif
   for (c = 0; c < count; c += ARPR__QL) {
     arpr__bwt_q r;
     float tt[ARPR__QL], uu[ARPR__QL], vv[ARPR__QL];
-    int n = count - c < ARPR__QL ? (int)(count - c) : ARPR__QL;
-    int ok = arpr__block_wt(b, count, c, n, q, w, &r);
+    int n = count - c < ARPR__QL ? (int)(count - c) : ARPR__QL, ok;
+#if ARPR__BACKEND >= 4
+    ok = moller ? arpr__block_mt(b, count, c, n, q, &r) : arpr__block_wt(b, count, c, n, q, w, &r);
+#else
+    ok = arpr__block_wt(b, count, c, n, q, w, &r);
+#endif
     if (!ok) continue;
     arpr__qst(tt, r.t); arpr__qst(uu, r.u); arpr__qst(vv, r.v);
     while (ok) {
@@ -4122,18 +4183,11 @@ static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr_
   }
   return 0;
 }
-
-/* The block with the scalar test (Moller-Trumbore scenes), triangle by
-   triangle as arpr__tri1. */
-static int arpr__block1_scalar(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q) {
-  const float *b = arpr__block(s, ref);
-  uint32_t j;
-  for (j = 0; j < count; j++) {
-    arpr__tri T;
-    arpr__block_tri(b, count, j, &T);
-    if (arpr__tri1(q, &T) && q->occlusion) return 1;
-  }
-  return 0;
+static int arpr__block1(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q, const arpr__bray *w) {
+  return arpr__block1_test(s, ref, count, q, w, 0);
+}
+static int arpr__block1_mt(const arpr_scene *s, uint32_t ref, uint32_t count, arpr__ray1 *q, const arpr__bray *w) {
+  return arpr__block1_test(s, ref, count, q, w, 1);
 }
 
 /* >>box: slab test of one ray and of W rays --------------------------------- */
@@ -4545,7 +4599,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       ARPR__STAT(st, traversal_steps, 1);
       ARPR__STAT(st, primitive_visits, 1);
       ARPR__STAT(st, triangle_tests, count);
-      if (q->moller ? arpr__block1_scalar(s, ref, count, q) : arpr__block1(s, ref, count, q, &bw)) return;
+      if (q->moller ? arpr__block1_mt(s, ref, count, q, &bw) : arpr__block1(s, ref, count, q, &bw)) return;
       w.tcull = arpr__n1(q->tcull);
     }
   pop:

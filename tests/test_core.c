@@ -19,11 +19,15 @@
 
 static const int branchings[4] = { 0, 2, 4, 8 };
 
-static arpr_scene *c_scene(const tmesh *m, int branching) {
+static arpr_scene *c_scene_test(const tmesh *m, int branching, arpr_triangle_test test) {
   arpr_scene_options o;
   memset(&o, 0, sizeof o);
   o.branching = branching;
+  o.triangle_test = test;
   return tm_scene(m, &o);
+}
+static arpr_scene *c_scene(const tmesh *m, int branching) {
+  return c_scene_test(m, branching, ARPR_TRIANGLE_WATERTIGHT);
 }
 
 /* The scenes of these tests: soups, a closed sphere, a grid (shared edges,
@@ -70,28 +74,33 @@ static int c_one_ray(const arpr_scene *s, const arpr_packet *p, arpr_packet *ri,
 void test_core_one_ray_api(void) {
   arpr_packet *p = pk_new(), *ri = pk_new(), *ro = pk_new();
   rng r = { 1001 };
-  long rays = 0, hits = 0;
+  long rays = 0, hits = 0, mt_hits = 0;
   int sc, b, k, bad = 0, scenes = scaled(18, 6);
   char what[96];
   for (sc = 0; sc < scenes; sc++) {
     tmesh m = { 0 };
+    int mt = (sc + sc / 6) % 2; /* every kind of scene with both triangle tests (the leaf blocks' two kernels) */
     c_mesh(&m, &r, sc);
     for (b = 0; b < 4; b++) {
-      arpr_scene *s = c_scene(&m, branchings[b]);
+      arpr_scene *s = c_scene_test(&m, branchings[b], mt ? ARPR_TRIANGLE_MOLLER : ARPR_TRIANGLE_WATERTIGHT);
+      long h0 = hits;
       CHECK(s != NULL);
       if (!s) continue;
       for (k = 0; k < RK_COUNT; k++) {
         pk_fill(p, &r, ARPR_PACKET_MAX / 2, k, &m, k % 4);
-        snprintf(what, sizeof what, "scene %d branching %d kind %d", sc, branchings[b], k);
+        snprintf(what, sizeof what, "scene %d branching %d kind %d%s", sc, branchings[b], k, mt ? " moller" : "");
         bad += c_one_ray(s, p, ri, ro, what, &rays, &hits);
       }
+      if (mt) mt_hits += hits - h0;
       arpr_scene_destroy(s);
     }
     tm_free(&m);
   }
-  printf("  %ld rays, %ld hits: arpr_intersect1/arpr_occluded1 equal the reference bit for bit\n", rays, hits);
+  printf("  %ld rays, %ld hits (%ld with Moller-Trumbore): arpr_intersect1/arpr_occluded1 equal the reference bit "
+         "for bit\n", rays, hits, mt_hits);
   CHECK(bad == 0);
-  CHECKF(hits > rays / 10 && hits < rays, "%ld hits of %ld rays: the case did not happen", hits, rays);
+  CHECKF(hits > rays / 10 && hits < rays && mt_hits > hits / 4, "%ld hits (%ld Moller) of %ld rays: the case did not "
+         "happen", hits, mt_hits, rays);
   free(p); free(ri); free(ro);
 }
 
