@@ -120,7 +120,7 @@
       growth, 2 nodes per instance), the instance records (160 bytes each), and the
       leaf order; the instanced scenes stay the caller's. Its creation and
       update allocate temporary build arrays (about 100 bytes per instance
-      and the 7 KB of bins) and free them before they return. Tracing it
+      and the 33 KB of bins) and free them before they return. Tracing it
       allocates nothing either: a packet trace holds the working copy of
       one instance's rays (as a plain trace) plus about 10 KB of per-ray
       state (best hit saved, reciprocals, a top-level stack with one bit
@@ -1488,7 +1488,7 @@ typedef struct arpr__builder {
   int bins, leaf_max;
   int in_float;          /* extents allow float areas (1e-15..1e15) */
   uint32_t max_depth, leaf_count, max_leaf;
-  arpr__bins *bs;        /* the bins, one set for the whole build (7 KB) */
+  arpr__bins *bs;        /* the bins, one set for the whole build (33 KB) */
 } arpr__builder;
 
 ARPR__INLINE void arpr__box_empty(arpr__box *b) {
@@ -1609,8 +1609,8 @@ struct arpr__bins {
   arpr__box box[3][64];
   uint32_t cnt[3][64];
   float scale[4]; /* [3] = 0 */
-  arpr__box box2[3][64]; /* the second set of arpr__bin_all */
-  uint32_t cnt2[3][64];
+  arpr__box box2[3][3][64]; /* the other sets of arpr__bin_all */
+  uint32_t cnt2[3][3][64];
   arpr__task task[ARPR_STACK_MAX];
 };
 
@@ -1677,20 +1677,33 @@ static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
   arpr__bins_clear(bs->box, bs->cnt, nb);
 #if ARPR__BACKEND >= 4
   {
-    /* in a large node every other triangle goes to a second set of bins,
-       merged at the end, so that neighbours falling into the same bins
-       (the common case) do not wait on each other's stores */
+    /* in a large node every other triangle goes to a second set of bins
+       (from 32 per bin, every fourth to each of four sets: build -1.5-2%
+       on Conference), merged at the end, so that neighbours falling into
+       the same bins (the common case) do not wait on each other's stores */
     const __m128 cmin = _mm_loadu_ps(cb->lo), sc = _mm_loadu_ps(bs->scale), top = _mm_set1_ps((float)(nb - 1));
     int k;
     i = begin;
-    if (end - begin >= 8 * (uint32_t)nb) {
-      arpr__bins_clear(bs->box2, bs->cnt2, nb);
+    if (end - begin >= 32 * (uint32_t)nb) {
+      int x;
+      for (x = 0; x < 3; x++) arpr__bins_clear(bs->box2[x], bs->cnt2[x], nb);
+      for (; i + 3 < end; i += 4) {
+        arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
+        arpr__bin_ref(&b->refs[i + 1], cmin, sc, top, bs->box2[0], bs->cnt2[0]);
+        arpr__bin_ref(&b->refs[i + 2], cmin, sc, top, bs->box2[1], bs->cnt2[1]);
+        arpr__bin_ref(&b->refs[i + 3], cmin, sc, top, bs->box2[2], bs->cnt2[2]);
+      }
+      for (x = 0; x < 3; x++)
+        for (a = 0; a < 3; a++)
+          for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[x][a][k]); bs->cnt[a][k] += bs->cnt2[x][a][k]; }
+    } else if (end - begin >= 8 * (uint32_t)nb) {
+      arpr__bins_clear(bs->box2[0], bs->cnt2[0], nb);
       for (; i + 1 < end; i += 2) {
         arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
-        arpr__bin_ref(&b->refs[i + 1], cmin, sc, top, bs->box2, bs->cnt2);
+        arpr__bin_ref(&b->refs[i + 1], cmin, sc, top, bs->box2[0], bs->cnt2[0]);
       }
       for (a = 0; a < 3; a++)
-        for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[a][k]); bs->cnt[a][k] += bs->cnt2[a][k]; }
+        for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[0][a][k]); bs->cnt[a][k] += bs->cnt2[0][a][k]; }
     }
     for (; i < end; i++) arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
   }
