@@ -4643,6 +4643,27 @@ ARPR__NOINLINE void arpr__trace_wide_occ(const arpr_scene *s, arpr__ray1 *q, arp
                                          uint32_t count) {
   arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WFASTEXIT | ARPR__WOCCLUSION, ref, count);
 }
+/* the robust box test without the fast exit (Moller-Trumbore scenes, rays
+   with tmin < 0) and the plain one: slower than the fast exit, but with
+   the flags and slot count constant as well (the variable-flag loop cost
+   the plain box test 11-22% and Moller-Trumbore scenes about 10% against
+   these, bench/ACCURACY.md) */
+ARPR__NOINLINE void arpr__trace_wide_rhit(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
+                                          uint32_t count) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST, ref, count);
+}
+ARPR__NOINLINE void arpr__trace_wide_rocc(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
+                                          uint32_t count) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WROBUST | ARPR__WOCCLUSION, ref, count);
+}
+ARPR__NOINLINE void arpr__trace_wide_phit(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
+                                          uint32_t count) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, 0, ref, count);
+}
+ARPR__NOINLINE void arpr__trace_wide_pocc(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
+                                          uint32_t count) {
+  arpr__trace_wide(s, q, st, ARPR__BRANCH_DEFAULT, ARPR__WOCCLUSION, ref, count);
+}
 ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref,
                                          uint32_t count) {
   arpr__trace_wide(s, q, st, (int)s->wide_slots, arpr__wflags(q), ref, count);
@@ -4651,11 +4672,27 @@ ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arp
 /* One ray through the wide tree from slot target (ref, count): the root
    (0, 0), or a subtree (the packet modes' hybrid continuation). */
 static void arpr__trace1_from(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref, uint32_t count) {
-  int f = arpr__wflags(q);
-  if (s->wide_slots != ARPR__BRANCH_DEFAULT || (f & ~ARPR__WOCCLUSION) != (ARPR__WROBUST | ARPR__WFASTEXIT))
+  int f = arpr__wflags(q), occ = f & ARPR__WOCCLUSION;
+  if (s->wide_slots != ARPR__BRANCH_DEFAULT) {
     arpr__trace_wide_any(s, q, st, ref, count);
-  else if (f & ARPR__WOCCLUSION) arpr__trace_wide_occ(s, q, st, ref, count);
-  else arpr__trace_wide_hit(s, q, st, ref, count);
+    return;
+  }
+  switch (f & ~ARPR__WOCCLUSION) {
+  case ARPR__WROBUST | ARPR__WFASTEXIT:
+    if (occ) arpr__trace_wide_occ(s, q, st, ref, count);
+    else arpr__trace_wide_hit(s, q, st, ref, count);
+    break;
+  case ARPR__WROBUST:
+    if (occ) arpr__trace_wide_rocc(s, q, st, ref, count);
+    else arpr__trace_wide_rhit(s, q, st, ref, count);
+    break;
+  case 0:
+    if (occ) arpr__trace_wide_pocc(s, q, st, ref, count);
+    else arpr__trace_wide_phit(s, q, st, ref, count);
+    break;
+  default: /* an infinite reciprocal (ARPR__WCAREFUL) */
+    arpr__trace_wide_any(s, q, st, ref, count);
+  }
 }
 
 /* One ray, whole: the wide tree when the scene has one, else the binary. */

@@ -82,6 +82,7 @@ static void repack(const capture *in, capture *out, int size) {
 }
 static void cap_free(capture *c) { free(c->p); free(c->occ); memset(c, 0, sizeof *c); }
 
+static arpr_mode g_mode = ARPR_MODE_ADAPTIVE; /* the mode trace_all traces in */
 static double trace_all(const arpr_scene *s, const capture *c, const arpr_trace_options *opt, uint64_t *digest);
 /* seconds per pass over the captured rays, passes repeated for >= 40 ms */
 static double time_pass(const arpr_scene *s, const capture *c, const arpr_trace_options *opt) {
@@ -99,8 +100,8 @@ static double trace_all(const arpr_scene *s, const capture *c, const arpr_trace_
   int i, j;
   for (i = 0; i < c->n; i++) {
     g = c->p[i];
-    if (c->occ[i]) arpr_occluded_ex(s, &g, ARPR_MODE_ADAPTIVE, opt, NULL);
-    else arpr_intersect_ex(s, &g, ARPR_MODE_ADAPTIVE, opt, NULL);
+    if (c->occ[i]) arpr_occluded_ex(s, &g, g_mode, opt, NULL);
+    else arpr_intersect_ex(s, &g, g_mode, opt, NULL);
     if (digest)
       for (j = 0; j < g.count; j++) {
         uint32_t v = c->occ[i] ? g.occluded[j] : g.tri[j];
@@ -384,18 +385,20 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
   leak_rays(&lm[0], &lr[0], g_quick ? 64 : 256, 11);
   leak_rays(&lm[1], &lr[1], g_quick ? 64 : 256, 12);
   printf("\n## 1-2. Triangle test and box test\n\n");
-  printf("ADAPTIVE, one thread, 2-bounce diffuse rays (primary+shadow+bounce), median of %d; errors against a\n"
+  printf("ADAPTIVE, one thread, 2-bounce diffuse rays (primary+shadow+bounce), median of %d; beside it the same\n"
+         "rays through the one-ray kernel (SINGLE: what arpr_intersect1/arpr_occluded1 run); errors against a\n"
          "double-precision brute force on a sample of closest-hit rays; leaks: rays from inside a closed 128x64\n"
          "sphere and a 6x32x32x2 cube aimed exactly at vertices and along shared edges (%ld rays).\n\n",
          g_reps, lr[0].rays + lr[1].rays);
-  printf("| scene | rays | configuration | time (ms) | vs default | Mrays/s | wrong-hit rate | t RMSE (rel) | leaks / M rays |\n");
-  printf("|---|--:|---|--:|--:|--:|--:|--:|--:|\n");
+  printf("| scene | rays | configuration | time (ms) | vs default | Mrays/s | SINGLE (ms) | vs default | wrong-hit rate "
+         "| t RMSE (rel) | leaks / M rays |\n");
+  printf("|---|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|\n");
   for (si = 0; si < nscenes; si++) {
     wl_scene ws[3];
     capture cr;
     sample smp;
     char err[512];
-    double times[3][16], med[3], leak[3];
+    double times[3][16], times1[3][16], med[3], med1[3], leak[3];
     errs e[3];
     int ok = 1;
     for (c = 0; c < 3; c++) {
@@ -408,13 +411,20 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
     capture_rays(&ws[0], &cr, g_quick ? 48 : 128);
     make_sample(&cr, &ws[0].mesh, ws[0].mesh.triangle_count > 100000 ? (g_quick ? 256 : 1024) : (g_quick ? 1024 : 4096), &smp);
     for (rep = 0; rep < g_reps; rep++)
-      for (c = 0; c < 3; c++) times[c][rep] = time_pass(ws[c].scene, &cr, NULL);
+      for (c = 0; c < 3; c++) {
+        g_mode = ARPR_MODE_ADAPTIVE;
+        times[c][rep] = time_pass(ws[c].scene, &cr, NULL);
+        g_mode = ARPR_MODE_SINGLE;
+        times1[c][rep] = time_pass(ws[c].scene, &cr, NULL);
+      }
+    g_mode = ARPR_MODE_ADAPTIVE;
     for (c = 0; c < 3; c++) {
       arpr_scene *ls[2];
       arpr_scene_options o;
       memset(&o, 0, sizeof o);
       o.triangle_test = (arpr_triangle_test)cfg[c].tri; o.box_test = (arpr_box_test)cfg[c].box;
       med[c] = bench_median(times[c], g_reps);
+      med1[c] = bench_median(times1[c], g_reps);
       e[c] = measure_errors(ws[c].scene, &ws[c].mesh, &smp);
       leak[c] = 0;
       for (k = 0; k < 2; k++) {
@@ -423,8 +433,9 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
         arpr_scene_destroy(ls[k]);
       }
       leak[c] /= (double)(lr[0].rays + lr[1].rays);
-      printf("| %s | %ld | %s | %.1f | %+.1f%% | %.2f | %.2e | %.2e | %.0f |\n", names[si], cr.rays, cfg[c].name,
-             1e3 * med[c], 100 * (med[c] / med[0] - 1), (double)cr.rays / med[c] / 1e6, e[c].wrong, e[c].rmse, leak[c]);
+      printf("| %s | %ld | %s | %.1f | %+.1f%% | %.2f | %.1f | %+.1f%% | %.2e | %.2e | %.0f |\n", names[si], cr.rays,
+             cfg[c].name, 1e3 * med[c], 100 * (med[c] / med[0] - 1), (double)cr.rays / med[c] / 1e6, 1e3 * med1[c],
+             100 * (med1[c] / med1[0] - 1), e[c].wrong, e[c].rmse, leak[c]);
       tot_t[c] += 1e3 * med[c];
       tot_e[c] += e[c].wrong * 1e6 + leak[c];
     }
