@@ -2364,17 +2364,32 @@ static void arpr__plan_free(const arpr_allocator *al, arpr__collapse *c) {
   arpr__free(al, c->height); arpr__free(al, c->kid); arpr__free(al, c->wid);
 }
 
-/* 1 when the non-degenerate triangles' bounds are at least 2^-40 across
-   (the degenerate ones' boxes are empty: they add nothing); live: how many
-   are not degenerate. */
-static int arpr__extent_ok(const arpr__box *tb, uint32_t live) { /* the live ones come first */
-  float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
-  uint32_t i;
+/* What creation checks of the non-degenerate triangles' bounds, gathered
+   as arpr__prepare makes their references: the bounds of all (section
+   10's extent rule: at least 2^-40 across), the largest |coordinate| and
+   the least extent above 0 (arpr__float_areas' rule). */
+typedef struct arpr__extent {
+  float lo[3], hi[3];
+  float amax, emin;
+} arpr__extent;
+
+static void arpr__extent_add(arpr__extent *x, const float *lo, const float *hi) {
   int k;
+  for (k = 0; k < 3; k++) {
+    float a = arpr__maxf(arpr__absf(lo[k]), arpr__absf(hi[k])), e = hi[k] - lo[k];
+    x->lo[k] = arpr__minf(x->lo[k], lo[k]);
+    x->hi[k] = arpr__maxf(x->hi[k], hi[k]);
+    x->amax = arpr__maxf(x->amax, a);
+    if (e > 0) x->emin = arpr__minf(x->emin, e);
+  }
+}
+
+/* 1 when the live (non-degenerate) triangles are at least 2^-40 across
+   (none: 1). */
+static int arpr__extent_ok(const arpr__extent *x, uint32_t live) {
   if (live == 0) return 1;
-  for (i = 0; i < live; i++)
-    for (k = 0; k < 3; k++) { lo[k] = arpr__minf(lo[k], tb[i].lo[k]); hi[k] = arpr__maxf(hi[k], tb[i].hi[k]); }
-  return hi[0] - lo[0] >= ARPR__EXTENT_MIN || hi[1] - lo[1] >= ARPR__EXTENT_MIN || hi[2] - lo[2] >= ARPR__EXTENT_MIN;
+  return x->hi[0] - x->lo[0] >= ARPR__EXTENT_MIN || x->hi[1] - x->lo[1] >= ARPR__EXTENT_MIN ||
+         x->hi[2] - x->lo[2] >= ARPR__EXTENT_MIN;
 }
 
 /* a*b in double, never fused into a multiply-add (-ffp-contract=fast
@@ -2434,9 +2449,13 @@ ARPR__INLINE void arpr__tri_verts(const float *pos, const uint32_t *idx, uint32_
    nothing to any node's bounds. Returns the count of the non-degenerate
    ones. */
 static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt,
-                              arpr__temp *t) {
+                              arpr__temp *t, arpr__extent *ext) {
   static const float none_lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, none_hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
   uint32_t i, live = 0, back = nt;
+  int j;
+  for (j = 0; j < 3; j++) { ext->lo[j] = FLT_MAX; ext->hi[j] = -FLT_MAX; }
+  ext->amax = 0;
+  ext->emin = FLT_MAX;
   for (i = 0; i < nt; i++) {
     const float *a, *b, *c;
     float lo[3], hi[3];
@@ -2447,6 +2466,7 @@ static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt
       lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
       hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
     }
+    arpr__extent_add(ext, lo, hi);
     arpr__ref_set(&t->refs[live++], lo, hi, i);
   }
   for (i = live; i < live + (nt - live) / 2; i++) { /* the degenerate ones back in index order */
@@ -2680,6 +2700,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   arpr__temp t;
   arpr__builder b;
   arpr__collapse plan;
+  arpr__extent ext;
   arpr_status st;
   uint32_t m = nt, live;
   float maxabs;
@@ -2698,8 +2719,8 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
     arpr__temp_free(&al, &t);
     return ARPR_ERR_OUT_OF_MEMORY;
   }
-  live = arpr__prepare(pos, idx, nt, &t);
-  if (!arpr__extent_ok(t.refs, live)) {
+  live = arpr__prepare(pos, idx, nt, &t, &ext);
+  if (!arpr__extent_ok(&ext, live)) {
     arpr__temp_free(&al, &t);
     return ARPR_ERR_RANGE;
   }
@@ -2707,7 +2728,8 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   b.refs = t.refs; b.nodes = t.nodes; b.bs = t.bins;
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
-  b.in_float = arpr__float_areas(t.refs, m, &maxabs);
+  b.in_float = ext.amax < 1e15f && ext.emin > 1e-15f; /* arpr__float_areas, from arpr__prepare's pass */
+  maxabs = ext.amax;
   b.node_count = 2; /* slot 1 stays empty: child pairs start at even slots */
   if (m) arpr__build_tree(&b, m, live);
   else memset(t.nodes, 0, sizeof(arpr__node));
