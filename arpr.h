@@ -1890,6 +1890,42 @@ static uint32_t arpr__partition(arpr__builder *b, uint32_t begin, uint32_t end, 
   }
 }
 
+/* arpr__partition's result for a node of at most ARPR__PART_SMALL
+   triangles, without its branches (on small nodes the side of each
+   triangle is a coin toss for the branch predictor): the sides first,
+   then the same swaps (the k-th right-goer before the split point with
+   the k-th left-goer from the end), then the centroid bounds of each
+   side; the same order of references, so the same tree. */
+#define ARPR__PART_SMALL 64
+static uint32_t arpr__partition_small(arpr__builder *b, uint32_t begin, uint32_t end, const arpr__split *s,
+                                      float cmin, float scale, arpr__box *lc, arpr__box *rc) {
+  uint32_t n = end - begin, i, mid = 0, nf = 0, nb = 0, front[ARPR__PART_SMALL], back[ARPR__PART_SMALL];
+  arpr__box *r = b->refs + begin;
+  unsigned char right[ARPR__PART_SMALL];
+  const float thr = (float)s->bin + 1.0f; /* (bins < 2^24: arpr__partition's threshold) */
+  for (i = 0; i < n; i++) {
+    float c[4];
+    arpr__ref_cen(&r[i], c);
+    right[i] = (c[s->axis] - cmin) * scale >= thr;
+    mid += !right[i];
+  }
+  for (i = 0; i < mid; i++) { front[nf] = i; nf += right[i]; }
+  for (i = n; i-- > mid;) { back[nb] = i; nb += !right[i]; }
+  for (i = 0; i < nf; i++) {
+    arpr__box x = r[front[i]];
+    r[front[i]] = r[back[i]];
+    r[back[i]] = x;
+  }
+  arpr__box_empty(lc);
+  arpr__box_empty(rc);
+  for (i = 0; i < n; i++) {
+    float c[4];
+    arpr__ref_cen(&r[i], c);
+    arpr__box_grow4(i < mid ? lc : rc, c, c);
+  }
+  return begin + mid;
+}
+
 /* The bounds of the triangles in bins [k0, k1) of an axis. */
 static void arpr__bins_box(const arpr__bins *bs, int axis, int k0, int k1, arpr__box *out) {
   int k;
@@ -1968,8 +2004,11 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint
     }
     mid = 0;
     if (best.axis >= 0) {
-      uint32_t m = arpr__partition(b, cur.begin, cur.end, &best, cur.cb.lo[best.axis], bs->scale[best.axis],
-                                   &ccen[0], &ccen[1]);
+      uint32_t m = count <= ARPR__PART_SMALL
+                       ? arpr__partition_small(b, cur.begin, cur.end, &best, cur.cb.lo[best.axis],
+                                               bs->scale[best.axis], &ccen[0], &ccen[1])
+                       : arpr__partition(b, cur.begin, cur.end, &best, cur.cb.lo[best.axis], bs->scale[best.axis],
+                                         &ccen[0], &ccen[1]);
       if (m > cur.begin && m < cur.end) {
         mid = m;
         if (count > 2) { /* (else arpr__split_pair gave them) */

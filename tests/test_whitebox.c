@@ -576,3 +576,55 @@ void test_whitebox_split_pair(void) {
   printf("  %d pairs split (%d with ties between axes), %d not, %d zero coordinates\n", splits, ties, none, zeros);
   CHECK(splits > 10000 && ties > 2000 && none > 500 && zeros > 10000); /* the cases happened */
 }
+
+/* test_whitebox_partition_small: the branch-free partition of small nodes
+   (arpr__partition_small) against the two-sided one it stands in for
+   (arpr__partition): the same split point and the same order of
+   references, byte for byte, and the same centroid bounds (equal as
+   floats: the order of their unions may give a zero either sign), on
+   random nodes of 2..64 triangles with random split bins, both sides
+   non-empty in most of them, one side only in a tenth. */
+void test_whitebox_partition_small(void) {
+  static arpr__box refs[64], copy[64];
+  rng g = { 91 };
+  int trial, k, mixed = 0, same_side = 0;
+  for (trial = 0; trial < 20000; trial++) {
+    arpr__builder b;
+    arpr__split sp;
+    arpr__box cb, box, l1, r1, l2, r2;
+    uint32_t n = 2 + (uint32_t)rng_int(&g, 63), i, m1, m2;
+    int nb = 4 + rng_int(&g, 13), ok;
+    float cmin, scale;
+    for (i = 0; i < n; i++) {
+      float lo[3], hi[3];
+      for (k = 0; k < 3; k++) {
+        float x = rng_range(&g, -2, 2), w = rng_int(&g, 4) ? rng_range(&g, 0, 0.5f) : 0;
+        lo[k] = x;
+        hi[k] = x + w;
+      }
+      arpr__ref_set(&refs[i], lo, hi, i);
+    }
+    memset(&b, 0, sizeof b);
+    b.refs = refs;
+    arpr__range_bounds(&b, 0, n, &box, &cb);
+    sp.axis = rng_int(&g, 3);
+    sp.bin = rng_int(&g, nb - 1);
+    sp.cost = 0;
+    cmin = cb.lo[sp.axis];
+    { double ext = (double)cb.hi[sp.axis] - cmin; scale = ext > 0 ? (float)(nb / ext) : 0; }
+    if (trial % 10 == 0) scale = 0; /* one side only (an axis whose centroids are equal) */
+    memcpy(copy, refs, sizeof(arpr__box) * n);
+    m1 = arpr__partition(&b, 0, n, &sp, cmin, scale, &l1, &r1);
+    b.refs = copy;
+    m2 = arpr__partition_small(&b, 0, n, &sp, cmin, scale, &l2, &r2);
+    ok = m1 == m2 && memcmp(refs, copy, sizeof(arpr__box) * n) == 0;
+    for (k = 0; k < 3; k++)
+      ok = ok && l1.lo[k] == l2.lo[k] && l1.hi[k] == l2.hi[k] && r1.lo[k] == r2.lo[k] && r1.hi[k] == r2.hi[k];
+    CHECKF(ok, "trial %d: %u triangles, split after %u (two-sided) or %u (small)\n", trial, n, m1, m2);
+    if (!ok) break;
+    if (m1 > 0 && m1 < n) mixed++;
+    else same_side++;
+  }
+  printf("  %d small partitions with both sides, %d with one\n", mixed, same_side);
+  CHECK(mixed > 15000 && same_side > 100); /* the cases happened */
+}
