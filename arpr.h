@@ -1624,13 +1624,19 @@ static void arpr__bins_clear(arpr__box (*bx)[64], uint32_t (*cn)[64], int nb) {
   }
 }
 
+#if ARPR__BACKEND >= 4
+/* The three axes' bins of the box (lo, hi) in registers (arpr__bin3's). */
+ARPR__INLINE __m128i arpr__bins4(__m128 lo, __m128 hi, __m128 cmin, __m128 sc, __m128 top) {
+  __m128 f = _mm_mul_ps(_mm_sub_ps(arpr__cen4(lo, hi), cmin), sc);
+  return _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top));
+}
+#endif
+
 /* The bins of ref r on the three axes (arpr__bin_ref's, from memory). */
 ARPR__INLINE void arpr__ref_bins(const arpr__box *r, const arpr__box *cb, const float *scale, int nb, int out[4]) {
 #if ARPR__BACKEND >= 4
-  __m128 f = _mm_mul_ps(_mm_sub_ps(arpr__cen4(arpr__ref_lo4(r), _mm_loadu_ps(r->hi)), _mm_loadu_ps(cb->lo)),
-                        _mm_loadu_ps(scale));
-  f = _mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), _mm_set1_ps((float)(nb - 1)));
-  _mm_storeu_si128((__m128i *)(void *)out, _mm_cvttps_epi32(f));
+  _mm_storeu_si128((__m128i *)(void *)out, arpr__bins4(arpr__ref_lo4(r), _mm_loadu_ps(r->hi), _mm_loadu_ps(cb->lo),
+                                                       _mm_loadu_ps(scale), _mm_set1_ps((float)(nb - 1))));
 #else
   float c[4];
   arpr__ref_cen(r, c);
@@ -1644,8 +1650,7 @@ ARPR__INLINE void arpr__ref_bins(const arpr__box *r, const arpr__box *cb, const 
 ARPR__INLINE void arpr__bin_ref(const arpr__box *r, __m128 cmin, __m128 sc, __m128 top, arpr__box (*bx)[64],
                                 uint32_t (*cn)[64]) {
   __m128 lo = arpr__ref_lo4(r), hi = _mm_loadu_ps(r->hi);
-  __m128 f = _mm_mul_ps(_mm_sub_ps(arpr__cen4(lo, hi), cmin), sc);
-  __m128i bi = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), top));
+  __m128i bi = arpr__bins4(lo, hi, cmin, sc, top);
   int b0 = _mm_cvtsi128_si32(bi), b1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0x55)),
       b2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(bi, 0xAA));
   arpr__box *x = &bx[0][b0], *y = &bx[1][b1], *z = &bx[2][b2];
@@ -1684,27 +1689,24 @@ static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
     const __m128 cmin = _mm_loadu_ps(cb->lo), sc = _mm_loadu_ps(bs->scale), top = _mm_set1_ps((float)(nb - 1));
     int k;
     i = begin;
-    if (end - begin >= 32 * (uint32_t)nb) {
-      int x;
-      for (x = 0; x < 3; x++) arpr__bins_clear(bs->box2[x], bs->cnt2[x], nb);
+    int x, sets = end - begin >= 32 * (uint32_t)nb ? 3 : end - begin >= 8 * (uint32_t)nb ? 1 : 0; /* extra */
+    for (x = 0; x < sets; x++) arpr__bins_clear(bs->box2[x], bs->cnt2[x], nb);
+    if (sets == 3) {
       for (; i + 3 < end; i += 4) {
         arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
         arpr__bin_ref(&b->refs[i + 1], cmin, sc, top, bs->box2[0], bs->cnt2[0]);
         arpr__bin_ref(&b->refs[i + 2], cmin, sc, top, bs->box2[1], bs->cnt2[1]);
         arpr__bin_ref(&b->refs[i + 3], cmin, sc, top, bs->box2[2], bs->cnt2[2]);
       }
-      for (x = 0; x < 3; x++)
-        for (a = 0; a < 3; a++)
-          for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[x][a][k]); bs->cnt[a][k] += bs->cnt2[x][a][k]; }
-    } else if (end - begin >= 8 * (uint32_t)nb) {
-      arpr__bins_clear(bs->box2[0], bs->cnt2[0], nb);
+    } else if (sets == 1) {
       for (; i + 1 < end; i += 2) {
         arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
         arpr__bin_ref(&b->refs[i + 1], cmin, sc, top, bs->box2[0], bs->cnt2[0]);
       }
-      for (a = 0; a < 3; a++)
-        for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[0][a][k]); bs->cnt[a][k] += bs->cnt2[0][a][k]; }
     }
+    for (x = 0; x < sets; x++)
+      for (a = 0; a < 3; a++)
+        for (k = 0; k < nb; k++) { arpr__box_grow(&bs->box[a][k], &bs->box2[x][a][k]); bs->cnt[a][k] += bs->cnt2[x][a][k]; }
     for (; i < end; i++) arpr__bin_ref(&b->refs[i], cmin, sc, top, bs->box, bs->cnt);
   }
 #else
@@ -2412,6 +2414,13 @@ typedef struct arpr__extent {
   float amax, emin;
 } arpr__extent;
 
+static void arpr__extent_init(arpr__extent *x) {
+  int k;
+  for (k = 0; k < 3; k++) { x->lo[k] = FLT_MAX; x->hi[k] = -FLT_MAX; }
+  x->amax = 0;
+  x->emin = FLT_MAX;
+}
+
 static void arpr__extent_add(arpr__extent *x, const float *lo, const float *hi) {
   int k;
   for (k = 0; k < 3; k++) {
@@ -2491,10 +2500,7 @@ static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt
                               arpr__temp *t, arpr__extent *ext) {
   static const float none_lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, none_hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
   uint32_t i, live = 0, back = nt;
-  int j;
-  for (j = 0; j < 3; j++) { ext->lo[j] = FLT_MAX; ext->hi[j] = -FLT_MAX; }
-  ext->amax = 0;
-  ext->emin = FLT_MAX;
+  arpr__extent_init(ext);
   for (i = 0; i < nt; i++) {
     const float *a, *b, *c;
     float lo[3], hi[3];
@@ -2532,22 +2538,21 @@ static void arpr__tri_set(arpr__tri *T, const float *pos, const uint32_t *idx, u
 }
 
 /* 1 when every extent and coordinate lies within 1e-15..1e15 in magnitude
-   (or is 0), so that float areas neither overflow nor lose all precision;
-   the largest |coordinate| of the non-empty boxes in *maxabs (a triangle's
-   box holds its vertices' least and largest coordinates, so this is
-   arpr__maxabs at creation). */
+   (or is 0), so that float areas neither overflow nor lose all precision. */
+static int arpr__extent_float(const arpr__extent *x) { return x->amax < 1e15f && x->emin > 1e-15f; }
+
+/* arpr__extent_float over the m references tb (the empty boxes of the
+   degenerate ones skipped); the largest |coordinate| in *maxabs (a
+   triangle's box holds its vertices' least and largest coordinates, so
+   this is arpr__maxabs at creation). */
 static int arpr__float_areas(const arpr__box *tb, uint32_t m, float *maxabs) {
-  float lo = FLT_MAX, hi = 0;
+  arpr__extent x;
   uint32_t i;
-  int k;
+  arpr__extent_init(&x);
   for (i = 0; i < m; i++)
-    for (k = 0; k < 3 && tb[i].lo[0] <= tb[i].hi[0]; k++) { /* empty boxes (degenerate) skipped */
-      float a = arpr__maxf(arpr__absf(tb[i].lo[k]), arpr__absf(tb[i].hi[k])), e = tb[i].hi[k] - tb[i].lo[k];
-      hi = arpr__maxf(hi, a);
-      if (e > 0) lo = arpr__minf(lo, e);
-    }
-  *maxabs = hi;
-  return hi < 1e15f && lo > 1e-15f;
+    if (tb[i].lo[0] <= tb[i].hi[0]) arpr__extent_add(&x, tb[i].lo, tb[i].hi);
+  *maxabs = x.amax;
+  return arpr__extent_float(&x);
 }
 
 static size_t arpr__round64(size_t x) { return (x + 63) & ~(size_t)63; }
@@ -2767,7 +2772,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   b.refs = t.refs; b.nodes = t.nodes; b.bs = t.bins;
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
-  b.in_float = ext.amax < 1e15f && ext.emin > 1e-15f; /* arpr__float_areas, from arpr__prepare's pass */
+  b.in_float = arpr__extent_float(&ext);
   maxabs = ext.amax;
   b.node_count = 2; /* slot 1 stays empty: child pairs start at even slots */
   if (m) arpr__build_tree(&b, m, live);
