@@ -167,7 +167,9 @@
                             first-ray test, interval all-miss, first-hit sweep
         ARPR_MODE_ADAPTIVE  Boulos/Wald/Benthin 2008: interval all-hit and
                             all-miss, SIMD sweep, trimming, compaction when
-                            SIMD utilisation falls under a threshold (default)
+                            SIMD utilisation falls under a threshold (default);
+                            on wide trees only for packets of one origin,
+                            the others as AUTO traces them (option hybrid)
         ARPR_MODE_EXACT     breadth first: compact after every box test
         ARPR_MODE_AUTO      per packet: a camera tile (one origin,
                             directions in one octant and close, 16 rays or
@@ -197,9 +199,13 @@
       least k*lanes active rays), all-hit and all-miss on/off, interval
       recomputation (tight, loose, none), and the switch to SIMD traversal
       when a packet is down to a few SIMD groups (32 rays; 1 = the paper's
-      one group), or with hybrid = 1 to the one-ray kernel on the wide
-      tree (slower here: off by default). stream_sort: the stream calls
-      sort their rays into packets (octant, origin cell, direction cell).
+      one group), and the hybrid (on by default, wide trees): ADAPTIVE
+      traces a packet whose rays do not share their origin (bounce and
+      shadow rays) without the packet traversal, each ray alone by the
+      one-ray kernel (with 16 lanes: as SIMD groups), the way AUTO does;
+      hybrid = 0 gives the paper's traversal for every packet. stream_sort:
+      the stream calls sort their rays into packets (octant, origin cell,
+      direction cell).
 
    7. ACCURACY
    -----------
@@ -598,11 +604,13 @@ typedef struct arpr_trace_options {
   int switch_to_simd; /* 0: never; n: a range of at most max(n, lanes) rays
                           continues on its own (1: the paper's "one SIMD
                           group"; default 32) ... */
-  int hybrid;         /* ... 1: ray by ray on the wide tree from the
-                          range's node (the one-ray kernel); 0 (default):
-                          as SIMD traversal of each group, on the wide tree
-                          when the scene has one, else on the binary tree
-                          (the paper's; measured faster, section 6) */
+  int hybrid;         /* ... as SIMD traversal of each group, on the wide
+                          tree when the scene has one, else on the binary
+                          tree. hybrid 1 (default; wide trees): ADAPTIVE
+                          traces a packet whose rays do not share their
+                          origin ray by ray with the one-ray kernel (16
+                          lanes: as SIMD groups), as AUTO does; 0: every
+                          packet the paper's way (measured, section 6) */
   int stream_sort;    /* streams: 1 sorts the rays into packets (direction
                           octant, origin cell, direction); 0 caller order
                           (the default: faster with AUTO, measured) */
@@ -5363,11 +5371,9 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
    active ray; (5) compact when SIMD utilisation is under the threshold,
    then recompute the intervals when still useful. A range of at most
    switch_to_simd rays (32; the paper: one SIMD group) continues on its
-   own: ray by ray on the wide tree from its root (hybrid, Benthin et al.
-   2012; the closest hit does not depend on where a ray starts, so the
-   answer is the same, and the rest of the packet's traversal may test the
-   ray again), else group by group as SIMD traversal of the binary tree.
-   EXACT compacts after every box test. */
+   own: group by group as SIMD traversal of the binary tree (scenes of
+   branching 2; on the wide tree: arpr__adaptive_continue_wide). EXACT
+   compacts after every box test. */
 typedef struct arpr__aentry {
   uint32_t node;
   int first, last, active, exact, depth, slot;
@@ -5383,7 +5389,7 @@ typedef struct arpr__awork {
   uint8_t act[ARPR__N + ARPR__W];
 #endif
   float threshold;
-  int useful, to_simd, recompute, all_hit, all_miss, hybrid;
+  int useful, to_simd, recompute, all_hit, all_miss;
 } arpr__awork;
 
 ARPR__INLINE int arpr__hit_bit(const arpr__awork *w, int i) {
@@ -5546,32 +5552,56 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
   w->all_miss = o->all_miss;
 }
 
-/* The hybrid: rays first..last-1 of a range go on alone from (ref, count)
-   of the wide tree (Benthin et al. 2012), counted in the simulated widths. */
-static void arpr__rays_alone(arpr__rays *r, int first, int last, uint32_t ref, uint32_t count) {
+/* 1 when the rays of the working copy share their origin: arpr__one_origin
+   on its valid rays, lane by lane. */
+static int arpr__rays_one_origin(const arpr__rays *r) {
+  const arpr__node *root = &r->scene->nodes[0];
+  const float *oa[3];
+  int a, p;
+  oa[0] = r->ox; oa[1] = r->oy; oa[2] = r->oz;
+  for (a = 0; a < 3; a++) {
+    arpr__vf lo = arpr__v1(INFINITY), hi = arpr__v1(-INFINITY);
+    for (p = 0; p < r->n; p += ARPR__W) {
+      arpr__vm valid = arpr__vlanes(arpr__tail(r->n - p));
+      arpr__vf o = arpr__vld(oa[a] + p);
+      lo = arpr__vacc_min(valid, o, lo);
+      hi = arpr__vacc_max(valid, o, hi);
+    }
+    if (!(arpr__hmax(hi) - arpr__hmin(lo) <= (arpr__node_hi(root)[a] - arpr__node_lo(root)[a]) * (1.0f / 1024.0f)))
+      return 0;
+  }
+  return 1;
+}
+
+/* The hybrid (Benthin et al. 2012, decided per packet): the packet traced
+   without the packet traversal, the way AUTO sends such packets: every ray
+   whole by the one-ray kernel on the wide tree, or with 16 lanes group by
+   group as wide SIMD traversal (whose groups go on ray by ray once at most
+   4 lanes are left); counted in the simulated widths. */
+static void arpr__rays_alone(arpr__rays *r) {
   int i;
-  for (i = first; i < last; i++) {
+  if (ARPR__W >= 16) {
+    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_root(r, i, arpr__tail(r->n - i));
+    return;
+  }
+  for (i = 0; i < r->n && r->live; i++) {
 #ifdef ARPR_STATS
     uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
 #endif
-    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an occlusion ray already done */
-    (void)arpr__ray_alone(r, i, ref, count);
+    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an inert record */
+    (void)arpr__ray_alone(r, i, 0, 0);
 #ifdef ARPR_STATS
     arpr__sim_ray(r->stats, steps, tris);
 #endif
   }
 }
 
-/* The range of e continues without the packet: ray by ray on the wide tree
-   (hybrid) or as SIMD traversal of each group of the binary tree. */
-static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e) {
+/* The range of e continues without the packet as SIMD traversal of each
+   group of the binary tree (scenes without a wide tree, so no hybrid). */
+static void arpr__adaptive_continue(arpr__rays *r, const arpr__aentry *e) {
   int i;
-  if (!w->hybrid) {
-    for (i = e->first; i < e->last; i += ARPR__W)
-      arpr__trace_simd(r, i, arpr__tail(e->last - i), e->node, e->depth, 1);
-    return;
-  }
-  arpr__rays_alone(r, e->first, e->last, 0, 0); /* from the wide root: the closest hit does not depend on where */
+  for (i = e->first; i < e->last; i += ARPR__W)
+    arpr__trace_simd(r, i, arpr__tail(e->last - i), e->node, e->depth, 1);
 }
 
 /* w: the working state (the caller's: the stream calls keep it in the heap) */
@@ -5580,7 +5610,6 @@ static void arpr__adaptive_continue(arpr__rays *r, const arpr__awork *w, const a
 static int arpr__adaptive_start(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w, uint32_t root) {
   arpr__aentry *e = &w->stack[0];
   arpr__awork_init(w, o, exact);
-  w->hybrid = o->hybrid && r->scene->wide != NULL;
   arpr__ia_compute(&w->pool[0], r, NULL, 0, r->n);
   e->node = root; e->first = 0; e->last = r->n; e->active = r->n;
   e->exact = 1; e->depth = 0; e->slot = 0;
@@ -5595,7 +5624,7 @@ static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, i
     const arpr__node *n = &r->scene->nodes[e.node];
     int ia, full = 1;
     if (e.last - e.first <= w->to_simd) {
-      arpr__adaptive_continue(r, w, &e);
+      arpr__adaptive_continue(r, &e);
       continue;
     }
     ARPR__STAT(r->stats, traversal_steps, 1);
@@ -5626,7 +5655,9 @@ static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, i
    pushes the used slots of its wide node, the farthest first for the
    range's first ray (its direction dotted with the boxes' centres); a
    range of at most switch_to_simd rays continues group by group as wide
-   SIMD traversal from its slot (or, hybrid, ray by ray from it). A
+   SIMD traversal from its slot. With the hybrid (the default) only
+   packets whose rays share their origin come here; the others go the way
+   AUTO sends them (arpr__rays_alone). A
    node pushes at most its used slots and pops one, so along any path the
    stack holds at most ARPR__WSTACK + 1 entries (the collapse's bound,
    >>bvh_wide). */
@@ -5674,22 +5705,22 @@ static int arpr__apush(const arpr__rays *r, uint32_t node, const arpr__aentry *e
   return n;
 }
 
-/* The range of e continues without the packet from its slot (ref, count):
-   group by group as wide SIMD traversal, or ray by ray (hybrid). */
-static void arpr__adaptive_continue_wide(arpr__rays *r, const arpr__awork *w, const arpr__aentry *e, uint32_t ref,
-                                         uint32_t count) {
+/* The range of e continues without the packet from its slot (ref, count),
+   group by group as wide SIMD traversal. */
+static void arpr__adaptive_continue_wide(arpr__rays *r, const arpr__aentry *e, uint32_t ref, uint32_t count) {
   int i;
-  if (!w->hybrid) {
-    for (i = e->first; i < e->last; i += ARPR__W)
-      arpr__trace_simd_from(r, i, arpr__tail(e->last - i), ref, count, e->depth, 1);
-    return;
-  }
-  arpr__rays_alone(r, e->first, e->last, ref, count);
+  for (i = e->first; i < e->last; i += ARPR__W)
+    arpr__trace_simd_from(r, i, arpr__tail(e->last - i), ref, count, e->depth, 1);
 }
 
 static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
   arpr__aentry *stack = w->stack;
-  int sp = arpr__adaptive_start(r, o, exact, w, ARPR__AROOT);
+  int sp;
+  if (o->hybrid && !exact && !arpr__rays_one_origin(r)) {
+    arpr__rays_alone(r);
+    return;
+  }
+  sp = arpr__adaptive_start(r, o, exact, w, ARPR__AROOT);
   while (sp && r->live) {
     arpr__aentry e = stack[--sp], next;
     arpr__node box;
@@ -5697,7 +5728,7 @@ static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o
     int ia, full = 1;
     arpr__aslot(r->scene, e.node, &box, &ref, &count);
     if (e.last - e.first <= w->to_simd) {
-      arpr__adaptive_continue_wide(r, w, &e, ref, count);
+      arpr__adaptive_continue_wide(r, &e, ref, count);
       continue;
     }
     ARPR__STAT(r->stats, traversal_steps, 1);
@@ -5776,8 +5807,9 @@ static int arpr__auto_coherent(const float *dx, const float *dy, const float *dz
 }
 
 /* 1 when the n origins (o[0..2]) lie within 2^-10 of scene s's extent of
-   each other (a NaN coordinate: no). */
-static int arpr__auto_one_origin(const arpr_scene *s, const float *const *o, int n) {
+   each other (a NaN coordinate: no): a camera's rays (arpr__rays_one_origin
+   decides the same on a working copy for the hybrid). */
+static int arpr__one_origin(const arpr_scene *s, const float *const *o, int n) {
   const arpr__node *root = &s->nodes[0];
   int i, k;
   for (k = 0; k < 3; k++) {
@@ -5790,7 +5822,7 @@ static int arpr__auto_one_origin(const arpr_scene *s, const float *const *o, int
 
 static arpr_mode arpr__auto_rule(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
                                  const float *dz, int n) {
-  if (n >= ARPR__AUTO_MIN && arpr__auto_one_origin(s, o, n) && arpr__auto_coherent(dx, dy, dz, n))
+  if (n >= ARPR__AUTO_MIN && arpr__one_origin(s, o, n) && arpr__auto_coherent(dx, dy, dz, n))
     return ARPR_MODE_PACKET;
   return ARPR__W >= 16 && n >= ARPR__AUTO_MIN && s->wide ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
 }
@@ -5829,16 +5861,24 @@ static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
      traversal; on conference 2-bounce diffuse rays, against one group,
      +7-9% on SSE (j = 2..16 groups measured, 8 best) and +15-18% on AVX-512
      (2 groups best).
-   - hybrid off: on wide scenes (ADAPTIVE on the wide tree), continuing each
-     ray of a range of 32 from the range's node with the one-ray kernel was
-     slower than wide SIMD groups (in-process, captured Conference diffuse-1
-     rays, SSE: -13% intersection, -4% occlusion; 2026-12-20). Before, on
-     the binary tree: continuing each ray of such a range on the wide tree (the
-     one-ray kernel, measured starting from the exact subtree on the
-     issue11 branch; on main it started from the root) was slower than SIMD groups on
-     the binary tree at every switch point tried (8 to 128 rays), on
-     conference with SSE (geometric mean over the nine workloads 12-18%
-     slower) and AVX-512 (19-26% slower) (bench_embree, 256x256).
+   - hybrid on, decided per packet (bench/EMBREE-sse.md, EMBREE-native.md,
+     conference 512x512, 2026-12-21 01:32-01:36): a packet whose rays do not
+     share their origin skips the packet traversal and goes as AUTO sends it.
+     ADAPTIVE against hybrid off, Mrays/s: SSE shadow rays 6.91 against 3.74,
+     second diffuse bounces 3.30 against 1.75 (SIMD 6.13 and 2.91); AVX-512
+     8.11 against 4.91 and 3.44 against 2.27 (SIMD 8.13, 3.52); primary
+     packets (one origin) unchanged within noise. Geometric mean of best
+     Embree / ADAPTIVE over the nine workloads 0.655 (SSE) and 0.639
+     (AVX-512); hybrid off 0.450 and 0.503. Tried before it: continuing
+     ranges of up to 32 rays ray by ray from their slot (each ray traced
+     once per slot whose range held it: 13% slower than SIMD groups); then
+     whole from the root and retired from the packet (+23-31% on bounce
+     and shadow rays, -13% on primary ones, whose ranges SIMD groups trace
+     faster); then going alone at the first box that fewer than a fraction
+     H of a range's rays hit, for packets of several origins (H = 0.5,
+     0.8, 0.9, 1.0: each higher H faster, the fastest never entering the
+     packet traversal at all, which is the rule kept). In-process, captured
+     Conference rays, one process against the parent.
    - stream_sort off: with AUTO sending every packet but camera tiles to
      the one-ray kernel (SSE) or to SIMD (AVX-512), sorting no longer pays
      for itself: on conference (bench/EMBREE-sse.md and EMBREE-native.md,
@@ -5847,9 +5887,11 @@ static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
      SSE (shadow rays 5.43 against 4.95 Mrays/s, second diffuse bounces
      2.88 against 2.76), 0.530 against 0.537 on AVX-512 (within noise).
      Before that change (AUTO picking ADAPTIVE) sorting was 21-36% faster
-     on bounce and shadow rays (bench/EMBREE-stream.md); a caller who
-     streams ADAPTIVE or EXACT packets should turn it on (sorted ADAPTIVE
-     0.430 against ADAPTIVE packets 0.411 on SSE). */
+     on bounce and shadow rays (bench/EMBREE-stream.md). With the hybrid,
+     ADAPTIVE streams lose by it too (2026-12-21 01:32, SSE: sorted ADAPTIVE
+     stream 0.536 against ADAPTIVE on the capture's packets 0.655; before
+     the hybrid 0.430 against 0.411); a caller who streams EXACT packets, or
+     ADAPTIVE with hybrid = 0, may still gain by it (not measured since). */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   arpr_trace_options o;
   o.reorder_threshold = 0.5f;
@@ -5858,7 +5900,7 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   o.all_miss = 1;
   o.recompute = ARPR_RECOMPUTE_TIGHT;
   o.switch_to_simd = 32;
-  o.hybrid = 0;
+  o.hybrid = 1;
   o.stream_sort = 0;
   return o;
 }

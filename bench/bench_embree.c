@@ -12,8 +12,9 @@
      Embree stream    rtcIntersect1M / rtcOccluded1M (Embree 3 only; Embree 4
                       removed the stream calls), COHERENT context flag for
                       primary packets, INCOHERENT for the rest
-     arpr             SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO, ADAPTIVE with
-                      the hybrid continuation (hybrid = 1), and the stream
+     arpr             SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO (the default
+                      options), ADAPTIVE without the hybrid continuation
+                      (hybrid = 0), and the stream
                       calls (arpr_intersect_stream/arpr_occluded_stream, each
                       class of packets - primary, shadow rays of one bounce,
                       bounce k - as one stream): sorted with AUTO, unsorted
@@ -71,12 +72,12 @@ typedef struct RTCRayHit16 RTCRayHit16;
 #define HAVE_STREAM 1
 #endif
 
-#define NMETH 13 /* E1, E16, EM, SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO, ADAPTIVE hybrid continuation,
+#define NMETH 13 /* E1, E16, EM, SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO, ADAPTIVE hybrid off,
                     stream sorted (AUTO), stream unsorted (AUTO), stream sorted ADAPTIVE */
 #define MAXREP 16
 static const char *const meth_label[NMETH] = {"Embree 1", "Embree 16", "Embree stream", "SINGLE",
                                               "SIMD",     "PACKET",    "ADAPTIVE",      "EXACT",
-                                              "AUTO",     "ADAPTIVE hybrid", "stream sorted AUTO",
+                                              "AUTO",     "ADAPTIVE hybrid off", "stream sorted AUTO",
                                               "stream unsorted AUTO", "stream sorted ADAPTIVE"};
 static const arpr_mode amode[5] = {ARPR_MODE_SINGLE, ARPR_MODE_SIMD, ARPR_MODE_PACKET, ARPR_MODE_ADAPTIVE,
                                    ARPR_MODE_EXACT};
@@ -295,10 +296,10 @@ static void s_load(const bench_rays *r, const sbatch *b) {
 }
 
 /* arpr options of the run (--switch) */
-static arpr_trace_options a_opt(int hybrid, int sort) {
+static arpr_trace_options a_opt(int hybrid_off, int sort) {
   arpr_trace_options o = arpr_trace_options_default();
   if (O.switch_n) o.switch_to_simd = O.switch_n;
-  o.hybrid = hybrid;
+  if (hybrid_off) o.hybrid = 0;
   o.stream_sort = sort;
   return o;
 }

@@ -415,10 +415,13 @@ void test_api_stats_counters(void) {
   tmesh m = { 0 };
   arpr_scene *s;
   arpr_packet *p = pk_new(), *g = pk_new(), *h = pk_new();
-  int mi, occ, v, w, i;
+  int mi, occ, v, w, i, wide;
+  arpr_scene_info in;
   gen_soup(&m, &r, 3000, -10, 10, 0.6f);
   s = tm_scene(&m, NULL);
   if (!s) goto done;
+  arpr_scene_get_info(s, &in);
+  wide = in.branching > 2;
   for (v = 0; v < 2; v++) {
     int valid;
     pk_fill(p, &r, ARPR_PACKET_MAX, v ? RK_INCOHERENT : RK_PINHOLE, &m, 0);
@@ -431,6 +434,7 @@ void test_api_stats_counters(void) {
           arpr_stats st, st2;
           int mode = all_modes[mi];
           const char *mn = arpr_mode_name(all_modes[mi]);
+          if (w) o.hybrid = 0; /* the packet mechanisms below (the hybrid traces incoherent packets ray by ray) */
           if (w == 1) o.reorder_threshold = 0;
           if (w == 2) o.reorder_threshold = 1;
           if (w == 3) o.all_hit = 0;
@@ -475,6 +479,10 @@ void test_api_stats_counters(void) {
                    (unsigned long long)st.reorder_moves, (unsigned long long)st.compactions);
           if (v == 1 && (mode == ARPR_MODE_EXACT || (mode == ARPR_MODE_ADAPTIVE && w == 2)))
             CHECKF(st.compactions > 0 && st.reorder_moves > 0, "%s w %d: incoherent rays never compacted", mn, w);
+          if (mode == ARPR_MODE_ADAPTIVE && w == 0 && wide)
+            CHECKF(v ? st.interval_tests == 0 && st.compactions == 0 : st.interval_tests > 0,
+                   "adaptive, hybrid on, %s rays: %llu interval tests, %llu compactions", v ? "incoherent" : "camera",
+                   (unsigned long long)st.interval_tests, (unsigned long long)st.compactions);
           if (mode == ARPR_MODE_ADAPTIVE && w == 3) CHECKF(st.allhit_tests == 0, "all-hit off but counted");
           if ((mode == ARPR_MODE_ADAPTIVE || mode == ARPR_MODE_PACKET) && w == 4)
             CHECKF(st.allmiss_tests == 0, "%s: all-miss off but counted", mn);

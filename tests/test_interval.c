@@ -311,6 +311,7 @@ void test_interval_mechanisms(void) {
   arpr_trace_options def = arpr_trace_options_default(), o;
   arpr_stats a, b, ex, pk;
   if (!arpr_stats_enabled()) SKIP("needs ARPR_STATS");
+  def.hybrid = 0; /* the packet mechanisms (the hybrid traces bounce packets ray by ray) */
   if (!workload_load(&w, &r)) { workload_free(&w); return; }
   /* the all-hit test fires on coherent primary packets */
   a = run(&w, 0, ARPR_MODE_ADAPTIVE, &def);
