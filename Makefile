@@ -77,7 +77,7 @@ SCENES_DIR ?= $(shell if [ -d ../shared/scenes ]; then echo ../shared/scenes; el
 # bench_big.o one with ARPR_PACKET_MAX=4096 (packet sizes).
 BENCH_CFLAGS = $(ALL_CFLAGS) -O3 -Ibench
 BENCH_HEADERS = bench/bench.h bench/capture.h bench/timing.h bench/svg.h arpr.h $(EXAMPLE_HEADERS)
-BENCH_RUN = --scenes-dir $(SCENES_DIR) --res 384x384 --bar-res 512x512 --repeats 3 --single-repeats 2 --render-repeats 1 --study-repeats 2
+BENCH_RUN = --branching 2 --scenes-dir $(SCENES_DIR) --res 384x384 --bar-res 512x512 --repeats 3 --single-repeats 2 --render-repeats 1 --study-repeats 2
 EMBREE_FOUND = $$(sh bench/embree-flags.sh found $(CC))
 
 $(BUILD)/bench_stats.o: bench/bench_stats.c bench/bench.h arpr.h | $(BUILD)

@@ -90,12 +90,21 @@ typedef struct opts {
   char scene_list[256];
   int bar_width, bar_height;
   int quick, width, height, repeats, render_repeats, single_repeats, study_repeats, json;
+  int branching; /* the scenes' (0: the library's default) */
 } opts;
 
 /* ---- output: stdout and the markdown file ---- */
 static char *md_buf;
 static size_t md_len, md_cap;
 static opts O;
+
+/* The options of every scene the bench builds (--branching). */
+static const arpr_scene_options *scene_options(void) {
+  static arpr_scene_options so;
+  memset(&so, 0, sizeof so);
+  so.branching = O.branching;
+  return &so;
+}
 
 static void out(const char *fmt, ...) {
   char tmp[8192];
@@ -265,7 +274,7 @@ static void studies(scene_res *s, wl_scene *ws, const bench_rays *r, const cap_k
   int i, rep, m;
   double ks[BENCH_KINDS];
   bm.positions = ws->mesh.positions; bm.vertex_count = ws->mesh.vertex_count;
-  bm.indices = ws->mesh.indices; bm.triangle_count = ws->mesh.triangle_count;
+  bm.indices = ws->mesh.indices; bm.triangle_count = ws->mesh.triangle_count; bm.branching = O.branching;
   /* reorder threshold continuum: time (timing build) and moves (counting build) */
   progress("%s: reorder threshold continuum", s->def->name);
   opt = arpr_trace_options_default();
@@ -341,7 +350,7 @@ static void run_scene(scene_res *s) {
   int w, m, rep, i;
   float *img;
   progress("%s: loading %s", s->def->name, s->path);
-  if (wl_scene_load(&ws, s->path, NULL, err, sizeof err)) {
+  if (wl_scene_load(&ws, s->path, scene_options(), err, sizeof err)) {
     fprintf(stderr, "bench: %s\n", err);
     exit(1);
   }
@@ -353,7 +362,7 @@ static void run_scene(scene_res *s) {
     arpr_scene_info inf;
     memset(&inf, 0, sizeof inf);
     if (arpr_scene_create(&sc, ws.mesh.positions, ws.mesh.vertex_count, ws.mesh.indices,
-                          ws.mesh.triangle_count, NULL) != ARPR_OK) exit(1);
+                          ws.mesh.triangle_count, scene_options()) != ARPR_OK) exit(1);
     arpr_scene_get_info(sc, &inf);
     meas_add(&s->build, inf.build_seconds);
     arpr_scene_destroy(sc);
@@ -393,7 +402,7 @@ static void run_scene(scene_res *s) {
       bench_mesh bm;
       void *h;
       bm.positions = ws.mesh.positions; bm.vertex_count = ws.mesh.vertex_count;
-      bm.indices = ws.mesh.indices; bm.triangle_count = ws.mesh.triangle_count;
+      bm.indices = ws.mesh.indices; bm.triangle_count = ws.mesh.triangle_count; bm.branching = O.branching;
       progress("%s %s: counters (Table 4)", s->def->name, wn);
       h = bs_open(&bm, err, sizeof err);
       if (!h) fprintf(stderr, "bench: %s\n", err);
@@ -837,6 +846,8 @@ static void header(time_t start) {
       "see the flags"
 #endif
   );
+  if (O.branching == 2) out("- tree: binary (`--branching 2`: the paper's; every mode on it, SINGLE scalar)\n");
+  else out("- tree: wide, %d slots per node%s\n", O.branching ? O.branching : 8, O.branching ? "" : " (the default)");
   out("- resolution:");
   for (i = 0; i < nsr; i++) out(" %s %dx%d%s", SR[i].def->name, SR[i].width, SR[i].height, i + 1 < nsr ? "," : ";");
   out(" 1 path per pixel, 16x16 tiles = 256-ray packets; %d timing repeats "
@@ -851,6 +862,7 @@ static void header(time_t start) {
 static void usage(FILE *f) {
   fprintf(f, "usage: bench [--scenes-dir DIR] [--scenes a,b,c] [--quick] [--res WxH] [--repeats N]\n"
              "  [--bar-res WxH] [--render-repeats N] [--single-repeats N] [--study-repeats N] [--out-md FILE] [--svg-dir DIR] [--json] [--embree-md FILE]\n"
+             "  [--branching 2|4|8] (the scenes' tree; default the library's, 8; make bench: 2, the paper's binary tree)\n"
              "scenes: sponza, fairy (sibenik when no fairy folder), sibenik, conference, atrium\n"
              "default: sponza,fairy,conference from ../shared/scenes (else scenes/), 512x512, 3 repeats\n"
              "--quick: the shipped scenes/atrium.obj at 128x128\n");
@@ -875,6 +887,10 @@ static int parse_args(int argc, char **argv) {
       else if (!strcmp(a, "--out-md")) O.out_md = v;
       else if (!strcmp(a, "--svg-dir")) O.svg_dir = v;
       else if (!strcmp(a, "--embree-md")) O.embree_md = v;
+      else if (!strcmp(a, "--branching")) {
+        O.branching = atoi(v);
+        if (O.branching != 2 && O.branching != 4 && O.branching != 8) { fprintf(stderr, "bench: --branching 2, 4 or 8\n"); return 2; }
+      }
       else if (!strcmp(a, "--res")) {
         if (sscanf(v, "%dx%d", &O.width, &O.height) != 2 || O.width < 16 || O.height < 16 ||
             O.width > 8192 || O.height > 8192) { fprintf(stderr, "bench: bad --res %s\n", v); return 2; }

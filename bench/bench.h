@@ -38,6 +38,7 @@ typedef struct bench_mesh {
   uint32_t vertex_count;
   const uint32_t *indices;
   uint32_t triangle_count;
+  int branching; /* of the scene built from it (0: the default) */
 } bench_mesh;
 
 /* ---- bench_stats.c: the same rays through a counting build ---- */

@@ -30,8 +30,10 @@ void *bs_open(const bench_mesh *m, char *err, size_t errsize) {
   bs_ctx *c = (bs_ctx *)malloc(sizeof *c);
   arpr_status st;
   if (!c) { snprintf(err, errsize, "out of memory"); return NULL; }
-  st = arpr_scene_create(&c->scene, m->positions, m->vertex_count, m->indices, m->triangle_count,
-                         NULL);
+  arpr_scene_options so;
+  memset(&so, 0, sizeof so);
+  so.branching = m->branching;
+  st = arpr_scene_create(&c->scene, m->positions, m->vertex_count, m->indices, m->triangle_count, &so);
   if (st != ARPR_OK) {
     snprintf(err, errsize, "counting build: %s", arpr_status_string(st));
     free(c);
