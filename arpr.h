@@ -5577,7 +5577,9 @@ static int arpr__rays_one_origin(const arpr__rays *r) {
    without the packet traversal, the way AUTO sends such packets: every ray
    whole by the one-ray kernel on the wide tree, or with 16 lanes group by
    group as wide SIMD traversal (whose groups go on ray by ray once at most
-   4 lanes are left); counted in the simulated widths. */
+   4 lanes are left); counted in the simulated widths. A plain scene's
+   packets are sent on before any working copy (arpr__hybrid_packet); this
+   is the same rule on an instance's working copy. */
 static void arpr__rays_alone(arpr__rays *r) {
   int i;
   if (ARPR__W >= 16) {
@@ -6287,12 +6289,16 @@ ARPR__NOINLINE void arpr__inst_trace(const arpr_scene *s, arpr_packet *p, arpr_m
 /* SINGLE on a plain scene straight from the caller's packet: each valid
    ray made ready (arpr__ray1_init, as the working copy's records are) and
    traced by the one-ray kernel, its answer written back; no working copy,
-   the same bits as arpr__run's SINGLE. */
-static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *st, int occlusion) {
+   the same bits as arpr__run's SINGLE. sim: count each ray in the
+   simulated widths (ADAPTIVE's hybrid, as arpr__rays_alone does). */
+static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *st, int occlusion, int sim) {
   int i;
   for (i = 0; i < p->count; i++) {
     float o[3], d[3];
     arpr__ray1 q;
+#ifdef ARPR_STATS
+    uint64_t steps = st ? st->traversal_steps : 0, tris = st ? st->triangle_tests : 0;
+#endif
     o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
     d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
     arpr__out_clear(p, i);
@@ -6300,6 +6306,10 @@ static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *
     arpr__ray1_init(&q, s, o, d, p->tmin[i], p->tmax[i], occlusion);
     ARPR__STAT(st, rays, 1);
     arpr__trace1(s, &q, st);
+#ifdef ARPR_STATS
+    if (sim) arpr__sim_ray(st, steps, tris);
+#endif
+    (void)sim;
     if (occlusion) {
       p->occluded[i] = (uint8_t)q.hit;
       continue;
@@ -6312,13 +6322,29 @@ static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *
   }
 }
 
+/* ADAPTIVE's hybrid decided on the caller's packet, as AUTO's rule is (an
+   invalid ray only makes the packet look as if its rays did not share
+   their origin): such a packet goes as AUTO sends it, so that one-ray
+   packets need no working copy either. arpr__trace_adaptive_wide decides
+   the same on the working copies of the streams and instances. */
+static arpr_mode arpr__hybrid_packet(const arpr_scene *s, const arpr_packet *p, arpr_mode mode,
+                                     const arpr_trace_options *o) {
+  const float *org[3];
+  if (mode != ARPR_MODE_ADAPTIVE || !o->hybrid || !s->wide) return mode;
+  org[0] = p->ox; org[1] = p->oy; org[2] = p->oz;
+  if (arpr__one_origin(s, org, p->count)) return mode;
+  return ARPR__W >= 16 ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
+}
+
 /* A packet of a plain scene in `mode`: SINGLE straight from the packet,
    the other modes on the working copy r (w: ADAPTIVE's state or NULL). */
 static void arpr__plain_run(const arpr_scene *s, arpr_packet *p, arpr_mode mode, const arpr_trace_options *o,
                             arpr_stats *st, int occlusion, arpr__rays *r, arpr__awork *w) {
-  if (mode == ARPR_MODE_AUTO) mode = arpr__auto_packet(s, p);
+  arpr_mode hm = arpr__hybrid_packet(s, p, mode, o); /* ADAPTIVE's hybrid: the mode it sends the packet to */
+  int sim = hm != mode;
+  mode = mode == ARPR_MODE_AUTO ? arpr__auto_packet(s, p) : hm;
   if (mode == ARPR_MODE_SINGLE) {
-    arpr__trace_plain1(s, p, st, occlusion);
+    arpr__trace_plain1(s, p, st, occlusion, sim);
     return;
   }
   arpr__rays_load(r, s, p, occlusion, st);
