@@ -11,7 +11,8 @@
 #   (d selects the AVX2 back end, 8 lanes)
 # plus compile checks of arpr.h (C99 with gcc and clang, C++11 with g++ and
 # clang++, all -Wall -Wextra -Wpedantic -Werror; two ARPR_STATIC TUs linked
-# together; arpr.h included twice; ARPR_MALLOC/ARPR_FREE), a cross-config
+# together; arpr.h included twice; ARPR_MALLOC/ARPR_FREE), the mutant list's
+# patterns (tests/mutate/mutate.sh --check: each still matches once), a cross-config
 # digest (every configuration computes the same bits), and end-to-end checks
 # of build/pathtrace (malformed OBJ error; byte-identical PNGs across modes
 # and thread counts). Every runner test and every check counts once in the
@@ -78,6 +79,8 @@ compile_checks() {
   check compile_static_two_tus_link compile_run gcc -std=c99 -w -O2 -- tests/compile/static_a.c tests/compile/static_b.c tests/compile/static_main.c
   check compile_included_twice compile_run gcc -std=c99 $WARN -O2 -- tests/compile/twice.c
   check compile_malloc_macros compile_run gcc -std=c99 $WARN -O2 -- tests/compile/malloc_macros.c
+  # every mutant of "make mutate" still finds its line exactly once (a refactor that moves one breaks it)
+  check mutants_list env MUTATE_OUT="$T/mutate" sh tests/mutate/mutate.sh --check
   if have clang; then
     check compile_clang_c99 compile_run clang -std=c99 $WARN -O2 -- tests/compile/impl.c
     check compile_clang_c99_avx2 compile_run clang -std=c99 $WARN -O2 -mavx2 -mfma -ffp-contract=fast -- tests/compile/impl.c
