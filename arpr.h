@@ -610,7 +610,7 @@ typedef struct arpr_trace_options {
                           traces a packet whose rays do not share their
                           origin ray by ray with the one-ray kernel (16
                           lanes: as SIMD groups), as AUTO does; 0: every
-                          packet the paper's way (measured, section 6) */
+                          packet the paper's way (measured: >>api_trace) */
   int stream_sort;    /* streams: 1 sorts the rays into packets (direction
                           octant, origin cell, direction); 0 caller order
                           (the default: faster with AUTO, measured) */
@@ -4744,7 +4744,7 @@ ARPR__NOINLINE void arpr__trace_wide_any(const arpr_scene *s, arpr__ray1 *q, arp
 }
 
 /* One ray through the wide tree from slot target (ref, count): the root
-   (0, 0), or a subtree (the packet modes' hybrid continuation). */
+   (0, 0), or a subtree (SIMD's switch to the one-ray kernel). */
 static void arpr__trace1_from(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, uint32_t ref, uint32_t count) {
   int f = arpr__wflags(q), occ = f & ARPR__WOCCLUSION;
   if (s->wide_slots != ARPR__BRANCH_DEFAULT) {
@@ -4776,8 +4776,8 @@ static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
 }
 
 /* Record i of a working copy goes on alone from (ref, count) of the wide
-   tree (a packet mode's or SIMD's switch to the one-ray kernel); 1 when it
-   is an occlusion ray that is now done. */
+   tree (SIMD's switch to the one-ray kernel, or from the root ADAPTIVE's
+   hybrid); 1 when it is an occlusion ray that is now done. */
 static int arpr__ray_alone(arpr__rays *r, int i, uint32_t ref, uint32_t count) {
   arpr__ray1 q;
   arpr__ray1_get(r, i, &q);
@@ -4829,7 +4829,7 @@ static void arpr__sim_group(arpr_stats *st, int hits, uint32_t tris) {
   else st->sim_box_scalar += (uint64_t)hits;
 }
 #define ARPR__SIM_GROUP(on, st, hits, tris) do { if (on) arpr__sim_group(st, hits, tris); } while (0)
-/* A ray continuing alone (the hybrid continuation), in the same counters:
+/* A ray traced alone (ADAPTIVE's hybrid), in the same counters:
    every node it visited since (steps, tris) is a box it hit, tested once at
    every width, and every triangle test one leaf test. */
 static void arpr__sim_ray(arpr_stats *st, uint64_t steps, uint64_t tris) {
@@ -5573,17 +5573,21 @@ static int arpr__rays_one_origin(const arpr__rays *r) {
   return 1;
 }
 
+/* Packets smaller than this go ray by ray, not as SIMD groups (AUTO's rule
+   and the hybrid's; >>auto). */
+#define ARPR__AUTO_MIN 16
+
 /* The hybrid (Benthin et al. 2012, decided per packet): the packet traced
-   without the packet traversal, the way AUTO sends such packets: every ray
-   whole by the one-ray kernel on the wide tree, or with 16 lanes group by
-   group as wide SIMD traversal (whose groups go on ray by ray once at most
-   4 lanes are left); counted in the simulated widths. A plain scene's
-   packets are sent on before any working copy (arpr__hybrid_packet); this
-   is the same rule on an instance's working copy. */
+   without the packet traversal, the way AUTO sends such packets: with 16
+   lanes and at least ARPR__AUTO_MIN rays group by group as wide SIMD
+   traversal (whose groups go on ray by ray once at most 4 lanes are left),
+   else every ray whole by the one-ray kernel on the wide tree; counted in
+   the simulated widths. A plain scene's packets of the second kind are
+   sent on before any working copy (arpr__hybrid_packet). */
 static void arpr__rays_alone(arpr__rays *r) {
   int i;
-  if (ARPR__W >= 16) {
-    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_root(r, i, arpr__tail(r->n - i));
+  if (ARPR__W >= 16 && r->n >= ARPR__AUTO_MIN) {
+    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_from(r, i, arpr__tail(r->n - i), 0, 0, 0, 1);
     return;
   }
   for (i = 0; i < r->n && r->live; i++) {
@@ -5781,8 +5785,8 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
    it, with 8 lanes 1.0x and 0.93x, with 4 0.99x and 0.86x on diffuse-1.
    The 16
    is not a measurement (the bench's packets are whole tiles): below it a
-   packet fills few SIMD groups, and the one-ray kernel wastes no lanes. */
-#define ARPR__AUTO_MIN 16
+   packet fills few SIMD groups, and the one-ray kernel wastes no lanes
+   (ARPR__AUTO_MIN, defined with the hybrid, which shares it). */
 #define ARPR__AUTO_SPREAD 0.25f
 
 /* 1 when the n directions (dx, dy, dz) are in one octant and close. */
@@ -5809,8 +5813,10 @@ static int arpr__auto_coherent(const float *dx, const float *dy, const float *dz
 }
 
 /* 1 when the n origins (o[0..2]) lie within 2^-10 of scene s's extent of
-   each other (a NaN coordinate: no): a camera's rays (arpr__rays_one_origin
-   decides the same on a working copy for the hybrid). */
+   each other: a camera's rays (arpr__rays_one_origin decides the same on a
+   working copy, whose rays are valid, for the hybrid). A NaN coordinate of
+   an invalid ray may pass or fail it (min and max drop a NaN followed by a
+   number): only the speed depends on it. */
 static int arpr__one_origin(const arpr_scene *s, const float *const *o, int n) {
   const arpr__node *root = &s->nodes[0];
   int i, k;
@@ -5837,7 +5843,7 @@ static arpr_mode arpr__auto_mode(const arpr__rays *r) {
 }
 
 /* The rule on a caller's packet, before any working copy (an invalid ray
-   there, NaN or not, only makes the packet look incoherent: SINGLE). */
+   there may change the choice, never an answer). */
 static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
   const float *o[3];
   o[0] = p->ox; o[1] = p->oy; o[2] = p->oz;
@@ -6322,18 +6328,20 @@ static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *
   }
 }
 
-/* ADAPTIVE's hybrid decided on the caller's packet, as AUTO's rule is (an
-   invalid ray only makes the packet look as if its rays did not share
-   their origin): such a packet goes as AUTO sends it, so that one-ray
-   packets need no working copy either. arpr__trace_adaptive_wide decides
-   the same on the working copies of the streams and instances. */
+/* ADAPTIVE's hybrid decided on the caller's packet, where AUTO's rule
+   runs: a packet whose rays do not share their origin (an invalid ray may
+   make it look so: only the speed depends on that) and that AUTO would
+   trace ray by ray goes straight to the one-ray kernel, with no working
+   copy (SINGLE); the rest stay ADAPTIVE, and arpr__trace_adaptive_wide
+   applies the rule again on the working copy (packets for 16-lane SIMD
+   groups, and an instance's rays). */
 static arpr_mode arpr__hybrid_packet(const arpr_scene *s, const arpr_packet *p, arpr_mode mode,
                                      const arpr_trace_options *o) {
   const float *org[3];
   if (mode != ARPR_MODE_ADAPTIVE || !o->hybrid || !s->wide) return mode;
+  if (ARPR__W >= 16 && p->count >= ARPR__AUTO_MIN) return mode;
   org[0] = p->ox; org[1] = p->oy; org[2] = p->oz;
-  if (arpr__one_origin(s, org, p->count)) return mode;
-  return ARPR__W >= 16 ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
+  return arpr__one_origin(s, org, p->count) ? mode : ARPR_MODE_SINGLE;
 }
 
 /* A packet of a plain scene in `mode`: SINGLE straight from the packet,

@@ -266,6 +266,14 @@ static void base_config(wl_config *c, const scene_res *s, int w) {
 }
 
 /* ---- the extra studies on the bar scene's diffuse-2 rays ---- */
+/* The options of the studies of ADAPTIVE's mechanisms: hybrid off (on a
+   wide tree the hybrid would trace these bounce packets ray by ray). */
+static arpr_trace_options study_options(void) {
+  arpr_trace_options o = arpr_trace_options_default();
+  o.hybrid = 0;
+  return o;
+}
+
 static void studies(scene_res *s, wl_scene *ws, const bench_rays *r, const cap_kind_index *ki) {
   bench_mesh bm;
   char err[256];
@@ -277,7 +285,7 @@ static void studies(scene_res *s, wl_scene *ws, const bench_rays *r, const cap_k
   bm.indices = ws->mesh.indices; bm.triangle_count = ws->mesh.triangle_count; bm.branching = O.branching;
   /* reorder threshold continuum: time (timing build) and moves (counting build) */
   progress("%s: reorder threshold continuum", s->def->name);
-  opt = arpr_trace_options_default();
+  opt = study_options();
   for (i = 0; i < NTHR; i++) {
     opt.reorder_threshold = 0.1f * (float)i;
     verify(s->def->name, "diffuse-2 threshold", ws->scene, r, ARPR_MODE_ADAPTIVE, &opt);
@@ -296,14 +304,14 @@ static void studies(scene_res *s, wl_scene *ws, const bench_rays *r, const cap_k
   h = bs_open(&bm, err, sizeof err);
   if (h && bs_stats_enabled()) {
     for (i = 0; i < NTHR; i++) {
-      opt = arpr_trace_options_default();
+      opt = study_options();
       opt.reorder_threshold = 0.1f * (float)i;
       if (bs_trace(h, r, ARPR_MODE_ADAPTIVE, &opt, &st_thr[i]) != 0) {
         fprintf(stderr, "bench: ABORT: counting build differs from SINGLE (threshold %.1f)\n", 0.1 * i);
         exit(3);
       }
     }
-    opt = arpr_trace_options_default();
+    opt = study_options();
     opt.recompute = ARPR_RECOMPUTE_TIGHT;
     if (bs_trace(h, r, ARPR_MODE_ADAPTIVE, &opt, &st_tight) != 0) exit(3);
     opt.recompute = ARPR_RECOMPUTE_LOOSE;

@@ -55,8 +55,8 @@ static void bb__free_groups(bb_ctx *c) {
 void *bb_open(const bench_mesh *m, char *err, size_t errsize) {
   bb_ctx *c = (bb_ctx *)calloc(1, sizeof *c);
   arpr_status st;
-  if (!c) { snprintf(err, errsize, "out of memory"); return NULL; }
   arpr_scene_options so;
+  if (!c) { snprintf(err, errsize, "out of memory"); return NULL; }
   memset(&so, 0, sizeof so);
   so.branching = m->branching;
   st = arpr_scene_create(&c->scene, m->positions, m->vertex_count, m->indices, m->triangle_count, &so);

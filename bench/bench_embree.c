@@ -13,8 +13,8 @@
                       removed the stream calls), COHERENT context flag for
                       primary packets, INCOHERENT for the rest
      arpr             SINGLE, SIMD, PACKET, ADAPTIVE, EXACT, AUTO (the default
-                      options), ADAPTIVE without the hybrid continuation
-                      (hybrid = 0), and the stream
+                      options), ADAPTIVE with hybrid = 0 (every packet the
+                      paper's way), and the stream
                       calls (arpr_intersect_stream/arpr_occluded_stream, each
                       class of packets - primary, shadow rays of one bounce,
                       bounce k - as one stream): sorted with AUTO, unsorted

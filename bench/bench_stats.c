@@ -29,8 +29,8 @@ typedef struct bs_ctx {
 void *bs_open(const bench_mesh *m, char *err, size_t errsize) {
   bs_ctx *c = (bs_ctx *)malloc(sizeof *c);
   arpr_status st;
-  if (!c) { snprintf(err, errsize, "out of memory"); return NULL; }
   arpr_scene_options so;
+  if (!c) { snprintf(err, errsize, "out of memory"); return NULL; }
   memset(&so, 0, sizeof so);
   so.branching = m->branching;
   st = arpr_scene_create(&c->scene, m->positions, m->vertex_count, m->indices, m->triangle_count, &so);
