@@ -5581,13 +5581,15 @@ static int arpr__rays_one_origin(const arpr__rays *r) {
    without the packet traversal, the way AUTO sends such packets: with 16
    lanes and at least ARPR__AUTO_MIN rays group by group as wide SIMD
    traversal (whose groups go on ray by ray once at most 4 lanes are left),
-   else every ray whole by the one-ray kernel on the wide tree; counted in
-   the simulated widths. A plain scene's packets of the second kind are
-   sent on before any working copy (arpr__hybrid_packet). */
+   else every ray whole by the one-ray kernel on the wide tree. The rays
+   traced alone are counted in the simulated widths; the SIMD groups are
+   counted as SIMD mode's (not in them: with sim set, they would not go on
+   ray by ray, and lost 28% here). A plain scene's packets of the second
+   kind are sent on before any working copy (arpr__hybrid_packet). */
 static void arpr__rays_alone(arpr__rays *r) {
   int i;
   if (ARPR__W >= 16 && r->n >= ARPR__AUTO_MIN) {
-    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_from(r, i, arpr__tail(r->n - i), 0, 0, 0, 1);
+    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_root(r, i, arpr__tail(r->n - i));
     return;
   }
   for (i = 0; i < r->n && r->live; i++) {
