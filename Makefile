@@ -91,7 +91,7 @@ $(BUILD)/bench: bench/bench.c $(BENCH_HEADERS) $(BUILD)/bench_stats.o $(BUILD)/b
 	  -DBENCH_GIT="\"$$(git rev-parse --short HEAD 2>/dev/null)$$(git diff --quiet HEAD -- arpr.h 2>/dev/null || echo ' + uncommitted arpr.h changes')\"" -o $@ bench/bench.c \
 	  $(BUILD)/bench_stats.o $(BUILD)/bench_big.o $(LDLIBS)
 
-# the full bench (under 30 minutes here): writes bench/RESULTS.md and bench/figures/*.svg;
+# the full bench (about 20 minutes here): writes bench/RESULTS.md and bench/figures/*.svg;
 # runs bench-embree first when Embree is installed (nothing needs it)
 bench: $(BUILD)/bench
 	@if [ -n "$(EMBREE_FOUND)" ]; then $(MAKE) --no-print-directory bench-embree && \
