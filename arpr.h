@@ -4776,8 +4776,8 @@ static void arpr__trace1(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st) {
 }
 
 /* Record i of a working copy goes on alone from (ref, count) of the wide
-   tree (SIMD's switch to the one-ray kernel, or from the root ADAPTIVE's
-   hybrid); 1 when it is an occlusion ray that is now done. */
+   tree (SIMD's switch to the one-ray kernel); 1 when it is an occlusion
+   ray that is now done. */
 static int arpr__ray_alone(arpr__rays *r, int i, uint32_t ref, uint32_t count) {
   arpr__ray1 q;
   arpr__ray1_get(r, i, &q);
@@ -5552,58 +5552,6 @@ static void arpr__awork_init(arpr__awork *w, const arpr_trace_options *o, int ex
   w->all_miss = o->all_miss;
 }
 
-/* 1 when the rays of the working copy share their origin: arpr__one_origin
-   on its valid rays, lane by lane. */
-static int arpr__rays_one_origin(const arpr__rays *r) {
-  const arpr__node *root = &r->scene->nodes[0];
-  const float *oa[3];
-  int a, p;
-  oa[0] = r->ox; oa[1] = r->oy; oa[2] = r->oz;
-  for (a = 0; a < 3; a++) {
-    arpr__vf lo = arpr__v1(INFINITY), hi = arpr__v1(-INFINITY);
-    for (p = 0; p < r->n; p += ARPR__W) {
-      arpr__vm valid = arpr__vlanes(arpr__tail(r->n - p));
-      arpr__vf o = arpr__vld(oa[a] + p);
-      lo = arpr__vacc_min(valid, o, lo);
-      hi = arpr__vacc_max(valid, o, hi);
-    }
-    if (!(arpr__hmax(hi) - arpr__hmin(lo) <= (arpr__node_hi(root)[a] - arpr__node_lo(root)[a]) * (1.0f / 1024.0f)))
-      return 0;
-  }
-  return 1;
-}
-
-/* Packets smaller than this go ray by ray, not as SIMD groups (AUTO's rule
-   and the hybrid's; >>auto). */
-#define ARPR__AUTO_MIN 16
-
-/* The hybrid (Benthin et al. 2012, decided per packet): the packet traced
-   without the packet traversal, the way AUTO sends such packets: with 16
-   lanes and at least ARPR__AUTO_MIN rays group by group as wide SIMD
-   traversal (whose groups go on ray by ray once at most 4 lanes are left),
-   else every ray whole by the one-ray kernel on the wide tree. The rays
-   traced alone are counted in the simulated widths; the SIMD groups are
-   counted as SIMD mode's (not in them: with sim set, they would not go on
-   ray by ray, and lost 28% here). A plain scene's packets of the second
-   kind are sent on before any working copy (arpr__hybrid_packet). */
-static void arpr__rays_alone(arpr__rays *r) {
-  int i;
-  if (ARPR__W >= 16 && r->n >= ARPR__AUTO_MIN) {
-    for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_root(r, i, arpr__tail(r->n - i));
-    return;
-  }
-  for (i = 0; i < r->n && r->live; i++) {
-#ifdef ARPR_STATS
-    uint64_t steps = r->stats ? r->stats->traversal_steps : 0, tris = r->stats ? r->stats->triangle_tests : 0;
-#endif
-    if (!(r->tlo[i] <= r->tcull[i])) continue; /* an inert record */
-    (void)arpr__ray_alone(r, i, 0, 0);
-#ifdef ARPR_STATS
-    arpr__sim_ray(r->stats, steps, tris);
-#endif
-  }
-}
-
 /* The range of e continues without the packet as SIMD traversal of each
    group of the binary tree (scenes without a wide tree, so no hybrid). */
 static void arpr__adaptive_continue(arpr__rays *r, const arpr__aentry *e) {
@@ -5665,7 +5613,7 @@ static void arpr__trace_adaptive_w(arpr__rays *r, const arpr_trace_options *o, i
    range of at most switch_to_simd rays continues group by group as wide
    SIMD traversal from its slot. With the hybrid (the default) only
    packets whose rays share their origin come here; the others go the way
-   AUTO sends them (arpr__rays_alone). A
+   AUTO sends them (arpr__hybrid_rule). A
    node pushes at most its used slots and pops one, so along any path the
    stack holds at most ARPR__WSTACK + 1 entries (the collapse's bound,
    >>bvh_wide). */
@@ -5723,12 +5671,7 @@ static void arpr__adaptive_continue_wide(arpr__rays *r, const arpr__aentry *e, u
 
 static void arpr__trace_adaptive_wide(arpr__rays *r, const arpr_trace_options *o, int exact, arpr__awork *w) {
   arpr__aentry *stack = w->stack;
-  int sp;
-  if (o->hybrid && !exact && !arpr__rays_one_origin(r)) {
-    arpr__rays_alone(r);
-    return;
-  }
-  sp = arpr__adaptive_start(r, o, exact, w, ARPR__AROOT);
+  int sp = arpr__adaptive_start(r, o, exact, w, ARPR__AROOT);
   while (sp && r->live) {
     arpr__aentry e = stack[--sp], next;
     arpr__node box;
@@ -5787,8 +5730,8 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
    it, with 8 lanes 1.0x and 0.93x, with 4 0.99x and 0.86x on diffuse-1.
    The 16
    is not a measurement (the bench's packets are whole tiles): below it a
-   packet fills few SIMD groups, and the one-ray kernel wastes no lanes
-   (ARPR__AUTO_MIN, defined with the hybrid, which shares it). */
+   packet fills few SIMD groups, and the one-ray kernel wastes no lanes. */
+#define ARPR__AUTO_MIN 16
 #define ARPR__AUTO_SPREAD 0.25f
 
 /* 1 when the n directions (dx, dy, dz) are in one octant and close. */
@@ -5815,10 +5758,9 @@ static int arpr__auto_coherent(const float *dx, const float *dy, const float *dz
 }
 
 /* 1 when the n origins (o[0..2]) lie within 2^-10 of scene s's extent of
-   each other: a camera's rays (arpr__rays_one_origin decides the same on a
-   working copy, whose rays are valid, for the hybrid). A NaN coordinate of
-   an invalid ray may pass or fail it (min and max drop a NaN followed by a
-   number): only the speed depends on it. */
+   each other: a camera's rays. A NaN coordinate of an invalid ray may
+   pass or fail it (min and max drop a NaN followed by a number): only the
+   speed depends on it. */
 static int arpr__one_origin(const arpr_scene *s, const float *const *o, int n) {
   const arpr__node *root = &s->nodes[0];
   int i, k;
@@ -5830,11 +5772,27 @@ static int arpr__one_origin(const arpr_scene *s, const float *const *o, int n) {
   return 1;
 }
 
+/* The mode AUTO gives a packet of n rays that is no camera tile: wide SIMD
+   with 16 lanes from ARPR__AUTO_MIN rays on, else the one-ray kernel. */
+static arpr_mode arpr__alone_mode(const arpr_scene *s, int n) {
+  return ARPR__W >= 16 && n >= ARPR__AUTO_MIN && s->wide ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
+}
+
 static arpr_mode arpr__auto_rule(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
                                  const float *dz, int n) {
   if (n >= ARPR__AUTO_MIN && arpr__one_origin(s, o, n) && arpr__auto_coherent(dx, dy, dz, n))
     return ARPR_MODE_PACKET;
-  return ARPR__W >= 16 && n >= ARPR__AUTO_MIN && s->wide ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
+  return arpr__alone_mode(s, n);
+}
+
+/* ADAPTIVE's hybrid (Benthin et al. 2012, decided per packet): on a wide
+   tree a packet of n rays whose origins o do not share their origin goes
+   as AUTO sends such a packet (arpr__alone_mode); any other mode, or a
+   packet of one origin, stays as it is. */
+static arpr_mode arpr__hybrid_rule(const arpr_scene *s, arpr_mode mode, const arpr_trace_options *o,
+                                   const float *const *org, int n) {
+  if (mode != ARPR_MODE_ADAPTIVE || !o->hybrid || !s->wide || arpr__one_origin(s, org, n)) return mode;
+  return arpr__alone_mode(s, n);
 }
 
 /* The rule on the working copy's valid rays. */
@@ -6195,7 +6153,11 @@ static void arpr__inst_packet_one(const arpr__ictx *c, uint32_t pos, const uint3
   }
   if (!c->r->n) return;
   arpr__rays_finish(c->r);
-  arpr__run(c->r, c->mode, c->opt, c->aw);
+  {
+    const float *org[3];
+    org[0] = c->r->ox; org[1] = c->r->oy; org[2] = c->r->oz;
+    arpr__run(c->r, arpr__hybrid_rule(I->scene, c->mode, c->opt, org, c->r->n), c->opt, c->aw);
+  }
   arpr__rays_store(c->r);
   if (!c->occlusion) arpr__inst_merge(c, pos);
 }
@@ -6298,7 +6260,9 @@ ARPR__NOINLINE void arpr__inst_trace(const arpr_scene *s, arpr_packet *p, arpr_m
    ray made ready (arpr__ray1_init, as the working copy's records are) and
    traced by the one-ray kernel, its answer written back; no working copy,
    the same bits as arpr__run's SINGLE. sim: count each ray in the
-   simulated widths (ADAPTIVE's hybrid, as arpr__rays_alone does). */
+   simulated widths (ADAPTIVE's hybrid on a plain scene; an instance's rays
+   and the hybrid's 16-lane SIMD groups are counted as SINGLE's and SIMD's,
+   not in them). */
 static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *st, int occlusion, int sim) {
   int i;
   for (i = 0; i < p->count; i++) {
@@ -6330,20 +6294,13 @@ static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *
   }
 }
 
-/* ADAPTIVE's hybrid decided on the caller's packet, where AUTO's rule
-   runs: a packet whose rays do not share their origin (an invalid ray may
-   make it look so: only the speed depends on that) and that AUTO would
-   trace ray by ray goes straight to the one-ray kernel, with no working
-   copy (SINGLE); the rest stay ADAPTIVE, and arpr__trace_adaptive_wide
-   applies the rule again on the working copy (packets for 16-lane SIMD
-   groups, and an instance's rays). */
+/* The hybrid's rule on the caller's packet (as arpr__auto_packet), so that
+   a packet it sends ray by ray needs no working copy. */
 static arpr_mode arpr__hybrid_packet(const arpr_scene *s, const arpr_packet *p, arpr_mode mode,
                                      const arpr_trace_options *o) {
   const float *org[3];
-  if (mode != ARPR_MODE_ADAPTIVE || !o->hybrid || !s->wide) return mode;
-  if (ARPR__W >= 16 && p->count >= ARPR__AUTO_MIN) return mode;
   org[0] = p->ox; org[1] = p->oy; org[2] = p->oz;
-  return arpr__one_origin(s, org, p->count) ? mode : ARPR_MODE_SINGLE;
+  return arpr__hybrid_rule(s, mode, o, org, p->count);
 }
 
 /* A packet of a plain scene in `mode`: SINGLE straight from the packet,
