@@ -5830,14 +5830,14 @@ static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
      +7-9% on SSE (j = 2..16 groups measured, 8 best) and +15-18% on AVX-512
      (2 groups best).
    - hybrid on, decided per packet (bench/EMBREE-sse.md, EMBREE-native.md,
-     conference 512x512, 2026-12-21 02:47 and 02:55): a packet whose rays do
-     not share their origin skips the packet traversal and goes as AUTO
-     sends it. ADAPTIVE against hybrid off, Mrays/s: SSE shadow rays 6.54
-     against 3.38, second diffuse bounces 3.07 against 1.44 (SIMD 5.74 and
-     2.62); AVX-512 7.38 against 4.85 and 3.27 against 2.17 (SIMD 7.74,
-     3.33); primary packets (one origin) unchanged within noise. Geometric
-     mean of best Embree / ADAPTIVE over the nine workloads 0.630 (SSE) and
-     0.640 (AVX-512); hybrid off 0.402 and 0.447. Tried before it: continuing
+     conference 512x512, 2026-12-21 03:43): a packet whose rays do not share
+     their origin skips the packet traversal and goes as AUTO sends it.
+     ADAPTIVE against hybrid off, Mrays/s: SSE shadow rays 6.72 against
+     3.52, second diffuse bounces 3.21 against 1.60 (SIMD 5.98 and 2.71);
+     AVX-512 7.73 against 4.95 and 3.33 against 2.25 (SIMD 7.76, 3.30);
+     primary packets (one origin) unchanged within noise. Geometric mean of
+     best Embree / ADAPTIVE over the nine workloads 0.663 (SSE) and 0.645
+     (AVX-512); hybrid off 0.442 and 0.506. Tried before it: continuing
      ranges of up to 32 rays ray by ray from their slot (each ray traced
      once per slot whose range held it: 13% slower than SIMD groups); then
      whole from the root and retired from the packet (+23-31% on bounce
@@ -5856,8 +5856,8 @@ static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
      2.88 against 2.76), 0.530 against 0.537 on AVX-512 (within noise).
      Before that change (AUTO picking ADAPTIVE) sorting was 21-36% faster
      on bounce and shadow rays (bench/EMBREE-stream.md). With the hybrid,
-     ADAPTIVE streams lose by it too (2026-12-21 02:47, SSE: sorted ADAPTIVE
-     stream 0.515 against ADAPTIVE on the capture's packets 0.630; before
+     ADAPTIVE streams lose by it too (2026-12-21 03:43, SSE: sorted ADAPTIVE
+     stream 0.548 against ADAPTIVE on the capture's packets 0.663; before
      the hybrid 0.430 against 0.411); a caller who streams EXACT packets, or
      ADAPTIVE with hybrid = 0, may still gain by it (not measured since). */
 ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
