@@ -33,10 +33,14 @@
    rtcIntersect1/rtcOccluded1 against arpr_intersect1/arpr_occluded1 (the
    wide tree: the default scene), arpr_intersect1/arpr_occluded1 on a
    branching-2 scene (the binary traversal, as SINGLE was before the wide
-   tree) and SINGLE on the captured packets; Mrays/s of intersection and of
-   occlusion rays separately, ratios and their geometric means over the
-   workloads; build seconds and bytes per triangle. Every arpr answer is
-   checked against the capture's reference (SINGLE) first, bit for bit. */
+   tree), SINGLE on the captured packets, and rtcIntersect1/rtcOccluded1 on
+   a second Embree scene with RTC_SCENE_FLAG_ROBUST (watertight triangles,
+   conservative boxes: the class of answers arpr gives); Mrays/s of
+   intersection and of occlusion rays separately, ratios and their
+   geometric means over the workloads; build seconds and bytes per
+   triangle (Embree's through its device memory monitor, its vertex and
+   index buffers included, as arpr's include its copies). Every arpr answer
+   is checked against the capture's reference (SINGLE) first, bit for bit. */
 #define _POSIX_C_SOURCE 200809L
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
@@ -510,8 +514,9 @@ static void run_scene(RTCDevice dev, const scene_def *d) {
 }
 
 /* ---- --one-ray: per-ray calls side by side ---- */
-#define N1 4 /* Embree 1, arpr 1 (wide), arpr 1 (binary), SINGLE packets (wide) */
-static const char *const one_label[N1] = {"Embree rtc*1", "arpr *1 wide", "arpr *1 binary", "arpr SINGLE packets"};
+#define N1 5 /* Embree 1, arpr 1 (wide), arpr 1 (binary), SINGLE packets (wide), Embree 1 on a ROBUST scene */
+static const char *const one_label[N1] = {"Embree rtc*1", "arpr *1 wide", "arpr *1 binary", "arpr SINGLE packets",
+                                          "Embree ROBUST rtc*1"};
 static uint32_t a_tri[ARPR_PACKET_MAX], a_tbits[ARPR_PACKET_MAX];
 static uint8_t a_occ[ARPR_PACKET_MAX];
 
@@ -554,19 +559,31 @@ static uint64_t one_check(const arpr_scene *wide, const arpr_scene *bin, const b
 }
 
 /* one timed pass of method m over the packets of list[0..n): seconds */
-static double one_pass(RTCScene esc, const arpr_scene *wide, const arpr_scene *bin, const bench_rays *r,
+static double one_pass(RTCScene const esc[2], const arpr_scene *wide, const arpr_scene *bin, const bench_rays *r,
                        const size_t *list, size_t n, int m) {
   double t0 = bench_now();
   size_t a;
   for (a = 0; a < n; a++) {
-    if (m == 0) e_packet(esc, r, list[a], 0);
+    if (m == 0 || m == 4) e_packet(esc[m == 4], r, list[a], 0);
     else if (m == 3) cap_trace_packet(wide, r, list[a], ARPR_MODE_SINGLE, NULL, &PK);
     else a_packet1(m == 1 ? wide : bin, r, list[a]);
   }
   return bench_now() - t0;
 }
 
-static RTCScene e_build(RTCDevice dev, const wl_scene *ws, double *seconds) {
+/* Embree's allocations through the device's memory monitor (bytes now held) */
+static long long e_mem;
+static bool e_monitor(void *user, ssize_t bytes, bool post) {
+  (void)user; (void)post;
+  e_mem += (long long)bytes;
+  return true;
+}
+
+/* Embree's scene of the mesh with scene flags `flags`; build seconds, and
+   the bytes it holds afterwards (its vertex and index buffers included, as
+   arpr's bytes include its copies) */
+static RTCScene e_build(RTCDevice dev, const wl_scene *ws, int flags, double *seconds, double *bytes) {
+  long long mem0 = e_mem;
   double t0 = bench_now();
   RTCScene sc = rtcNewScene(dev);
   RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -576,11 +593,13 @@ static RTCScene e_build(RTCDevice dev, const wl_scene *ws, double *seconds) {
                                                      3 * sizeof(unsigned), ws->mesh.triangle_count);
   memcpy(vb, ws->mesh.positions, (size_t)ws->mesh.vertex_count * 3 * sizeof(float));
   memcpy(ib, ws->mesh.indices, (size_t)ws->mesh.triangle_count * 3 * sizeof(unsigned));
+  if (flags) rtcSetSceneFlags(sc, (enum RTCSceneFlags)flags);
   rtcCommitGeometry(g);
   rtcAttachGeometry(sc, g);
   rtcReleaseGeometry(g);
   rtcCommitScene(sc);
   *seconds = bench_now() - t0;
+  if (bytes) *bytes = (double)(e_mem - mem0);
   return sc;
 }
 
@@ -590,10 +609,10 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
   arpr_scene *bin;
   arpr_scene_info bi;
   arpr_scene_options bo;
-  RTCScene esc;
-  double e_build_s, gsum[3][2], gbin[2];
+  RTCScene esc[2];
+  double e_build_s, e_robust_s, e_bytes, e_robust_bytes, gsum[3][2], gbin[2], grob[3];
   int w, rep, m, c, gn = 0;
-  memset(gsum, 0, sizeof gsum); memset(gbin, 0, sizeof gbin);
+  memset(gsum, 0, sizeof gsum); memset(gbin, 0, sizeof gbin); memset(grob, 0, sizeof grob);
   if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
   else snprintf(path, sizeof path, "%s/%s", O.dir, d->file);
   fprintf(stderr, "bench_embree: %s: loading\n", d->name);
@@ -604,17 +623,22 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
                         &bo) != ARPR_OK) exit(1);
   memset(&bi, 0, sizeof bi);
   arpr_scene_get_info(bin, &bi);
-  esc = e_build(dev, &ws, &e_build_s);
-  out("\n### %s (%u triangles)\n\nBuild, one thread: Embree %.3f s; arpr %.3f s with the %d-wide tree "
-      "(%.1f bytes per triangle, %u wide nodes), %.3f s binary only (branching 2, %.1f bytes per triangle).\n\n",
-      d->name, ws.info.triangle_count, e_build_s, ws.info.build_seconds, ws.info.branching,
+  esc[0] = e_build(dev, &ws, 0, &e_build_s, &e_bytes);
+  esc[1] = e_build(dev, &ws, RTC_SCENE_FLAG_ROBUST, &e_robust_s, &e_robust_bytes);
+  out("\n### %s (%u triangles)\n\nBuild, one thread: Embree %.3f s (%.1f bytes per triangle with its vertex and "
+      "index buffers; ROBUST scene %.3f s, %.1f bytes); arpr %.3f s with the %d-wide tree "
+      "(%.1f bytes per triangle with its copies, %u wide nodes), %.3f s binary only (branching 2, %.1f bytes per "
+      "triangle).\n\n", d->name, ws.info.triangle_count, e_build_s, e_bytes / ws.info.triangle_count, e_robust_s,
+      e_robust_bytes / ws.info.triangle_count, ws.info.build_seconds, ws.info.branching,
       ws.info.bytes_per_triangle, ws.info.wide_node_count, bi.build_seconds, bi.bytes_per_triangle);
   out("Mrays/s (median of %d interleaved passes), intersection rays | occlusion rays; ratio = arpr *1 wide / "
-      "Embree (above 1: arpr faster).\n\n", O.repeats);
+      "Embree (above 1: arpr faster); robust = arpr *1 wide / Embree on a ROBUST scene (RTC_SCENE_FLAG_ROBUST: "
+      "its watertight triangle test and conservative box test, arpr's class of answers), all rays.\n\n",
+      O.repeats);
   out("| workload | rays int / occl |");
   for (m = 0; m < N1; m++) out(" %s int | occl |", one_label[m]);
-  out(" ratio int | ratio occl | ratio all |\n|---|--:|");
-  for (m = 0; m < 2 * N1 + 3; m++) out("--:|");
+  out(" ratio int | ratio occl | ratio all | robust int | robust occl | robust all |\n|---|--:|");
+  for (m = 0; m < 2 * N1 + 6; m++) out("--:|");
   out("\n");
   for (w = 0; w < 9; w++) {
     bench_rays r;
@@ -636,7 +660,7 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
       list[c][nl[c]++] = k;
       nr[c] += r.pk_count[k];
     }
-    for (m = 1; m < N1; m++) {
+    for (m = 1; m < 4; m++) {
       uint64_t bad = one_check(ws.scene, bin, &r, m);
       if (bad) { fprintf(stderr, "bench_embree: %s: %llu answers differ from the reference\n", one_label[m],
                          (unsigned long long)bad); exit(1); }
@@ -663,9 +687,17 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
       gsum[c][1] += 1;
       gbin[c] += log(med(&T[2][c]) / med(&T[1][c]));
     }
-    out(" %.2f |\n", e_all / a_all);
+    out(" %.2f |", e_all / a_all);
     gsum[2][0] += log(e_all / a_all);
     gsum[2][1] += 1;
+    for (c = 0; c < 2; c++) {
+      if (!T[4][c].n) { out(" - |"); continue; }
+      out(" %.2f |", med(&T[4][c]) / med(&T[1][c]));
+      grob[c] += log(med(&T[4][c]) / med(&T[1][c]));
+    }
+    e_all = (T[4][0].n ? med(&T[4][0]) : 0) + (T[4][1].n ? med(&T[4][1]) : 0);
+    out(" %.2f |\n", e_all / a_all);
+    grob[2] += log(e_all / a_all);
     gn++;
     for (c = 0; c < 2; c++) free(list[c]);
     cap_free(&r);
@@ -674,7 +706,10 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
       "%.2f, all rays %.2f; wide over binary arpr *1: intersection %.2f, occlusion %.2f.\n", gn,
       exp(gsum[0][0] / gsum[0][1]), exp(gsum[1][0] / gsum[1][1]), exp(gsum[2][0] / gsum[2][1]),
       exp(gbin[0] / gsum[0][1]), exp(gbin[1] / gsum[1][1]));
-  rtcReleaseScene(esc);
+  out("Against Embree on a ROBUST scene (arpr *1 wide / Embree ROBUST rtc*1): intersection %.2f, occlusion %.2f, all "
+      "rays %.2f.\n", exp(grob[0] / gsum[0][1]), exp(grob[1] / gsum[1][1]), exp(grob[2] / gsum[2][1]));
+  rtcReleaseScene(esc[0]);
+  rtcReleaseScene(esc[1]);
   arpr_scene_destroy(bin);
   wl_scene_free(&ws);
 }
@@ -689,6 +724,7 @@ static void run_builds(RTCDevice dev, const scene_def *d) {
   meas T[3];
   double first[3];
   arpr_scene_info info[2];
+  double e_bytes = 0;
   int r, k;
   memset(T, 0, sizeof T);
   if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
@@ -713,7 +749,7 @@ static void run_builds(RTCDevice dev, const scene_def *d) {
         RTCScene e;
         memset(&ws, 0, sizeof ws);
         ws.mesh = mesh;
-        e = e_build(dev, &ws, &t);
+        e = e_build(dev, &ws, 0, &t, &e_bytes);
         rtcReleaseScene(e);
       }
       if (!r) first[j] = t;
@@ -725,8 +761,9 @@ static void run_builds(RTCDevice dev, const scene_def *d) {
       info[0].bytes_per_triangle, info[0].sah_cost);
   out("| arpr, binary (branching 2) | %.3f | %.3f | %.1f | %.2f |\n", first[1], med(&T[1]), info[1].bytes_per_triangle,
       info[1].sah_cost);
-  out("| Embree %d.%d.%d | %.3f | %.3f | - | - |\n\nRatio arpr default / Embree: first %.2f, median %.2f (below 1: arpr "
-      "faster).\n", RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, first[2], med(&T[2]), first[0] / first[2],
+  out("| Embree %d.%d.%d | %.3f | %.3f | %.1f | - |\n\nRatio arpr default / Embree: first %.2f, median %.2f (below 1: arpr "
+      "faster).\n", RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, first[2], med(&T[2]), e_bytes / mesh.triangle_count,
+      first[0] / first[2],
       med(&T[0]) / med(&T[2]));
   obj_free(&mesh);
 }
@@ -769,6 +806,7 @@ int main(int argc, char **argv) {
     dev = rtcNewDevice(config);
   }
   if (!dev) { fprintf(stderr, "bench_embree: rtcNewDevice failed\n"); return 1; }
+  rtcSetDeviceMemoryMonitorFunction(dev, e_monitor, NULL);
 #if RTC_VERSION_MAJOR < 4
   rtcInitIntersectContext(&CTX);
 #endif
