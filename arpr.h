@@ -111,7 +111,10 @@
       (rounded up to 64): share_positions = 1 drops it (atrium, 44678
       triangles, 26172 vertices: 123.5 -> 116.4 bytes per triangle at 8
       wide; a triangle soup without shared vertices: 36 bytes per
-      triangle; tests/test_refit.c prints the figures). arpr_scene_refit
+      triangle), share_indices = 1 the index copy (atrium with both shared:
+      104.4; tests/test_refit.c prints the figures). Embree 3.13.5 holds
+      82.5 bytes per triangle of Conference with its vertex and index
+      buffers, 63.5 without them (bench_embree --builds). arpr_scene_refit
       allocates nothing.
       The rendering driver allocates one tile buffer and one worker record
       per thread, through the scene's allocator.
@@ -427,6 +430,10 @@ typedef struct arpr_scene_options {
   int share_positions; /* 1: keep a pointer to the caller's positions
                         instead of a copy (they must stay alive and
                         unchanged, except through arpr_scene_refit) */
+  int share_indices;   /* 1: keep a pointer to the caller's indices instead
+                        of a copy, 12 bytes per triangle less (they must
+                        stay alive and unchanged until the scene is
+                        destroyed) */
   arpr_filter_fn filter; /* or NULL: any-hit filter (alpha testing); may be
                             called more than once per triangle and ray, in
                             any order, from any thread tracing the scene
@@ -437,7 +444,9 @@ typedef struct arpr_scene_options {
 /* Builds a scene from positions[3*vertex_count] (x,y,z) and
    indices[3*triangle_count]. The arrays are copied: the caller keeps them
    (with options->share_positions the positions are not copied: the scene
-   reads the caller's array until it is destroyed or refitted to another).
+   reads the caller's array until it is destroyed or refitted to another;
+   with options->share_indices the indices are not, and the scene reads
+   the caller's array until it is destroyed).
    Returns ARPR_OK and *out_scene, or an error and *out_scene = NULL. */
 ARPR_API arpr_status arpr_scene_create(arpr_scene **out_scene,
                                        const float *positions,
@@ -1328,7 +1337,7 @@ struct arpr_scene {
   uint32_t tri_count;      /* entries of tris (all triangles) */
   const float *positions;  /* the vertices: own_positions, or the caller's */
   float *own_positions;    /* the copy (NULL with share_positions) */
-  uint32_t *indices;       /* copy of the caller's indices */
+  const uint32_t *indices; /* the caller's indices: a copy, or theirs (share_indices) */
   uint32_t vertex_count;
   float maxabs;            /* largest |coordinate| of a non-degenerate triangle */
   int triangle_test, box_test, cull_back;
@@ -2338,7 +2347,8 @@ static arpr_status arpr__check_options(const arpr_scene_options *o) {
     return ARPR_ERR_BAD_OPTION;
   if (o->box_test != ARPR_BOX_ROBUST && o->box_test != ARPR_BOX_PLAIN) return ARPR_ERR_BAD_OPTION;
   if ((o->allocator.alloc == NULL) != (o->allocator.free == NULL)) return ARPR_ERR_BAD_OPTION;
-  if (o->cull_back < 0 || o->cull_back > 1 || o->share_positions < 0 || o->share_positions > 1)
+  if (o->cull_back < 0 || o->cull_back > 1 || o->share_positions < 0 || o->share_positions > 1 ||
+      o->share_indices < 0 || o->share_indices > 1)
     return ARPR_ERR_BAD_OPTION;
   return ARPR_OK;
 }
@@ -2637,8 +2647,9 @@ static void arpr__fill_blocks(arpr_scene *s, const arpr__node *tn, uint32_t coun
 
 /* Copies the build into one 64-byte aligned block: scene, nodes, triangle
    records (binary scenes) or wide nodes and leaf blocks, positions (unless
-   shared), indices. The first `live` triangles of the leaf order are the
-   non-degenerate ones (arpr__build_tree). */
+   shared: share bit 0), indices (unless shared: bit 1). The first `live`
+   triangles of the leaf order are the non-degenerate ones
+   (arpr__build_tree). */
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m, uint32_t live,
                               const arpr__temp *t, const arpr__collapse *c, const float *pos,
                               uint32_t nv, const uint32_t *idx, uint32_t nt, int share) {
@@ -2649,8 +2660,8 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   size_t o_blocks = o_wide + arpr__round64(wide_bytes);
   size_t o_tris = o_blocks + arpr__round64(block_bytes);
   size_t o_pos = o_tris + (c ? 0 : arpr__round64(sizeof(arpr__tri) * (size_t)m)); /* records: binary scenes only */
-  size_t o_idx = o_pos + (share ? 0 : arpr__round64(sizeof(float) * 3 * (size_t)nv));
-  size_t total = o_idx + sizeof(uint32_t) * 3 * (size_t)nt + 64;
+  size_t o_idx = o_pos + ((share & 1) ? 0 : arpr__round64(sizeof(float) * 3 * (size_t)nv));
+  size_t total = o_idx + ((share & 2) ? 0 : sizeof(uint32_t) * 3 * (size_t)nt) + 64;
   char *raw = (char *)arpr__alloc(al, total), *base;
   arpr_scene *s;
   uint32_t i;
@@ -2662,15 +2673,15 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->info.bytes = total;
   s->nodes = (arpr__node *)(void *)(base + o_nodes);
   s->tris = c ? NULL : (arpr__tri *)(void *)(base + o_tris);
-  s->own_positions = share ? NULL : (float *)(void *)(base + o_pos);
-  s->positions = share ? pos : s->own_positions;
-  s->indices = (uint32_t *)(void *)(base + o_idx);
+  s->own_positions = (share & 1) ? NULL : (float *)(void *)(base + o_pos);
+  s->positions = (share & 1) ? pos : s->own_positions;
+  s->indices = (share & 2) ? idx : (const uint32_t *)(void *)(base + o_idx);
   s->vertex_count = nv;
   s->tri_count = m;
   s->info.wide_bytes = wide_bytes + block_bytes;
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
-  if (!share) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
-  memcpy(s->indices, idx, sizeof(uint32_t) * 3 * (size_t)nt);
+  if (!(share & 1)) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
+  if (!(share & 2)) memcpy(base + o_idx, idx, sizeof(uint32_t) * 3 * (size_t)nt);
   for (i = 0; !c && i < m; i++) arpr__tri_set(&s->tris[i], pos, idx, t->ids[i], i < live);
   if (c) {
     uint32_t unit = 0;
@@ -2793,8 +2804,9 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
     size_t off = arpr__round64(sizeof(uint32_t) * (size_t)nt), all = sizeof(arpr__box) * (size_t)nt;
     st = arpr__plan_wide(&al, &b, m, o, (char *)t.refs + off, all > off ? all - off : 0, &plan);
   }
-  if (st == ARPR_OK) *out = arpr__pack(&al, &b, m, live, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
-                                        o && o->share_positions);
+  if (st == ARPR_OK)
+    *out = arpr__pack(&al, &b, m, live, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
+                      (o && o->share_positions) | ((o && o->share_indices) << 1));
   arpr__plan_free(&al, &plan);
   arpr__temp_free(&al, &t);
   if (st != ARPR_OK) return st;

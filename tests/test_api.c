@@ -87,6 +87,14 @@ void test_api_bad_options(void) {
   EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
   memset(&o, 0, sizeof o); o.triangle_test = ARPR_TRIANGLE_MOLLER; o.box_test = ARPR_BOX_PLAIN;
   EXPECT_CREATE(ARPR_OK, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.share_positions = 2;
+  EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.share_indices = -1;
+  EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.share_indices = 2;
+  EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.share_positions = 1; o.share_indices = 1;
+  EXPECT_CREATE(ARPR_OK, pos4, 4, idx1, 1, &o);
 }
 
 static arpr_status trace(int which, const arpr_scene *s, arpr_packet *p, int mode) {

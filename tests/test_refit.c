@@ -14,7 +14,9 @@
      and leave the scene as it was (answers and info);
    - test_refit_shared: share_positions keeps the caller's array (the
      scene's bytes shrink by the copy), a refit with the same pointer after
-     changing it in place, and with a new pointer, equals a fresh build. */
+     changing it in place, and with a new pointer, equals a fresh build;
+     share_indices (alone and with share_positions) drops the index copy
+     (12 bytes per triangle) and changes no answer. */
 #include "util.h"
 #include "obj.h"
 #include <stdio.h>
@@ -221,25 +223,33 @@ void test_refit_errors(void) {
   free(p); free(ri); free(ro);
 }
 
-/* bytes of the scene of m with and without shared positions */
+/* bytes of the scene of m with and without shared positions, and with
+   both arrays shared */
 static void r_bytes(const tmesh *m, const char *name) {
   arpr_scene_options o;
-  arpr_scene *a, *b;
-  arpr_scene_info ia, ib;
+  arpr_scene *a, *b, *c;
+  arpr_scene_info ia, ib, ic;
   memset(&o, 0, sizeof o);
   a = tm_scene(m, &o);
   o.share_positions = 1;
   b = tm_scene(m, &o);
-  CHECK(a && b);
-  if (a && b && arpr_scene_get_info(a, &ia) == ARPR_OK && arpr_scene_get_info(b, &ib) == ARPR_OK) {
+  o.share_indices = 1;
+  c = tm_scene(m, &o);
+  CHECK(a && b && c);
+  if (a && b && c && arpr_scene_get_info(a, &ia) == ARPR_OK && arpr_scene_get_info(b, &ib) == ARPR_OK &&
+      arpr_scene_get_info(c, &ic) == ARPR_OK) {
     size_t copy = ((size_t)12 * m->nv + 63) & ~(size_t)63;
     CHECKF(ia.bytes - ib.bytes == copy, "%s: %zu bytes copied, %zu shared (copy of %zu bytes)", name, ia.bytes, ib.bytes,
            copy);
-    printf("  %s: %u triangles, %u vertices: %.1f bytes per triangle with the copy, %.1f shared (-%.1f)\n", name, m->nt,
-           m->nv, ia.bytes_per_triangle, ib.bytes_per_triangle, ia.bytes_per_triangle - ib.bytes_per_triangle);
+    CHECKF(ib.bytes - ic.bytes == (size_t)12 * m->nt, "%s: %zu bytes with the index copy, %zu without", name, ib.bytes,
+           ic.bytes);
+    printf("  %s: %u triangles, %u vertices: %.1f bytes per triangle with the copies, %.1f positions shared (-%.1f), "
+           "%.1f both shared\n", name, m->nt, m->nv, ia.bytes_per_triangle, ib.bytes_per_triangle,
+           ia.bytes_per_triangle - ib.bytes_per_triangle, ic.bytes_per_triangle);
   }
   arpr_scene_destroy(a);
   arpr_scene_destroy(b);
+  arpr_scene_destroy(c);
 }
 
 void test_refit_shared(void) {
@@ -249,15 +259,17 @@ void test_refit_shared(void) {
   arpr_scene *s;
   float *orig, *other, v0[3], v1[3], v2[3];
   long hits = 0;
-  int b, motion;
-  char what[96];
+  int b, motion, si;
+  char what[128];
   gen_sphere(&m, 0, 0, 0, 2.0f, 48, 24);
   r_bytes(&m, "sphere 48x24");
   orig = (float *)malloc(sizeof(float) * 3 * m.nv);
   memcpy(orig, m.p, sizeof(float) * 3 * m.nv);
-  for (b = 0; b < 3; b++) {
-    r_options(&o, r_branchings[b], 0);
+  for (b = 0; b < 6; b++) {
+    si = b & 1; /* the indices shared too on every other pass */
+    r_options(&o, r_branchings[b / 2], 0);
     o.share_positions = 1;
+    o.share_indices = si;
     memcpy(m.p, orig, sizeof(float) * 3 * m.nv);
     s = tm_scene(&m, &o);
     CHECK(s != NULL);
@@ -266,7 +278,8 @@ void test_refit_shared(void) {
       CHECK(arpr_scene_refit(s, m.p) == ARPR_OK);
       CHECK(arpr_scene_get_triangle(s, 5, v0, v1, v2) == ARPR_OK &&
             memcmp(v0, m.p + 3 * m.ix[15], sizeof v0) == 0 && memcmp(v2, m.p + 3 * m.ix[17], sizeof v2) == 0);
-      snprintf(what, sizeof what, "shared in place branching %d motion %d", r_branchings[b], motion);
+      snprintf(what, sizeof what, "shared in place branching %d motion %d share_indices %d", r_branchings[b / 2],
+               motion, si);
       hits += r_compare(s, &m, &o, &r, what);
     }
     /* a new array: the scene keeps that one (the old is freed at once) */
