@@ -113,8 +113,9 @@
       wide; a triangle soup without shared vertices: 36 bytes per
       triangle), share_indices = 1 the index copy (atrium with both shared:
       104.4; tests/test_refit.c prints the figures). Embree 3.13.5 holds
-      82.5 bytes per triangle of Conference with its vertex and index
-      buffers, 63.5 without them (bench_embree --builds). arpr_scene_refit
+      82.5 (isa=sse4.2) to 85.9 (AVX-512) bytes per triangle of Conference
+      with its vertex and index buffers, 19 of them the buffers
+      (bench/EMBREE-one-ray.md, bench/BUILD.md). arpr_scene_refit
       allocates nothing.
       The rendering driver allocates one tile buffer and one worker record
       per thread, through the scene's allocator.

@@ -368,16 +368,18 @@ static void write_svg(const char *path) {
   fclose(f);
 }
 
-/* ---- knobs 1 and 2: triangle and box tests ---- */
+/* ---- knobs 1 and 2: triangle and box tests (each alone, then both) ---- */
+#define NCFG 4
 static void knob_tests(const char *const *paths, const char *const *names, int nscenes) {
-  static const struct { int tri, box; const char *name; } cfg[3] = {
+  static const struct { int tri, box; const char *name; } cfg[NCFG] = {
     { ARPR_TRIANGLE_WATERTIGHT, ARPR_BOX_ROBUST, "watertight + robust box (default)" },
     { ARPR_TRIANGLE_MOLLER, ARPR_BOX_ROBUST, "Moller-Trumbore + robust box" },
-    { ARPR_TRIANGLE_WATERTIGHT, ARPR_BOX_PLAIN, "watertight + plain box" } };
+    { ARPR_TRIANGLE_WATERTIGHT, ARPR_BOX_PLAIN, "watertight + plain box" },
+    { ARPR_TRIANGLE_MOLLER, ARPR_BOX_PLAIN, "Moller-Trumbore + plain box (both fast choices)" } };
   mesh lm[2];
   capture lr[2];
   panel *p1 = new_panel("1-2. triangle and box test", "trace time (ms, all scenes)", "wrong hits + leaks per million");
-  double tot_t[3] = { 0, 0, 0 }, tot_e[3] = { 0, 0, 0 };
+  double tot_t[NCFG] = { 0, 0, 0, 0 }, tot_e[NCFG] = { 0, 0, 0, 0 };
   int si, c, rep, k;
   memset(lm, 0, sizeof lm);
   m_sphere(&lm[0], 128, 64);
@@ -394,14 +396,14 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
          "| t RMSE (rel) | leaks / M rays |\n");
   printf("|---|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|\n");
   for (si = 0; si < nscenes; si++) {
-    wl_scene ws[3];
+    wl_scene ws[NCFG];
     capture cr;
     sample smp;
     char err[512];
-    double times[3][16], times1[3][16], med[3], med1[3], leak[3];
-    errs e[3];
+    double times[NCFG][16], times1[NCFG][16], med[NCFG], med1[NCFG], leak[NCFG];
+    errs e[NCFG];
     int ok = 1;
-    for (c = 0; c < 3; c++) {
+    for (c = 0; c < NCFG; c++) {
       arpr_scene_options o;
       memset(&o, 0, sizeof o);
       o.triangle_test = (arpr_triangle_test)cfg[c].tri; o.box_test = (arpr_box_test)cfg[c].box;
@@ -411,14 +413,14 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
     capture_rays(&ws[0], &cr, g_quick ? 48 : 128);
     make_sample(&cr, &ws[0].mesh, ws[0].mesh.triangle_count > 100000 ? (g_quick ? 256 : 1024) : (g_quick ? 1024 : 4096), &smp);
     for (rep = 0; rep < g_reps; rep++)
-      for (c = 0; c < 3; c++) {
+      for (c = 0; c < NCFG; c++) {
         g_mode = ARPR_MODE_ADAPTIVE;
         times[c][rep] = time_pass(ws[c].scene, &cr, NULL);
         g_mode = ARPR_MODE_SINGLE;
         times1[c][rep] = time_pass(ws[c].scene, &cr, NULL);
       }
     g_mode = ARPR_MODE_ADAPTIVE;
-    for (c = 0; c < 3; c++) {
+    for (c = 0; c < NCFG; c++) {
       arpr_scene *ls[2];
       arpr_scene_options o;
       memset(&o, 0, sizeof o);
@@ -441,9 +443,10 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
     }
     sample_free(&smp);
     cap_free(&cr);
-    for (c = 0; c < 3; c++) wl_scene_free(&ws[c]);
+    for (c = 0; c < NCFG; c++) wl_scene_free(&ws[c]);
   }
-  for (c = 0; c < 3; c++) add_pt(p1, tot_t[c], tot_e[c], c == 0 ? "watertight+robust" : c == 1 ? "moller" : "plain box");
+  for (c = 0; c < NCFG; c++)
+    add_pt(p1, tot_t[c], tot_e[c], c == 0 ? "watertight+robust" : c == 1 ? "moller" : c == 2 ? "plain box" : "moller+plain");
   for (k = 0; k < 2; k++) { cap_free(&lr[k]); free(lm[k].p); free(lm[k].ix); }
 }
 
@@ -545,10 +548,13 @@ static void knob_reorder(const char *path, const char *name) {
       for (b = 0; b < 4; b++) {
         arpr_trace_options o = arpr_trace_options_default();
         o.reorder_threshold = th[a];
+        o.hybrid = 0; /* the paper's traversal for every packet (with the hybrid the bounce and shadow
+                         packets go ray by ray, and the threshold never acts on them) */
         if (rep == 0) trace_all(ws.scene, &rp[b], &o, &dg[a][b]);
         tt[a][b][rep] = time_pass(ws.scene, &rp[b], &o);
       }
-  printf("\n## 5. Reorder threshold and packet size (%s, %ld rays, ADAPTIVE, one thread)\n\n", name, cr.rays);
+  printf("\n## 5. Reorder threshold and packet size (%s, %ld rays, ADAPTIVE with hybrid = 0, one thread)\n\n", name,
+         cr.rays);
   printf("Trace time in ms, median of %d. The rays are the same in every cell (regrouped in capture order);\n"
          "the answers are identical in every cell.\n\n| threshold |", g_reps);
   for (b = 0; b < 4; b++) printf(" %d rays |", sizes[b]);
