@@ -4553,14 +4553,17 @@ typedef struct arpr__wray {
   size_t pn[3], pf[3];           /* byte offsets of each axis's near and far plane */
 } arpr__wray;
 
-static void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
+ARPR__INLINE void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
   int k;
   for (k = 0; k < 3; k++) {
-    int neg = q->rcp[k] < 0;
+    /* the reciprocal's sign is the direction's (d = -0 gives -inf), read
+       from d, so that nothing here but the rcp broadcasts waits for the
+       division */
+    int neg = signbit(q->d[k]) != 0;
     /* lo planes use o + pad, hi planes o - pad: with p = pad signed as the
        reciprocal (never 0 or NaN on a valid ray), the near planes o + p and
        the far ones o - p, the same bits, without a branch on the sign */
-    float p = copysignf(q->pad, q->rcp[k]);
+    float p = copysignf(q->pad, q->d[k]);
     w->pn[k] = (size_t)(2 * k + neg) * (size_t)S * sizeof(float);
     w->pf[k] = (size_t)(2 * k + !neg) * (size_t)S * sizeof(float);
     w->on[k] = arpr__n1(q->o[k] + p);
