@@ -294,7 +294,8 @@
       any number of threads may trace it at once, each with its own packets
       and stats; nothing may trace it while arpr_scene_refit runs. With
       share_positions the caller's array must not change either, except
-      right before the refit that announces it.
+      right before the refit that announces it; with share_indices the
+      caller's indices must not change at all.
       Instance scenes move, swap or re-mask their instances with
       arpr_scene_update_instances (a rebuild of the small top level).
       Instances are one level deep (ARPR_ERR_NESTED). A transform must be
