@@ -5827,6 +5827,21 @@ static arpr_mode arpr__auto_packet(const arpr_scene *s, const arpr_packet *p) {
   return arpr__auto_rule(s, o, p->dx, p->dy, p->dz, p->count);
 }
 
+/* The hybrid's rule on the working copy's valid rays (an instance's), and
+   on a caller's packet, so that a packet it sends ray by ray needs no
+   working copy. */
+static arpr_mode arpr__hybrid_mode(const arpr__rays *r, arpr_mode mode, const arpr_trace_options *o) {
+  const float *org[3];
+  org[0] = r->ox; org[1] = r->oy; org[2] = r->oz;
+  return arpr__hybrid_rule(r->scene, mode, o, org, r->n);
+}
+static arpr_mode arpr__hybrid_packet(const arpr_scene *s, const arpr_packet *p, arpr_mode mode,
+                                     const arpr_trace_options *o) {
+  const float *org[3];
+  org[0] = p->ox; org[1] = p->oy; org[2] = p->oz;
+  return arpr__hybrid_rule(s, mode, o, org, p->count);
+}
+
 /* >>api_trace: public entry points of traversal ------------------------------ */
 /* The defaults, each with the measurement behind it (bench/RESULTS.md,
    conference and sponza, 2-bounce diffuse and specular workloads, SSE):
@@ -6170,11 +6185,7 @@ static void arpr__inst_packet_one(const arpr__ictx *c, uint32_t pos, const uint3
   }
   if (!c->r->n) return;
   arpr__rays_finish(c->r);
-  {
-    const float *org[3];
-    org[0] = c->r->ox; org[1] = c->r->oy; org[2] = c->r->oz;
-    arpr__run(c->r, arpr__hybrid_rule(I->scene, c->mode, c->opt, org, c->r->n), c->opt, c->aw);
-  }
+  arpr__run(c->r, arpr__hybrid_mode(c->r, c->mode, c->opt), c->opt, c->aw);
   arpr__rays_store(c->r);
   if (!c->occlusion) arpr__inst_merge(c, pos);
 }
@@ -6311,28 +6322,18 @@ static void arpr__trace_plain1(const arpr_scene *s, arpr_packet *p, arpr_stats *
   }
 }
 
-/* The hybrid's rule on the caller's packet (as arpr__auto_packet), so that
-   a packet it sends ray by ray needs no working copy. */
-static arpr_mode arpr__hybrid_packet(const arpr_scene *s, const arpr_packet *p, arpr_mode mode,
-                                     const arpr_trace_options *o) {
-  const float *org[3];
-  org[0] = p->ox; org[1] = p->oy; org[2] = p->oz;
-  return arpr__hybrid_rule(s, mode, o, org, p->count);
-}
-
 /* A packet of a plain scene in `mode`: SINGLE straight from the packet,
    the other modes on the working copy r (w: ADAPTIVE's state or NULL). */
 static void arpr__plain_run(const arpr_scene *s, arpr_packet *p, arpr_mode mode, const arpr_trace_options *o,
                             arpr_stats *st, int occlusion, arpr__rays *r, arpr__awork *w) {
-  arpr_mode hm = arpr__hybrid_packet(s, p, mode, o); /* ADAPTIVE's hybrid: the mode it sends the packet to */
-  int sim = hm != mode;
-  mode = mode == ARPR_MODE_AUTO ? arpr__auto_packet(s, p) : hm;
-  if (mode == ARPR_MODE_SINGLE) {
-    arpr__trace_plain1(s, p, st, occlusion, sim);
+  /* the mode the packet runs in: AUTO's choice, or ADAPTIVE's hybrid's */
+  arpr_mode run = mode == ARPR_MODE_AUTO ? arpr__auto_packet(s, p) : arpr__hybrid_packet(s, p, mode, o);
+  if (run == ARPR_MODE_SINGLE) { /* ray by ray; counted in the simulated widths when the hybrid chose it */
+    arpr__trace_plain1(s, p, st, occlusion, mode == ARPR_MODE_ADAPTIVE);
     return;
   }
   arpr__rays_load(r, s, p, occlusion, st);
-  arpr__run(r, mode, o, w);
+  arpr__run(r, run, o, w);
   arpr__rays_store(r);
 }
 

@@ -582,6 +582,24 @@ static bool e_monitor(void *user, ssize_t bytes, bool post) {
 /* Embree's scene of the mesh with scene flags `flags`; build seconds, and
    the bytes it holds afterwards (its vertex and index buffers included, as
    arpr's bytes include its copies) */
+/* The row's ratios Embree method e (0 or 4) / arpr *1 wide (method 1), for
+   intersection, occlusion and all rays; their logs and counts into g[k] */
+static void one_ratios(const meas T[N1][2], int e, double g[3][2]) {
+  double e_all = 0, a_all = 0;
+  int c;
+  for (c = 0; c < 2; c++) {
+    if (!T[e][c].n) { out(" - |"); continue; }
+    out(" %.2f |", med(&T[e][c]) / med(&T[1][c]));
+    g[c][0] += log(med(&T[e][c]) / med(&T[1][c]));
+    g[c][1] += 1;
+    e_all += med(&T[e][c]);
+    a_all += med(&T[1][c]);
+  }
+  out(" %.2f |", e_all / a_all);
+  g[2][0] += log(e_all / a_all);
+  g[2][1] += 1;
+}
+
 static RTCScene e_build(RTCDevice dev, const wl_scene *ws, int flags, double *seconds, double *bytes) {
   long long mem0 = e_mem;
   double t0 = bench_now();
@@ -610,7 +628,7 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
   arpr_scene_info bi;
   arpr_scene_options bo;
   RTCScene esc[2];
-  double e_build_s, e_robust_s, e_bytes, e_robust_bytes, gsum[3][2], gbin[2], grob[3];
+  double e_build_s, e_robust_s, e_bytes, e_robust_bytes, gsum[3][2], gbin[2], grob[3][2];
   int w, rep, m, c, gn = 0;
   memset(gsum, 0, sizeof gsum); memset(gbin, 0, sizeof gbin); memset(grob, 0, sizeof grob);
   if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
@@ -646,7 +664,6 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
     size_t *list[2], nl[2] = {0, 0}, k;
     uint64_t nr[2] = {0, 0};
     meas T[N1][2];
-    double e_all, a_all;
     memset(T, 0, sizeof T);
     wl_config_default(&cfg);
     cfg.width = O.width; cfg.height = O.height; cfg.threads = 1;
@@ -678,26 +695,11 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
       for (c = 0; c < 2; c++)
         if (T[m][c].n) out(" %.2f |", 1e-6 * (double)nr[c] / med(&T[m][c]));
         else out(" - |");
-    e_all = (T[0][0].n ? med(&T[0][0]) : 0) + (T[0][1].n ? med(&T[0][1]) : 0);
-    a_all = (T[1][0].n ? med(&T[1][0]) : 0) + (T[1][1].n ? med(&T[1][1]) : 0);
-    for (c = 0; c < 2; c++) {
-      if (!T[0][c].n) { out(" - |"); continue; }
-      out(" %.2f |", med(&T[0][c]) / med(&T[1][c]));
-      gsum[c][0] += log(med(&T[0][c]) / med(&T[1][c]));
-      gsum[c][1] += 1;
-      gbin[c] += log(med(&T[2][c]) / med(&T[1][c]));
-    }
-    out(" %.2f |", e_all / a_all);
-    gsum[2][0] += log(e_all / a_all);
-    gsum[2][1] += 1;
-    for (c = 0; c < 2; c++) {
-      if (!T[4][c].n) { out(" - |"); continue; }
-      out(" %.2f |", med(&T[4][c]) / med(&T[1][c]));
-      grob[c] += log(med(&T[4][c]) / med(&T[1][c]));
-    }
-    e_all = (T[4][0].n ? med(&T[4][0]) : 0) + (T[4][1].n ? med(&T[4][1]) : 0);
-    out(" %.2f |\n", e_all / a_all);
-    grob[2] += log(e_all / a_all);
+    for (c = 0; c < 2; c++)
+      if (T[2][c].n) gbin[c] += log(med(&T[2][c]) / med(&T[1][c]));
+    one_ratios((const meas (*)[2])T, 0, gsum);
+    one_ratios((const meas (*)[2])T, 4, grob);
+    out("\n");
     gn++;
     for (c = 0; c < 2; c++) free(list[c]);
     cap_free(&r);
@@ -707,7 +709,7 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
       exp(gsum[0][0] / gsum[0][1]), exp(gsum[1][0] / gsum[1][1]), exp(gsum[2][0] / gsum[2][1]),
       exp(gbin[0] / gsum[0][1]), exp(gbin[1] / gsum[1][1]));
   out("Against Embree on a ROBUST scene (arpr *1 wide / Embree ROBUST rtc*1): intersection %.2f, occlusion %.2f, all "
-      "rays %.2f.\n", exp(grob[0] / gsum[0][1]), exp(grob[1] / gsum[1][1]), exp(grob[2] / gsum[2][1]));
+      "rays %.2f.\n", exp(grob[0][0] / grob[0][1]), exp(grob[1][0] / grob[1][1]), exp(grob[2][0] / grob[2][1]));
   rtcReleaseScene(esc[0]);
   rtcReleaseScene(esc[1]);
   arpr_scene_destroy(bin);
