@@ -4583,35 +4583,47 @@ ARPR__INLINE void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
 #define ARPR__WOCCLUSION 4
 #define ARPR__WFASTEXIT 8
 
+/* Axis k's near and far slab distances of the slots at base. The three
+   axes are written out as three calls with a constant k, not a loop:
+   gcc -O2 keeps such a loop rolled (the offsets read from w each pass),
+   which cost one-ray calls 10-40% against -O3 (bench/README.md). */
+ARPR__INLINE void arpr__wide_axis(const char *base, const arpr__wray *w, int k, int flags, arpr__nf *t0,
+                                  arpr__nf *t1) {
+  *t0 = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pn[k])), w->on[k]), w->rcp[k]);
+  *t1 = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pf[k])), w->of[k]),
+                   (flags & ARPR__WFASTEXIT) ? w->rcpf[k] : w->rcp[k]);
+  if (flags & ARPR__WCAREFUL) {
+    arpr__nm nan = arpr__nunord(*t0, *t1);
+    *t0 = arpr__nsel(nan, arpr__n1(-INFINITY), *t0);
+    *t1 = arpr__nsel(nan, arpr__n1(INFINITY), *t1);
+  }
+}
+
 ARPR__INLINE int arpr__wide_test(const float *nd, int c, const arpr__wray *w, int flags, float *tn) {
   const char *base = (const char *)(nd + c);
-  arpr__nf tnear = w->tlo, tfar = w->tcull, t0[3], t1[3];
-  int k;
-  for (k = 0; k < 3; k++) {
-    t0[k] = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pn[k])), w->on[k]), w->rcp[k]);
-    t1[k] = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pf[k])), w->of[k]),
-                       (flags & ARPR__WFASTEXIT) ? w->rcpf[k] : w->rcp[k]);
-    if (flags & ARPR__WCAREFUL) {
-      arpr__nm nan = arpr__nunord(t0[k], t1[k]);
-      t0[k] = arpr__nsel(nan, arpr__n1(-INFINITY), t0[k]);
-      t1[k] = arpr__nsel(nan, arpr__n1(INFINITY), t1[k]);
-    }
-  }
-  tnear = arpr__nmax(arpr__nmax(t0[0], tnear), arpr__nmax(t0[1], t0[2]));
+  arpr__nf tnear = w->tlo, tfar = w->tcull, x0, x1, y0, y1, z0, z1;
+  arpr__wide_axis(base, w, 0, flags, &x0, &x1);
+  arpr__wide_axis(base, w, 1, flags, &y0, &y1);
+  arpr__wide_axis(base, w, 2, flags, &z0, &z1);
+  tnear = arpr__nmax(arpr__nmax(x0, tnear), arpr__nmax(y0, z0));
   if ((flags & ARPR__WROBUST) && !(flags & ARPR__WFASTEXIT)) { /* min(exit, tcull) with the exit moved outward */
-    arpr__nf f = arpr__nmin(t1[0], arpr__nmin(t1[1], t1[2]));
+    arpr__nf f = arpr__nmin(x1, arpr__nmin(y1, z1));
     f = arpr__nmax(arpr__nmul(f, arpr__n1(ARPR__ROBUST_SCALE)), arpr__nmul(f, arpr__n1(1.0f / ARPR__ROBUST_SCALE)));
     tfar = arpr__nmin(f, tfar);
   } else {
-    tfar = arpr__nmin(arpr__nmin(t1[0], tfar), arpr__nmin(t1[1], t1[2]));
+    tfar = arpr__nmin(arpr__nmin(x1, tfar), arpr__nmin(y1, z1));
   }
   arpr__nst(tn + c, tnear);
   return arpr__nle_bits(tnear, tfar);
 }
 
-/* A stack entry names a slot of a node (node * S + slot, 8 bytes with the
-   distance); the slot's reference and size are read when it is popped. */
-typedef struct arpr__wentry { uint32_t slot; float tnear; } arpr__wentry;
+/* A stack entry holds a child's reference and size with its entry distance
+   (12 bytes), so a pop goes straight to the child without reading its
+   parent's slot again: one-ray calls on captured rays (Conference diffuse
+   0/2, specular 5; Sponza diffuse 0/2; old and new in one process) +1-5%
+   on intersection, -4 to +2% on occlusion, against entries that named the
+   slot (8 bytes). */
+typedef struct arpr__wentry { uint32_t ref, count; float tnear; } arpr__wentry;
 
 /* Sorts e[0..n) so that the nearest entry is on top (last). */
 ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
@@ -4623,16 +4635,17 @@ ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
   }
 }
 
-/* Pushes the hit children of node `node` (mask m, distances tn) but empty
+/* Pushes the hit children of node nd (mask m, distances tn) but empty
    slots, in slot order (the last on top); returns the entries pushed. */
-ARPR__INLINE int arpr__wpush(const float *nd, uint32_t node, int S, int m, const float *tn, arpr__wentry *top) {
+ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arpr__wentry *top) {
   int n = 0;
   while (m) {
     int j = arpr__ctz((unsigned)m);
     m &= m - 1;
-    top[n].slot = node * (uint32_t)S + (uint32_t)j;
+    top[n].ref = arpr__wchild(nd, j, S);
+    top[n].count = arpr__wcount(nd, j, S);
     top[n].tnear = tn[j];
-    n += arpr__wchild(nd, j, S) != ARPR__EMPTY;
+    n += top[n].ref != ARPR__EMPTY;
   }
   return n;
 }
@@ -4642,24 +4655,19 @@ ARPR__INLINE const float *arpr__wnode_s(const arpr_scene *s, uint32_t i, int S) 
   return s->wide + (size_t)i * 8 * (size_t)S;
 }
 
-/* The reference and size of the slot an entry names. */
-ARPR__INLINE void arpr__wslot(const arpr_scene *s, uint32_t slot, int S, uint32_t *ref, uint32_t *count) {
-  const float *nd = arpr__wnode_s(s, slot / (uint32_t)S, S);
-  *ref = arpr__wchild(nd, (int)(slot % (uint32_t)S), S);
-  *count = arpr__wcount(nd, (int)(slot % (uint32_t)S), S);
-}
-
 /* The loop visits inner nodes until it holds a leaf: one hit child is
    taken at once, two are ordered (the farther pushed), more are pushed and
    sorted (occlusion rays: the hit children from the last slot to the
    first: leaves, then the smallest boxes, >>bvh_wide); an empty slot
    (reference ARPR__EMPTY: planes +-inf, hit only by a ray whose
    direction flushed to zero) is never pushed and ends the
-   descent when it is the one taken. The entries name slots: the reference
-   and size are read again when one is popped (8 bytes an entry). */
+   descent when it is the one taken. */
 ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags,
                                    uint32_t ref, uint32_t count) { /* from (ref, count); the root: (0, 0) */
-  arpr__wentry stack[ARPR__WSTACK + 8];
+  /* at most ARPR__WSTACK entries pending (the collapse's bound, checked by
+     arpr_scene_validate); a push of n hit children writes one more, for an
+     empty slot among them: index pending + n <= ARPR__WSTACK + 1 */
+  arpr__wentry stack[ARPR__WSTACK + 2];
   arpr__wray w;
   arpr__bray bw;
   float tn[8];
@@ -4686,18 +4694,19 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       if (!(m & (m - 1))) { /* two: the farther pushed, on to the nearer */
         int b = arpr__ctz((unsigned)m), t;
         if ((flags & ARPR__WOCCLUSION) || tn[b] < tn[c]) { t = c; c = b; b = t; } /* occlusion: the last slot */
-        stack[sp].slot = ref * (uint32_t)S + (uint32_t)b;
+        stack[sp].ref = arpr__wchild(nd, b, S);
+        stack[sp].count = arpr__wcount(nd, b, S);
         stack[sp].tnear = tn[b];
-        sp += arpr__wchild(nd, b, S) != ARPR__EMPTY;
+        sp += stack[sp].ref != ARPR__EMPTY;
         ref = arpr__wchild(nd, c, S);
         count = arpr__wcount(nd, c, S);
         continue;
       }
-      n = arpr__wpush(nd, ref, S, m | (1 << c), tn, stack + sp);
+      n = arpr__wpush(nd, S, m | (1 << c), tn, stack + sp);
       if (!n) goto pop;
       if (!(flags & ARPR__WOCCLUSION)) arpr__wsort(stack + sp, n);
       sp += n - 1;
-      arpr__wslot(s, stack[sp].slot, S, &ref, &count);
+      ref = stack[sp].ref; count = stack[sp].count;
     }
     if (count) {
       ARPR__STAT(st, traversal_steps, 1);
@@ -4711,7 +4720,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       if (!sp) return;
       sp--;
     } while (stack[sp].tnear > q->tcull);
-    arpr__wslot(s, stack[sp].slot, S, &ref, &count);
+    ref = stack[sp].ref; count = stack[sp].count;
   }
 }
 
