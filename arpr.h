@@ -4586,7 +4586,7 @@ ARPR__INLINE void arpr__wray_init(arpr__wray *w, const arpr__ray1 *q, int S) {
 /* Axis k's near and far slab distances of the slots at base. The three
    axes are written out as three calls with a constant k, not a loop:
    gcc -O2 keeps such a loop rolled (the offsets read from w each pass),
-   which cost one-ray calls 10-40% against -O3 (bench/README.md). */
+   which cost one-ray calls 13-28% against -O3 (bench/README.md). */
 ARPR__INLINE void arpr__wide_axis(const char *base, const arpr__wray *w, int k, int flags, arpr__nf *t0,
                                   arpr__nf *t1) {
   *t0 = arpr__nmul(arpr__nsub(arpr__nld((const float *)(base + w->pn[k])), w->on[k]), w->rcp[k]);
