@@ -95,9 +95,10 @@
       scalar back ends, 43 KB with AVX2, 48-50 KB with AVX-512, at -O0 to
       -O3 alike (clang: up to 52 KB): a 64 KB stack is enough.
       arpr_intersect1/arpr_occluded1 use under 2 KB when optimised (-O1
-      and up: 1.1-1.9 KB measured with gcc and clang, SSE to AVX-512,
-      ARPR_STACK_MAX 64; tests/test_core.c); at -O0 2.8 KB (gcc SSE) to
-      6.7 KB (gcc AVX-512), the compiler keeping every vector temporary. A scene holds the binary tree (32-byte nodes) and
+      and up: 1.2-2.0 KB measured with gcc and clang, SSE to AVX-512,
+      ARPR_STACK_MAX 64; tests/test_core.c); at -O0 up to 4.9 KB (gcc
+      SSE) and 5.2 KB (gcc AVX-512), the compiler keeping every vector
+      temporary. A scene holds the binary tree (32-byte nodes) and
       its triangles once: with branching 2 as 40-byte records in leaf
       order, else in the wide tree's leaf blocks (40 bytes per triangle, no
       padding), which the binary leaves then name too; the wide tree adds
@@ -1323,7 +1324,7 @@ typedef struct arpr__tri {
 /* Entries of the wide traversal stack: the build keeps every path's sum of
    (children - 1) within this, so a one-ray trace never overflows. At least
    the binary tree's height (< ARPR_STACK_MAX), which the collapse needs;
-   64 (8 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
+   64 (12 bytes each) by default, so arpr_intersect1 stays under 2 KB. */
 #define ARPR__WSTACK ARPR_STACK_MAX
 
 struct arpr_scene {
