@@ -2416,7 +2416,8 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
   arpr__heights(b->nodes, b->node_count, c->height);
   arpr__collapse_tree(c);
   c->units = m; /* every binary leaf is one slot: the blocks hold every triangle once */
-  /* stack entries name slots (node * S + slot) and blocks units: 32 bits */
+  /* ADAPTIVE's stack entries name slots (node * S + slot), and references
+     name block units: 32 bits */
   if ((double)c->units > 4294967295.0 || (double)c->count * c->slots > 4294967295.0) return ARPR_ERR_TOO_LARGE;
   return ARPR_OK;
 }
@@ -4665,9 +4666,11 @@ ARPR__INLINE const float *arpr__wnode_s(const arpr_scene *s, uint32_t i, int S) 
    descent when it is the one taken. */
 ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags,
                                    uint32_t ref, uint32_t count) { /* from (ref, count); the root: (0, 0) */
-  /* at most ARPR__WSTACK entries pending (the collapse's bound, checked by
-     arpr_scene_validate); a push of n hit children writes one more, for an
-     empty slot among them: index pending + n <= ARPR__WSTACK + 1 */
+  /* on arrival at a node at most its acc entries are pending, and the
+     collapse keeps acc + used - 1 <= ARPR__WSTACK (arpr_scene_validate
+     checks it); a push of n <= used hit children may write one entry more,
+     for an empty slot among them, so the highest index written is
+     pending + n <= acc + used <= ARPR__WSTACK + 1 */
   arpr__wentry stack[ARPR__WSTACK + 2];
   arpr__wray w;
   arpr__bray bw;
