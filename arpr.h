@@ -4637,6 +4637,15 @@ ARPR__INLINE void arpr__wsort(arpr__wentry *e, int n) {
   }
 }
 
+/* Writes slot j of node nd with entry distance tnear into *e; 0 when the
+   slot is empty (the entry is then not to be counted). */
+ARPR__INLINE int arpr__wput(arpr__wentry *e, const float *nd, int j, int S, float tnear) {
+  e->ref = arpr__wchild(nd, j, S);
+  e->count = arpr__wcount(nd, j, S);
+  e->tnear = tnear;
+  return e->ref != ARPR__EMPTY;
+}
+
 /* Pushes the hit children of node nd (mask m, distances tn) but empty
    slots, in slot order (the last on top); returns the entries pushed. */
 ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arpr__wentry *top) {
@@ -4644,10 +4653,7 @@ ARPR__INLINE int arpr__wpush(const float *nd, int S, int m, const float *tn, arp
   while (m) {
     int j = arpr__ctz((unsigned)m);
     m &= m - 1;
-    top[n].ref = arpr__wchild(nd, j, S);
-    top[n].count = arpr__wcount(nd, j, S);
-    top[n].tnear = tn[j];
-    n += top[n].ref != ARPR__EMPTY;
+    n += arpr__wput(&top[n], nd, j, S, tn[j]);
   }
   return n;
 }
@@ -4698,10 +4704,7 @@ ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stat
       if (!(m & (m - 1))) { /* two: the farther pushed, on to the nearer */
         int b = arpr__ctz((unsigned)m), t;
         if ((flags & ARPR__WOCCLUSION) || tn[b] < tn[c]) { t = c; c = b; b = t; } /* occlusion: the last slot */
-        stack[sp].ref = arpr__wchild(nd, b, S);
-        stack[sp].count = arpr__wcount(nd, b, S);
-        stack[sp].tnear = tn[b];
-        sp += stack[sp].ref != ARPR__EMPTY;
+        sp += arpr__wput(&stack[sp], nd, b, S, tn[b]);
         ref = arpr__wchild(nd, c, S);
         count = arpr__wcount(nd, c, S);
         continue;

@@ -371,11 +371,11 @@ static void write_svg(const char *path) {
 /* ---- knobs 1 and 2: triangle and box tests (each alone, then both) ---- */
 #define NCFG 4
 static void knob_tests(const char *const *paths, const char *const *names, int nscenes) {
-  static const struct { int tri, box; const char *name; } cfg[NCFG] = {
-    { ARPR_TRIANGLE_WATERTIGHT, ARPR_BOX_ROBUST, "watertight + robust box (default)" },
-    { ARPR_TRIANGLE_MOLLER, ARPR_BOX_ROBUST, "Moller-Trumbore + robust box" },
-    { ARPR_TRIANGLE_WATERTIGHT, ARPR_BOX_PLAIN, "watertight + plain box" },
-    { ARPR_TRIANGLE_MOLLER, ARPR_BOX_PLAIN, "Moller-Trumbore + plain box (both fast choices)" } };
+  static const struct { int tri, box; const char *name, *label; } cfg[NCFG] = { /* label: the figure's */
+    { ARPR_TRIANGLE_WATERTIGHT, ARPR_BOX_ROBUST, "watertight + robust box (default)", "watertight+robust" },
+    { ARPR_TRIANGLE_MOLLER, ARPR_BOX_ROBUST, "Moller-Trumbore + robust box", "moller" },
+    { ARPR_TRIANGLE_WATERTIGHT, ARPR_BOX_PLAIN, "watertight + plain box", "plain box" },
+    { ARPR_TRIANGLE_MOLLER, ARPR_BOX_PLAIN, "Moller-Trumbore + plain box (both fast choices)", "moller+plain" } };
   mesh lm[2];
   capture lr[2];
   panel *p1 = new_panel("1-2. triangle and box test", "trace time (ms, all scenes)", "wrong hits + leaks per million");
@@ -445,8 +445,7 @@ static void knob_tests(const char *const *paths, const char *const *names, int n
     cap_free(&cr);
     for (c = 0; c < NCFG; c++) wl_scene_free(&ws[c]);
   }
-  for (c = 0; c < NCFG; c++)
-    add_pt(p1, tot_t[c], tot_e[c], c == 0 ? "watertight+robust" : c == 1 ? "moller" : c == 2 ? "plain box" : "moller+plain");
+  for (c = 0; c < NCFG; c++) add_pt(p1, tot_t[c], tot_e[c], cfg[c].label);
   for (k = 0; k < 2; k++) { cap_free(&lr[k]); free(lm[k].p); free(lm[k].ix); }
 }
 

@@ -579,9 +579,6 @@ static bool e_monitor(void *user, ssize_t bytes, bool post) {
   return true;
 }
 
-/* Embree's scene of the mesh with scene flags `flags`; build seconds, and
-   the bytes it holds afterwards (its vertex and index buffers included, as
-   arpr's bytes include its copies) */
 /* The row's ratios Embree method e (0 or 4) / arpr *1 wide (method 1), for
    intersection, occlusion and all rays; their logs and counts into g[k] */
 static void one_ratios(const meas T[N1][2], int e, double g[3][2]) {
@@ -600,6 +597,9 @@ static void one_ratios(const meas T[N1][2], int e, double g[3][2]) {
   g[2][1] += 1;
 }
 
+/* Embree's scene of the mesh with scene flags `flags`; build seconds, and
+   the bytes it holds afterwards (its vertex and index buffers included, as
+   arpr's bytes include its copies) */
 static RTCScene e_build(RTCDevice dev, const wl_scene *ws, int flags, double *seconds, double *bytes) {
   long long mem0 = e_mem;
   double t0 = bench_now();
