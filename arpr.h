@@ -177,10 +177,11 @@
                             the others as AUTO traces them (option hybrid)
         ARPR_MODE_EXACT     breadth first: compact after every box test
         ARPR_MODE_AUTO      per packet: a camera tile (one origin,
-                            directions in one octant and close, 16 rays or
-                            more) PACKET, anything else SINGLE (with 16
-                            lanes SIMD from 16 rays on; measured, see
-                            >>auto in the implementation)
+                            directions close, 16 rays or more) PACKET's
+                            traversal, which leaves the nodes few of its
+                            rays hit to SIMD groups; anything else SINGLE
+                            (with 16 lanes SIMD from 16 rays on; measured,
+                            see >>auto in the implementation)
 
       Two-level scenes (arpr_scene_create_instances) are traced by the same
       calls, with the same bits from every mode: the top-level tree is
@@ -5321,14 +5322,12 @@ static void arpr__leaf_groups(arpr__rays *r, const arpr__node *n, int p0, int *g
   }
 }
 
-/* A leaf: the box test of every ray from `first` on, then the triangles
-   against the groups with hits (the 2007 traversal drags inactive rays to
-   the leaves; this keeps them out of the triangle tests). */
-static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uint8_t *act) {
-  int gm[ARPR__N / ARPR__W + 2], ng, p, p0 = first - first % ARPR__W;
+/* The hit masks gm[] of the groups of rays from `first` on against n (the
+   group of first and every later one); returns their number. */
+static int arpr__packet_masks(arpr__rays *r, const arpr__node *n, int first, int *gm, uint8_t *act) {
+  int ng, p, p0 = first - first % ARPR__W;
   arpr__vbox vb;
   arpr__vbox_load(&vb, n, r);
-  ARPR__STAT(r->stats, primitive_visits, 1);
   for (ng = 0, p = p0; p < r->n; p += ARPR__W, ng++) {
     arpr__vf tn;
     int m = arpr__vbits(arpr__boxg(&vb, r, p, &tn)) & arpr__tail(r->n - p);
@@ -5342,12 +5341,56 @@ static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uin
     }
 #endif
   }
-  ARPR__SIM_LEAF(r->stats, act, first, r->n, 1, arpr__node_count(n));
   (void)act;
-  arpr__leaf_groups(r, n, p0, gm, ng);
+  return ng;
 }
 
-static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
+/* A leaf: the box test of every ray from `first` on, then the triangles
+   against the groups with hits (the 2007 traversal drags inactive rays to
+   the leaves; this keeps them out of the triangle tests). */
+static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uint8_t *act) {
+  int gm[ARPR__N / ARPR__W + 2], ng;
+  ARPR__STAT(r->stats, primitive_visits, 1);
+  ng = arpr__packet_masks(r, n, first, gm, act);
+  ARPR__SIM_LEAF(r->stats, act, first, r->n, 1, arpr__node_count(n));
+  arpr__leaf_groups(r, n, first - first % ARPR__W, gm, ng);
+}
+
+/* AUTO's camera tiles (tile = 1): an inner node whose first active group
+   misses is tested with every later group; when at most one group in
+   ARPR__TILE_SPARSE hits it, the node is finer than the packet's rays
+   (a dense mesh seen from afar), and each group that hits goes on alone
+   as SIMD traversal from it; else the packet goes on from its first hit
+   ray. Returns that ray, or -1 when the packet is done with the node.
+   PACKET's first-hit sweep drags the whole packet through every node the
+   tile's frustum overlaps: on a grid of 16 Stanford bunnies seen from
+   above (1.1M triangles, 256x256 primary rays, most between the copies;
+   in-process, SSE) PACKET traced 1.9 Mrays/s against 4.6 for SINGLE, and
+   90 of its 256 tiles made 179 group box tests per ray (up to 426) at 4.5
+   times SINGLE's time. With this switch AUTO traced 3.4 (2, 4, 8 and 16
+   for ARPR__TILE_SPARSE: 3.4, 3.2, 2.9, 2.5); AVX-512 2.6 -> 3.5 (SINGLE
+   4.5). Camera tiles of Conference and Sponza (captured, 512x512) are
+   unchanged within the noise (+-3%). Sending those groups' rays whole
+   through the wide tree instead (retired from the packet) gave the grid
+   4.2, but Conference 0.73x and Sponza 0.62x; only for nodes at most one
+   group in 8-32 hits, no gain on the grid. */
+#define ARPR__TILE_SPARSE 2
+static int arpr__packet_tile(arpr__rays *r, const arpr__node *n, uint32_t node, int first, int depth,
+                             uint8_t *act) {
+  int gm[ARPR__N / ARPR__W + 2], ng = arpr__packet_masks(r, n, first, gm, act), g, hit = 0;
+  int p0 = first - first % ARPR__W;
+  for (g = 0; g < ng; g++) hit += gm[g] != 0;
+  if (!hit) return -1;
+  if (hit * ARPR__TILE_SPARSE <= ng) {
+    for (g = 0; g < ng; g++)
+      if (gm[g]) arpr__trace_simd(r, p0 + g * ARPR__W, gm[g], node, depth, 0);
+    return -1;
+  }
+  for (g = 0; !gm[g]; g++) {}
+  return p0 + g * ARPR__W + arpr__ctz((unsigned)gm[g]);
+}
+
+static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt, int tile) {
   arpr__pentry stack[ARPR_STACK_MAX + 1];
   uint8_t act[ARPR__N];
   arpr__ia I;
@@ -5379,7 +5422,9 @@ static void arpr__trace_packet(arpr__rays *r, const arpr_trace_options *opt) {
           continue;
         }
       }
-      first = arpr__packet_sweep(r, n, e.first - e.first % ARPR__W + ARPR__W, r->n);
+      if (tile && !arpr__node_count(n))
+        first = arpr__packet_tile(r, n, e.node, e.first - e.first % ARPR__W + ARPR__W, e.depth, act);
+      else first = arpr__packet_sweep(r, n, e.first - e.first % ARPR__W + ARPR__W, r->n);
       if (first < 0) continue;
     }
     if (arpr__node_count(n)) {
@@ -5743,10 +5788,12 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
 
 /* >>auto: the traversal ARPR_MODE_AUTO picks for a packet ------------------- */
 /* A packet whose rays share their origin (all within 2^-10 of the scene's
-   extent) and whose directions are coherent (one octant and, scaled to a
-   largest component of 1, within ARPR__AUTO_SPREAD of each other on every
-   axis: a camera tile) of at least ARPR__AUTO_MIN rays goes to PACKET;
-   every other packet to the one-ray kernel (SINGLE on the wide tree), or
+   extent) and whose directions are coherent (scaled to a largest
+   component of 1, within ARPR__AUTO_SPREAD of each other on every axis:
+   a camera tile, which may straddle an axis plane) of at least
+   ARPR__AUTO_MIN rays goes to PACKET's traversal with the sparse nodes
+   left to SIMD groups (arpr__packet_tile, measured there); every other
+   packet to the one-ray kernel (SINGLE on the wide tree), or
    on the AVX-512 back end (16 lanes) to SIMD on the wide tree, whose
    groups go on ray by ray once at most 4 of their lanes are left.
    Measured on conference (bench_embree, 512x512, SSE against Embree
@@ -5765,22 +5812,23 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
    is not a measurement (the bench's packets are whole tiles): below it a
    packet fills few SIMD groups, and the one-ray kernel wastes no lanes. */
 #define ARPR__AUTO_MIN 16
+/* AUTO's traversal of a camera tile: PACKET's, with sparse nodes left to
+   SIMD groups (arpr__packet_tile); an internal mode past the public ones */
+#define ARPR__MODE_TILE ((arpr_mode)ARPR_MODE_COUNT)
 #define ARPR__AUTO_SPREAD 0.25f
 
-/* 1 when the n directions (dx, dy, dz) are in one octant and close. */
+/* 1 when the n directions (dx, dy, dz) are close: scaled to a largest
+   component of 1, within ARPR__AUTO_SPREAD on every axis (a tile may
+   straddle an axis plane: PACKET traces it as fast). One division a ray. */
 static int arpr__auto_coherent(const float *dx, const float *dy, const float *dz, int n) {
   float lo[3] = { 2, 2, 2 }, hi[3] = { -2, -2, -2 };
-  int i, k, oct = -1;
+  int i, k;
   for (i = 0; i < n; i++) {
-    float d[3], m;
-    int o;
+    float d[3], inv;
     d[0] = dx[i]; d[1] = dy[i]; d[2] = dz[i];
-    o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
-    if (oct >= 0 && o != oct) return 0;
-    oct = o;
-    m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
+    inv = 1.0f / arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
     for (k = 0; k < 3; k++) {
-      float u = d[k] / m;
+      float u = d[k] * inv;
       lo[k] = arpr__minf(lo[k], u);
       hi[k] = arpr__maxf(hi[k], u);
     }
@@ -5814,7 +5862,7 @@ static arpr_mode arpr__alone_mode(const arpr_scene *s, int n) {
 static arpr_mode arpr__auto_rule(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
                                  const float *dz, int n) {
   if (n >= ARPR__AUTO_MIN && arpr__one_origin(s, o, n) && arpr__auto_coherent(dx, dy, dz, n))
-    return ARPR_MODE_PACKET;
+    return ARPR__MODE_TILE;
   return arpr__alone_mode(s, n);
 }
 
@@ -5958,7 +6006,8 @@ static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o
   case ARPR_MODE_SIMD:
     for (i = 0; i < r->n; i += ARPR__W) arpr__trace_simd_root(r, i, arpr__tail(r->n - i));
     break;
-  case ARPR_MODE_PACKET: arpr__trace_packet(r, o); break;
+  case ARPR_MODE_PACKET: arpr__trace_packet(r, o, 0); break;
+  case ARPR__MODE_TILE: arpr__trace_packet(r, o, 1); break;
   default:
     if (w) arpr__adaptive_run(r, o, mode == ARPR_MODE_EXACT, w);
     else arpr__trace_adaptive(r, o, mode == ARPR_MODE_EXACT);
@@ -6618,21 +6667,20 @@ static void arpr__stream_sort(arpr__stream *S, size_t n) {
 }
 
 /* 1 when rays[0..n) form a camera tile: one origin (within 2^-10 of the
-   scene's extent) and directions in one octant and close (AUTO's test). */
+   scene's extent) and directions close (AUTO's test). */
 static int arpr__tile_like(const arpr_scene *s, const arpr_ray *q, size_t n) {
   float olo[3], ohi[3], dlo[3], dhi[3];
   size_t i;
-  int k, oct = -1;
+  int k;
   for (k = 0; k < 3; k++) { olo[k] = dlo[k] = FLT_MAX; ohi[k] = dhi[k] = -FLT_MAX; }
   for (i = 0; i < n; i++) {
     const float *d = q[i].dir;
-    float m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
-    int o = (d[0] < 0) | (d[1] < 0) << 1 | (d[2] < 0) << 2;
-    if ((oct >= 0 && o != oct) || !(m > 0 && m < INFINITY)) return 0;
-    oct = o;
+    float m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2]))), inv;
+    if (!(m > 0 && m < INFINITY)) return 0;
+    inv = 1.0f / m;
     for (k = 0; k < 3; k++) {
       olo[k] = arpr__minf(olo[k], q[i].org[k]); ohi[k] = arpr__maxf(ohi[k], q[i].org[k]);
-      dlo[k] = arpr__minf(dlo[k], d[k] / m); dhi[k] = arpr__maxf(dhi[k], d[k] / m);
+      dlo[k] = arpr__minf(dlo[k], d[k] * inv); dhi[k] = arpr__maxf(dhi[k], d[k] * inv);
     }
   }
   for (k = 0; k < 3; k++) {

@@ -296,9 +296,14 @@ void test_stream_auto_hybrid(void) {
 }
 
 /* AUTO's rule: a camera tile (one origin, coherent directions, 16 rays or
-   more) goes to PACKET, every other packet to the one-ray kernel (SINGLE),
-   or with 16 lanes, when it has 16 rays or more, to SIMD; seen in the
-   counters, which equal those of the mode chosen. */
+   more) goes to PACKET's traversal, every other packet to the one-ray
+   kernel (SINGLE), or with 16 lanes, when it has 16 rays or more, to SIMD;
+   seen in the counters, which equal those of the mode chosen. A tile's
+   traversal leaves the nodes that few of its groups hit to SIMD groups
+   (arpr__packet_tile): it makes PACKET's interval tests (SINGLE and SIMD
+   make none) and no more box tests than PACKET, and on a fine mesh seen
+   from afar (triangles finer than the rays' spacing) fewer, with the same
+   answers. */
 static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) {
   static arpr_packet g;
   arpr_stats a, b;
@@ -310,6 +315,52 @@ static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) 
   return a.rays > 0 && memcmp(&a, &b, sizeof a) == 0;
 }
 
+/* A pinhole tile of ARPR_PACKET_MAX rays from (0, 0, -30) toward +z,
+   directions spread over `w` in x and y. */
+static void s_tile(arpr_packet *p, float w) {
+  int i;
+  for (i = 0; i < ARPR_PACKET_MAX; i++) {
+    float o[3] = { 0, 0, -30 }, d[3];
+    d[0] = w * (float)(i % 16) / 16.0f; d[1] = w * (float)(i / 16) / 16.0f; d[2] = 1;
+    pk_ray(p, i, o, d, 0, INFINITY);
+  }
+  p->count = ARPR_PACKET_MAX;
+}
+
+/* AUTO's box tests on a camera tile of a fine sphere (2 x 240 x 120
+   triangles of radius 1 at distance 30: about 0.03 across, the rays 0.05
+   apart) against PACKET's, with the same answers in every mode. */
+static void s_auto_fine(arpr_packet *p) {
+  tmesh m = { 0 };
+  arpr_scene *s;
+  arpr_stats a, b;
+  static arpr_packet g;
+  int i, hits = 0;
+  gen_sphere(&m, 0.4f, 0.4f, 0, 1.0f, 240, 120);
+  s = tm_scene(&m, NULL);
+  CHECK(s != NULL);
+  if (!s) { tm_free(&m); return; }
+  s_tile(p, 0.025f);
+  CHECK(check_modes(s, p, "auto rule: camera tile, fine sphere", NULL) == 0);
+  g = *p;
+  CHECK(arpr_intersect(s, &g, ARPR_MODE_SINGLE, NULL) == ARPR_OK);
+  for (i = 0; i < g.count; i++) hits += g.tri[i] != ARPR_NO_HIT;
+  CHECKF(hits > g.count / 2, "fine sphere: %d of %d rays hit", hits, g.count);
+  if (arpr_stats_enabled()) {
+    arpr_stats_reset(&a); arpr_stats_reset(&b);
+    g = *p;
+    CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
+    g = *p;
+    CHECK(arpr_intersect(s, &g, ARPR_MODE_PACKET, &b) == ARPR_OK);
+    CHECKF(a.rays == b.rays && a.box_tests < b.box_tests, "fine sphere: AUTO %llu box tests, PACKET %llu",
+           (unsigned long long)a.box_tests, (unsigned long long)b.box_tests);
+    printf("  fine sphere tile: %d hits; box tests AUTO %llu, PACKET %llu\n", hits,
+           (unsigned long long)a.box_tests, (unsigned long long)b.box_tests);
+  }
+  arpr_scene_destroy(s);
+  tm_free(&m);
+}
+
 void test_stream_auto_rule(void) {
   /* packets of 16 rays or more that are no camera tile: SIMD with 16 lanes, else SINGLE */
   const arpr_mode big = arpr_simd_width() >= 16 ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
@@ -318,19 +369,27 @@ void test_stream_auto_rule(void) {
   arpr_packet *p = pk_new();
   arpr_scene *s;
   int i;
+  s_auto_fine(p);
   gen_soup(&m, &r, 2000, -10, 10, 0.6f);
   s = tm_scene(&m, NULL);
   CHECK(s != NULL);
   if (!s) { free(p); tm_free(&m); return; }
-  for (i = 0; i < ARPR_PACKET_MAX; i++) { /* a pinhole tile */
-    float o[3] = { 0, 0, -30 }, d[3];
-    d[0] = 0.05f * (float)(i % 16) / 16.0f; d[1] = 0.05f * (float)(i / 16) / 16.0f; d[2] = 1;
-    pk_ray(p, i, o, d, 0, INFINITY);
-  }
-  p->count = ARPR_PACKET_MAX;
+  s_tile(p, 0.05f);
   CHECK(check_modes(s, p, "auto rule: camera tile", NULL) == 0);
   if (!arpr_stats_enabled()) { printf("  (the choices need ARPR_STATS to be seen)\n"); goto done; }
-  CHECKF(s_auto_is(s, p, ARPR_MODE_PACKET), "camera tile: AUTO did not trace as PACKET");
+  {
+    static arpr_packet g;
+    arpr_stats a, b;
+    arpr_stats_reset(&a); arpr_stats_reset(&b);
+    g = *p;
+    CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
+    g = *p;
+    CHECK(arpr_intersect(s, &g, ARPR_MODE_PACKET, &b) == ARPR_OK);
+    CHECKF(a.rays == b.rays && a.interval_tests > 0 && a.box_tests <= b.box_tests,
+           "camera tile: AUTO %llu interval and %llu box tests, PACKET %llu and %llu",
+           (unsigned long long)a.interval_tests, (unsigned long long)a.box_tests,
+           (unsigned long long)b.interval_tests, (unsigned long long)b.box_tests);
+  }
   p->count = 10;
   CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "10 rays: AUTO did not trace as SINGLE");
   p->count = ARPR_PACKET_MAX;
