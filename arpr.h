@@ -5817,24 +5817,50 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
 #define ARPR__MODE_TILE ((arpr_mode)ARPR_MODE_COUNT)
 #define ARPR__AUTO_SPREAD 0.25f
 
-/* 1 when the n directions (dx, dy, dz) are close: scaled to a largest
-   component of 1, within ARPR__AUTO_SPREAD on every axis (a tile may
-   straddle an axis plane: PACKET traces it as fast). One division a ray. */
-static int arpr__auto_coherent(const float *dx, const float *dy, const float *dz, int n) {
-  float lo[3] = { 2, 2, 2 }, hi[3] = { -2, -2, -2 };
-  int i, k;
-  for (i = 0; i < n; i++) {
-    float d[3], inv;
-    d[0] = dx[i]; d[1] = dy[i]; d[2] = dz[i];
-    inv = 1.0f / arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2])));
-    for (k = 0; k < 3; k++) {
-      float u = d[k] * inv;
-      lo[k] = arpr__minf(lo[k], u);
-      hi[k] = arpr__maxf(hi[k], u);
+/* The least (lo) and largest (hi) of each of six quantities over n >= W
+   rays: the origins' coordinates (o) and the directions' (dx, dy, dz)
+   scaled to a largest component of 1, W rays at a time (the last window
+   overlaps the one before when W does not divide n). */
+static void arpr__auto_ranges(const float *const *o, const float *dx, const float *dy, const float *dz, int n,
+                              float lo[6], float hi[6]) {
+  arpr__vf vlo[6], vhi[6], x[6], inv;
+  float a[ARPR__W], b[ARPR__W];
+  int p, k, l;
+  for (p = 0;; p += ARPR__W) {
+    int q = p + ARPR__W <= n ? p : n - ARPR__W;
+    x[0] = arpr__vld(o[0] + q); x[1] = arpr__vld(o[1] + q); x[2] = arpr__vld(o[2] + q);
+    x[3] = arpr__vld(dx + q); x[4] = arpr__vld(dy + q); x[5] = arpr__vld(dz + q);
+    inv = arpr__vdiv(arpr__v1(1.0f), arpr__vmax(arpr__vabs(x[3]), arpr__vmax(arpr__vabs(x[4]), arpr__vabs(x[5]))));
+    for (k = 3; k < 6; k++) x[k] = arpr__vmul(x[k], inv);
+    for (k = 0; k < 6; k++) {
+      vlo[k] = p ? arpr__vmin(vlo[k], x[k]) : x[k];
+      vhi[k] = p ? arpr__vmax(vhi[k], x[k]) : x[k];
     }
+    if (p + ARPR__W >= n) break;
   }
-  for (k = 0; k < 3; k++)
-    if (!(hi[k] - lo[k] <= ARPR__AUTO_SPREAD)) return 0;
+  for (k = 0; k < 6; k++) {
+    arpr__vst(a, vlo[k]); arpr__vst(b, vhi[k]);
+    lo[k] = a[0]; hi[k] = b[0];
+    for (l = 1; l < ARPR__W; l++) { lo[k] = arpr__minf(lo[k], a[l]); hi[k] = arpr__maxf(hi[k], b[l]); }
+  }
+}
+
+/* 1 when the n >= W rays are a camera tile: their origins within 2^-10
+   of scene s's extent of each other, their directions, scaled to a
+   largest component of 1, within ARPR__AUTO_SPREAD on every axis (a tile
+   may straddle an axis plane: PACKET traces it as fast). W rays at a time
+   (the scalar test of each ray cost 6% of a tile's time on small scenes,
+   in-process). A NaN of an invalid ray may pass or fail it: only the speed
+   depends on it. */
+static int arpr__auto_tile(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
+                           const float *dz, int n) {
+  float lo[6], hi[6];
+  int k;
+  arpr__auto_ranges(o, dx, dy, dz, n, lo, hi);
+  for (k = 0; k < 3; k++) {
+    float ext = arpr__node_hi(&s->nodes[0])[k] - arpr__node_lo(&s->nodes[0])[k];
+    if (!(hi[k] - lo[k] <= ext * (1.0f / 1024.0f)) || !(hi[3 + k] - lo[3 + k] <= ARPR__AUTO_SPREAD)) return 0;
+  }
   return 1;
 }
 
@@ -5861,7 +5887,7 @@ static arpr_mode arpr__alone_mode(const arpr_scene *s, int n) {
 
 static arpr_mode arpr__auto_rule(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
                                  const float *dz, int n) {
-  if (n >= ARPR__AUTO_MIN && arpr__one_origin(s, o, n) && arpr__auto_coherent(dx, dy, dz, n))
+  if (n >= ARPR__AUTO_MIN && arpr__auto_tile(s, o, dx, dy, dz, n))
     return ARPR__MODE_TILE;
   return arpr__alone_mode(s, n);
 }

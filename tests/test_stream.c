@@ -361,6 +361,22 @@ static void s_auto_fine(arpr_packet *p) {
   tm_free(&m);
 }
 
+/* 1 when AUTO traced packet p as a camera tile: PACKET's interval tests
+   (SINGLE and SIMD make none), no more box tests than PACKET. */
+static int s_auto_tile_seen(const arpr_scene *s, const arpr_packet *p) {
+  static arpr_packet g;
+  arpr_stats a, b;
+  arpr_stats_reset(&a); arpr_stats_reset(&b);
+  g = *p;
+  CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
+  g = *p;
+  CHECK(arpr_intersect(s, &g, ARPR_MODE_PACKET, &b) == ARPR_OK);
+  printf("  tile: AUTO %llu interval and %llu box tests, PACKET %llu and %llu\n",
+         (unsigned long long)a.interval_tests, (unsigned long long)a.box_tests,
+         (unsigned long long)b.interval_tests, (unsigned long long)b.box_tests);
+  return a.rays == b.rays && a.rays > 0 && a.interval_tests > 0 && a.box_tests <= b.box_tests;
+}
+
 void test_stream_auto_rule(void) {
   /* packets of 16 rays or more that are no camera tile: SIMD with 16 lanes, else SINGLE */
   const arpr_mode big = arpr_simd_width() >= 16 ? ARPR_MODE_SIMD : ARPR_MODE_SINGLE;
@@ -377,18 +393,24 @@ void test_stream_auto_rule(void) {
   s_tile(p, 0.05f);
   CHECK(check_modes(s, p, "auto rule: camera tile", NULL) == 0);
   if (!arpr_stats_enabled()) { printf("  (the choices need ARPR_STATS to be seen)\n"); goto done; }
-  {
-    static arpr_packet g;
-    arpr_stats a, b;
-    arpr_stats_reset(&a); arpr_stats_reset(&b);
-    g = *p;
-    CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
-    g = *p;
-    CHECK(arpr_intersect(s, &g, ARPR_MODE_PACKET, &b) == ARPR_OK);
-    CHECKF(a.rays == b.rays && a.interval_tests > 0 && a.box_tests <= b.box_tests,
-           "camera tile: AUTO %llu interval and %llu box tests, PACKET %llu and %llu",
-           (unsigned long long)a.interval_tests, (unsigned long long)a.box_tests,
-           (unsigned long long)b.interval_tests, (unsigned long long)b.box_tests);
+  CHECKF(s_auto_tile_seen(s, p), "camera tile: AUTO did not trace it as a tile");
+  for (i = 0; i < ARPR_PACKET_MAX; i++) p->dx[i] -= 0.025f; /* the same tile across the plane x = 0 */
+  CHECK(check_modes(s, p, "auto rule: camera tile across x = 0", NULL) == 0);
+  CHECKF(s_auto_tile_seen(s, p), "camera tile across x = 0: AUTO did not trace it as a tile");
+  { /* one ray apart (the last: every window of the test sees it) makes no tile */
+    float keep = p->dx[ARPR_PACKET_MAX - 1];
+    p->dx[ARPR_PACKET_MAX - 1] = -1;
+    CHECKF(s_auto_is(s, p, big), "tile with its last direction apart: AUTO did not trace as %s", arpr_mode_name(big));
+    p->dx[ARPR_PACKET_MAX - 1] = keep;
+    p->ox[ARPR_PACKET_MAX - 1] = 5;
+    CHECKF(s_auto_is(s, p, big), "tile with its last origin apart: AUTO did not trace as %s", arpr_mode_name(big));
+    p->ox[ARPR_PACKET_MAX - 1] = 0;
+    p->count = 250; /* a count W does not divide: the last window overlaps */
+    keep = p->dx[249];
+    p->dx[249] = -1;
+    CHECKF(s_auto_is(s, p, big), "250 rays, the last apart: AUTO did not trace as %s", arpr_mode_name(big));
+    p->dx[249] = keep;
+    p->count = ARPR_PACKET_MAX;
   }
   p->count = 10;
   CHECKF(s_auto_is(s, p, ARPR_MODE_SINGLE), "10 rays: AUTO did not trace as SINGLE");
@@ -397,6 +419,8 @@ void test_stream_auto_rule(void) {
   CHECKF(s_auto_is(s, p, big), "coherent directions, origins apart: AUTO did not trace as %s", arpr_mode_name(big));
   pk_fill(p, &r, ARPR_PACKET_MAX, RK_INCOHERENT, &m, 0);
   CHECKF(s_auto_is(s, p, big), "incoherent packet: AUTO did not trace as %s", arpr_mode_name(big));
+  for (i = 0; i < ARPR_PACKET_MAX; i++) { p->ox[i] = p->oy[i] = 0; p->oz[i] = -30; } /* one origin, directions apart */
+  CHECKF(s_auto_is(s, p, big), "one origin, incoherent directions: AUTO did not trace as %s", arpr_mode_name(big));
 done:
   { /* a stream of camera tiles: sorting leaves them in the caller's order; the answers are the same */
     size_t n = 16 * ARPR_PACKET_MAX, k;
