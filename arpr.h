@@ -289,7 +289,7 @@
       At most 2^31-1 triangles and vertices (ARPR_ERR_TOO_LARGE also when
       the wide tree would need more than 2^32 slots or leaf-block units).
       Vertices move with arpr_scene_refit (same vertex count and indices;
-      the tree's topology stays, its boxes are refitted: 6-14x faster than
+      the tree's topology stays, its boxes are refitted: 3-7x faster than
       a rebuild, and trace speed drops when the motion scrambles the tree,
       bench/REFIT.md); anything else (triangles added or removed, new
       indices) needs a new scene. Between refits the scene is read-only, so
@@ -5977,7 +5977,8 @@ static arpr_mode arpr__hybrid_packet(const arpr_scene *s, const arpr_packet *p, 
      SSE (shadow rays 5.43 against 4.95 Mrays/s, second diffuse bounces
      2.88 against 2.76), 0.530 against 0.537 on AVX-512 (within noise).
      Before that change (AUTO picking ADAPTIVE) sorting was 21-36% faster
-     on bounce and shadow rays (bench/EMBREE-stream.md). With the hybrid,
+     on bounce and shadow rays (bench/EMBREE-stream.md of 947664e, in the
+     history). With the hybrid,
      ADAPTIVE streams lose by it too (2026-12-21 03:43, SSE: sorted ADAPTIVE
      stream 0.548 against ADAPTIVE on the capture's packets 0.663; before
      the hybrid 0.430 against 0.411); a caller who streams EXACT packets, or
