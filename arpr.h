@@ -289,7 +289,7 @@
       At most 2^31-1 triangles and vertices (ARPR_ERR_TOO_LARGE also when
       the wide tree would need more than 2^32 slots or leaf-block units).
       Vertices move with arpr_scene_refit (same vertex count and indices;
-      the tree's topology stays, its boxes are refitted: 3-7x faster than
+      the tree's topology stays, its boxes are refitted: 4-6x faster than
       a rebuild, and trace speed drops when the motion scrambles the tree,
       bench/REFIT.md); anything else (triangles added or removed, new
       indices) needs a new scene. Between refits the scene is read-only, so
@@ -2881,10 +2881,25 @@ static int arpr__tri_refit(const arpr_scene *s, uint32_t id, arpr__tri *T) {
   return ok;
 }
 
-/* The triangle records from the positions; returns the non-degenerate count. */
-static uint32_t arpr__refit_tris(arpr_scene *s) {
+/* m grows to the largest |coordinate| of T (a NaN vertex of a degenerate
+   triangle adds nothing: the operations of arpr__maxabs). */
+ARPR__INLINE void arpr__grow_maxabs(float *m, const arpr__tri *T) {
+  int k;
+  for (k = 0; k < 3; k++) {
+    *m = arpr__maxf(arpr__absf(T->v0[k]), *m);
+    *m = arpr__maxf(arpr__absf(T->v1[k]), *m);
+    *m = arpr__maxf(arpr__absf(T->v2[k]), *m);
+  }
+}
+
+/* The triangle records from the positions; returns the non-degenerate
+   count, and their largest |coordinate| in *m. */
+static uint32_t arpr__refit_tris(arpr_scene *s, float *m) {
   uint32_t i, live = 0;
-  for (i = 0; i < s->tri_count; i++) live += (uint32_t)arpr__tri_refit(s, s->tris[i].id, &s->tris[i]);
+  for (i = 0; i < s->tri_count; i++) {
+    live += (uint32_t)arpr__tri_refit(s, s->tris[i].id, &s->tris[i]);
+    arpr__grow_maxabs(m, &s->tris[i]);
+  }
   return live;
 }
 
@@ -2916,13 +2931,14 @@ static void arpr__refit_binary(arpr_scene *s) {
 /* Leaf block (ref, count) rewritten from the positions (its triangle ids
    stay; a triangle that became degenerate gets NaN vertices, as at
    creation); its box into lo..hi; returns its non-degenerate count. */
-static uint32_t arpr__refit_block(arpr_scene *s, uint32_t ref, uint32_t count, float *lo, float *hi) {
+static uint32_t arpr__refit_block(arpr_scene *s, uint32_t ref, uint32_t count, float *lo, float *hi, float *m) {
   float *b = s->blocks + (size_t)ref * ARPR__UNIT;
   uint32_t j, live = 0;
   for (j = 0; j < count; j++) {
     arpr__tri T;
     live += (uint32_t)arpr__tri_refit(s, arpr__block_id(b, count, j), &T);
     arpr__block_lane(b, count, j, &T);
+    arpr__grow_maxabs(m, &T);
     arpr__grow_vertex(lo, hi, T.v0[0], T.v0[1], T.v0[2]);
     arpr__grow_vertex(lo, hi, T.v1[0], T.v1[1], T.v1[2]);
     arpr__grow_vertex(lo, hi, T.v2[0], T.v2[1], T.v2[2]);
@@ -2941,8 +2957,8 @@ static void arpr__wide_union(const arpr_scene *s, uint32_t w, float *lo, float *
 }
 
 /* The wide nodes' leaf blocks and child boxes, bottom-up; returns the
-   non-degenerate count. */
-static uint32_t arpr__refit_wide(arpr_scene *s) {
+   non-degenerate count, and their largest |coordinate| in *m. */
+static uint32_t arpr__refit_wide(arpr_scene *s, float *m) {
   int S = (int)s->wide_slots, j, k;
   uint32_t w = s->wide_count, live = 0;
   while (w-- > 0) {
@@ -2951,7 +2967,7 @@ static uint32_t arpr__refit_wide(arpr_scene *s) {
       uint32_t ref = arpr__wchild(nd, j, S), cnt = arpr__wcount(nd, j, S);
       float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX }, hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
       if (ref == ARPR__EMPTY) continue;
-      if (cnt) live += arpr__refit_block(s, ref, cnt, lo, hi);
+      if (cnt) live += arpr__refit_block(s, ref, cnt, lo, hi, m);
       else arpr__wide_union(s, ref, lo, hi);
       for (k = 0; k < 3; k++) { nd[(2 * k) * S + j] = lo[k]; nd[(2 * k + 1) * S + j] = hi[k]; }
     }
@@ -2959,10 +2975,16 @@ static uint32_t arpr__refit_wide(arpr_scene *s) {
   return live;
 }
 
-/* The triangles first (records, or the blocks with the wide boxes), then
-   the binary boxes from them; allocates nothing. */
+/* The triangles first (records, or the blocks with the wide boxes, and
+   the largest |coordinate| with them), then the binary boxes from them;
+   allocates nothing. The largest |coordinate| was a pass of its own
+   (arpr__maxabs): 5.5 of the 30.5 ms a refit of Conference took (331k
+   triangles, gcc -O2, SSE; 26.3 ms with it in the triangles' pass). The
+   binary boxes take 8 ms of it; reading their leaves' blocks in place
+   instead of through arpr__leaf_tri saved nothing. */
 ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
   uint32_t live;
+  float m = 0;
   arpr_status st;
   if (!s || !positions) return ARPR_ERR_NULL;
   if (s->inst) return ARPR_ERR_KIND; /* instance scenes: arpr_scene_update_instances */
@@ -2971,9 +2993,9 @@ ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
     if (positions != s->own_positions)
       memcpy(s->own_positions, positions, sizeof(float) * 3 * (size_t)s->vertex_count);
   } else s->positions = positions;
-  live = s->wide ? arpr__refit_wide(s) : arpr__refit_tris(s);
+  live = s->wide ? arpr__refit_wide(s, &m) : arpr__refit_tris(s, &m);
   arpr__refit_binary(s);
-  arpr__fill_geometry(s, live, -1.0f);
+  arpr__fill_geometry(s, live, m);
   return ARPR_OK;
 }
 /* >>instances: two-level scenes, their instances and top-level tree ------- */

@@ -16,7 +16,10 @@
      of the packet's extreme rays: the all-miss test never claims a miss
      that a ray hits, the all-hit test never claims a hit that a ray misses,
      with loose and tight intervals, with the pad (robust) and without
-     (plain box test). */
+     (plain box test).
+   - test_whitebox_refit_maxabs: a refit's largest |coordinate| (taken in
+     its pass over the triangles) equals a fresh build's, degenerate
+     triangles ignored, on the binary and the wide layout. */
 #define ARPR_STATIC
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
@@ -627,4 +630,42 @@ void test_whitebox_partition_small(void) {
   }
   printf("  %d small partitions with both sides, %d with one\n", mixed, same_side);
   CHECK(mixed > 15000 && same_side > 100); /* the cases happened */
+}
+
+/* A refit takes the scene's largest |coordinate| (the robust pad and the
+   culling slack follow it) in its pass over the triangles: it must equal
+   a fresh build's of the moved positions, with degenerate triangles
+   (which add nothing) among them, on the binary and the wide layout. */
+void test_whitebox_refit_maxabs(void) {
+  rng g = { 93 };
+  int b, trial, seen = 0;
+  for (trial = 0; trial < 6; trial++)
+    for (b = 0; b < 2; b++) {
+      tmesh m = { 0 };
+      arpr_scene_options o;
+      arpr_scene *s = NULL, *f = NULL;
+      float *moved;
+      uint32_t i, far;
+      gen_soup(&m, &g, 50 + 300 * trial, -4, 4, 0.5f);
+      far = tm_vert(&m, 3e4f, 0, 0); /* a degenerate triangle far out: never the largest */
+      tm_tri(&m, far, far, far);
+      memset(&o, 0, sizeof o);
+      o.branching = b ? 0 : 2;
+      CHECK(arpr_scene_create(&s, m.p, m.nv, m.ix, m.nt, &o) == ARPR_OK);
+      moved = (float *)malloc(sizeof(float) * 3 * m.nv);
+      for (i = 0; i < 3 * m.nv; i++) moved[i] = m.p[i] * (1.5f + (float)trial) - (float)(i % 3);
+      moved[3 * far] = -6e4f;
+      CHECK(arpr_scene_refit(s, moved) == ARPR_OK);
+      CHECK(arpr_scene_create(&f, moved, m.nv, m.ix, m.nt, &o) == ARPR_OK);
+      if (s && f) {
+        CHECKF(s->maxabs == f->maxabs && s->maxabs > 4.0f && s->maxabs < 1e4f,
+               "refit maxabs %a, fresh build %a (branching %d, trial %d)", s->maxabs, f->maxabs, o.branching, trial);
+        seen++;
+      }
+      arpr_scene_destroy(s);
+      arpr_scene_destroy(f);
+      free(moved);
+      tm_free(&m);
+    }
+  CHECK(seen == 12);
 }
