@@ -178,8 +178,9 @@
         ARPR_MODE_EXACT     breadth first: compact after every box test
         ARPR_MODE_AUTO      per packet: a camera tile (one origin,
                             directions close, 16 rays or more) PACKET's
-                            traversal, which leaves the nodes few of its
-                            rays hit to SIMD groups; anything else SINGLE
+                            traversal, which leaves a node that at most
+                            half of its SIMD groups hit to those groups
+                            (SIMD traversal); anything else SINGLE
                             (with 16 lanes SIMD from 16 rays on; measured,
                             see >>auto in the implementation)
 
@@ -5382,8 +5383,10 @@ static void arpr__packet_leaf(arpr__rays *r, const arpr__node *n, int first, uin
    misses is tested with every later group; when at most one group in
    ARPR__TILE_SPARSE hits it, the node is finer than the packet's rays
    (a dense mesh seen from afar), and each group that hits goes on alone
-   as SIMD traversal from it; else the packet goes on from its first hit
-   ray. Returns that ray, or -1 when the packet is done with the node.
+   as SIMD traversal from it (counted in the simulated widths, as
+   ADAPTIVE's continuation; the node's box is tested once more by each);
+   else the packet goes on from its first hit ray. Returns that ray, or
+   -1 when the packet is done with the node.
    PACKET's first-hit sweep drags the whole packet through every node the
    tile's frustum overlaps: on a grid of 16 Stanford bunnies seen from
    above (1.1M triangles, 256x256 primary rays, most between the copies;
@@ -5405,7 +5408,7 @@ static int arpr__packet_tile(arpr__rays *r, const arpr__node *n, uint32_t node, 
   if (!hit) return -1;
   if (hit * ARPR__TILE_SPARSE <= ng) {
     for (g = 0; g < ng; g++)
-      if (gm[g]) arpr__trace_simd(r, p0 + g * ARPR__W, gm[g], node, depth, 0);
+      if (gm[g]) arpr__trace_simd(r, p0 + g * ARPR__W, gm[g], node, depth, 1);
     return -1;
   }
   for (g = 0; !gm[g]; g++) {}
@@ -5834,6 +5837,9 @@ ARPR__NOINLINE void arpr__trace_adaptive(arpr__rays *r, const arpr_trace_options
    is not a measurement (the bench's packets are whole tiles): below it a
    packet fills few SIMD groups, and the one-ray kernel wastes no lanes. */
 #define ARPR__AUTO_MIN 16
+#if ARPR__AUTO_MIN < ARPR__W
+#error "arpr.h: AUTO's tile test needs at least W rays (ARPR__AUTO_MIN < ARPR__W)"
+#endif
 /* AUTO's traversal of a camera tile: PACKET's, with sparse nodes left to
    SIMD groups (arpr__packet_tile); an internal mode past the public ones */
 #define ARPR__MODE_TILE ((arpr_mode)ARPR_MODE_COUNT)
@@ -5869,8 +5875,10 @@ static void arpr__auto_ranges(const float *const *o, const float *dx, const floa
 
 /* 1 when the n >= W rays are a camera tile: their origins within 2^-10
    of scene s's extent of each other, their directions, scaled to a
-   largest component of 1, within ARPR__AUTO_SPREAD on every axis (a tile
-   may straddle an axis plane: PACKET traces it as fast). W rays at a time
+   largest component of 1, within ARPR__AUTO_SPREAD on every axis. A tile
+   may straddle an axis plane: such tiles took 1.1-1.4x the time of the
+   others in the tile traversal, half of what SINGLE took for them (16x16
+   tiles from Conference's and Sponza's centres, in-process). W rays at a time
    (the scalar test of each ray cost 6% of a tile's time on small scenes,
    in-process). A NaN of an invalid ray may pass or fail it: only the speed
    depends on it. */

@@ -301,9 +301,8 @@ void test_stream_auto_hybrid(void) {
    seen in the counters, which equal those of the mode chosen. A tile's
    traversal leaves the nodes that few of its groups hit to SIMD groups
    (arpr__packet_tile): it makes PACKET's interval tests (SINGLE and SIMD
-   make none) and no more box tests than PACKET, and on a fine mesh seen
-   from afar (triangles finer than the rays' spacing) fewer, with the same
-   answers. */
+   make none), and on a fine mesh seen from afar (triangles finer than the
+   rays' spacing) far fewer box tests than PACKET, with the same answers. */
 static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) {
   static arpr_packet g;
   arpr_stats a, b;
@@ -362,7 +361,9 @@ static void s_auto_fine(arpr_packet *p) {
 }
 
 /* 1 when AUTO traced packet p as a camera tile: PACKET's interval tests
-   (SINGLE and SIMD make none), no more box tests than PACKET. */
+   (SINGLE and SIMD make none). (Its box tests may exceed PACKET's: a node
+   where the tile goes on is tested with every later group, where PACKET
+   stops at the first hit; with 16 lanes they did on this soup.) */
 static int s_auto_tile_seen(const arpr_scene *s, const arpr_packet *p) {
   static arpr_packet g;
   arpr_stats a, b;
@@ -374,7 +375,7 @@ static int s_auto_tile_seen(const arpr_scene *s, const arpr_packet *p) {
   printf("  tile: AUTO %llu interval and %llu box tests, PACKET %llu and %llu\n",
          (unsigned long long)a.interval_tests, (unsigned long long)a.box_tests,
          (unsigned long long)b.interval_tests, (unsigned long long)b.box_tests);
-  return a.rays == b.rays && a.rays > 0 && a.interval_tests > 0 && a.box_tests <= b.box_tests;
+  return a.rays == b.rays && a.rays > 0 && a.interval_tests > 0 && b.interval_tests > 0;
 }
 
 void test_stream_auto_rule(void) {
