@@ -299,18 +299,22 @@ void test_stream_auto_hybrid(void) {
    more) goes to PACKET's traversal, every other packet to the one-ray
    kernel (SINGLE), or with 16 lanes, when it has 16 rays or more, to SIMD;
    seen in the counters, which equal those of the mode chosen. A tile's
-   traversal leaves the nodes that few of its groups hit to SIMD groups
-   (arpr__packet_tile): it makes PACKET's interval tests (SINGLE and SIMD
-   make none), and on a fine mesh seen from afar (triangles finer than the
-   rays' spacing) far fewer box tests than PACKET, with the same answers. */
-static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) {
+   traversal leaves a node that at most half of its SIMD groups hit to
+   those groups (arpr__packet_tile): it makes PACKET's interval tests
+   (SINGLE and SIMD make none), and on a fine mesh seen from afar
+   (triangles finer than the rays' spacing) far fewer box tests than
+   PACKET, with the same answers. */
+static void s_stats_of(const arpr_scene *s, const arpr_packet *p, arpr_mode mode, arpr_stats *st) {
   static arpr_packet g;
+  arpr_stats_reset(st);
+  g = *p;
+  CHECK(arpr_intersect(s, &g, mode, st) == ARPR_OK);
+}
+
+static int s_auto_is(const arpr_scene *s, const arpr_packet *p, arpr_mode want) {
   arpr_stats a, b;
-  arpr_stats_reset(&a); arpr_stats_reset(&b);
-  g = *p;
-  CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
-  g = *p;
-  CHECK(arpr_intersect(s, &g, want, &b) == ARPR_OK);
+  s_stats_of(s, p, ARPR_MODE_AUTO, &a);
+  s_stats_of(s, p, want, &b);
   return a.rays > 0 && memcmp(&a, &b, sizeof a) == 0;
 }
 
@@ -346,11 +350,8 @@ static void s_auto_fine(arpr_packet *p) {
   for (i = 0; i < g.count; i++) hits += g.tri[i] != ARPR_NO_HIT;
   CHECKF(hits > g.count / 2, "fine sphere: %d of %d rays hit", hits, g.count);
   if (arpr_stats_enabled()) {
-    arpr_stats_reset(&a); arpr_stats_reset(&b);
-    g = *p;
-    CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
-    g = *p;
-    CHECK(arpr_intersect(s, &g, ARPR_MODE_PACKET, &b) == ARPR_OK);
+    s_stats_of(s, p, ARPR_MODE_AUTO, &a);
+    s_stats_of(s, p, ARPR_MODE_PACKET, &b);
     CHECKF(a.rays == b.rays && a.box_tests < b.box_tests, "fine sphere: AUTO %llu box tests, PACKET %llu",
            (unsigned long long)a.box_tests, (unsigned long long)b.box_tests);
     printf("  fine sphere tile: %d hits; box tests AUTO %llu, PACKET %llu\n", hits,
@@ -365,13 +366,9 @@ static void s_auto_fine(arpr_packet *p) {
    where the tile goes on is tested with every later group, where PACKET
    stops at the first hit; with 16 lanes they did on this soup.) */
 static int s_auto_tile_seen(const arpr_scene *s, const arpr_packet *p) {
-  static arpr_packet g;
   arpr_stats a, b;
-  arpr_stats_reset(&a); arpr_stats_reset(&b);
-  g = *p;
-  CHECK(arpr_intersect(s, &g, ARPR_MODE_AUTO, &a) == ARPR_OK);
-  g = *p;
-  CHECK(arpr_intersect(s, &g, ARPR_MODE_PACKET, &b) == ARPR_OK);
+  s_stats_of(s, p, ARPR_MODE_AUTO, &a);
+  s_stats_of(s, p, ARPR_MODE_PACKET, &b);
   printf("  tile: AUTO %llu interval and %llu box tests, PACKET %llu and %llu\n",
          (unsigned long long)a.interval_tests, (unsigned long long)a.box_tests,
          (unsigned long long)b.interval_tests, (unsigned long long)b.box_tests);
