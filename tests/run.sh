@@ -9,7 +9,8 @@
 #   e  gcc -O2 -DARPR_STATS (counters compiled in)
 #   f  gcc -O2 -mavx512f -mfma (AVX-512 back end, 16 lanes; skipped without it)
 #   (d selects the AVX2 back end, 8 lanes)
-# plus compile checks of arpr.h (C99 with gcc and clang, C++11 with g++ and
+# plus the counter tests in a 16-lane ARPR_STATS runner (stats16_counters;
+# config e has 4 lanes), compile checks of arpr.h (C99 with gcc and clang, C++11 with g++ and
 # clang++, all -Wall -Wextra -Wpedantic -Werror; two ARPR_STATIC TUs linked
 # together; arpr.h included twice; ARPR_MALLOC/ARPR_FREE), the mutant list's
 # patterns (tests/mutate/mutate.sh --check: each still matches once), a cross-config
@@ -94,6 +95,19 @@ compile_checks() {
     result compile_clangpp_cxx11 1
     echo "    | clang++ not found"
   fi
+}
+
+# the counter tests with 16 lanes (config e has 4): AUTO's tiles and the
+# counters of every mode, in a runner built with -DARPR_STATS -mavx512f
+# (passes with a note on a CPU without AVX-512)
+stats16_run() {
+  if ! grep -q avx512f /proc/cpuinfo 2>/dev/null; then echo "no AVX-512 on this CPU: not run"; return 0; fi
+  gcc -std=c99 -O2 -g -DARPR_STATS -mavx512f -mfma -Wall -Wextra -I. -Iexamples -o "$T/runner_stats16" tests/*.c $LIBS ||
+    return 1
+  # shellcheck disable=SC2046
+  "$T/runner_stats16" test_stream_auto_rule $(sed -n 's/^void \(test_counters[a-z0-9_]*\)(void).*/\1/p' tests/test_counters.c) |
+    tee "$T/stats16.out" | tail -n 3
+  grep -q '^runner: [1-9][0-9]* passed, 0 failed' "$T/stats16.out"
 }
 
 # ---- runner configurations --------------------------------------------------
@@ -247,6 +261,7 @@ digest_check() {
 echo "== compile checks, runner builds and runs (2 jobs)"
 (
   compile_checks > "$T/group1.log" 2>&1
+  check stats16_counters stats16_run >> "$T/group1.log" 2>&1
   for c in c; do case " $CONFIGS " in *" $c "*) run_config "$c" ;; esac; done
 ) &
 PID1=$!
