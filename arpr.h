@@ -2568,7 +2568,7 @@ static int arpr__extent_float(const arpr__extent *x) { return x->amax < 1e15f &&
 /* arpr__extent_float over the m references tb (the empty boxes of the
    degenerate ones skipped); the largest |coordinate| in *maxabs (a
    triangle's box holds its vertices' least and largest coordinates, so
-   this is arpr__maxabs at creation). */
+   this is the largest |coordinate| of its vertices). */
 static int arpr__float_areas(const arpr__box *tb, uint32_t m, float *maxabs) {
   arpr__extent x;
   uint32_t i;
@@ -2704,30 +2704,10 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   return s;
 }
 
-/* The largest |coordinate| of the non-degenerate triangles (NaN vertices
-   of degenerate ones are skipped: arpr__maxf's second operand wins). */
-static float arpr__maxabs(const arpr_scene *s) {
-  float m = 0;
-  uint32_t i, j;
-  int k;
-  for (i = 0; i <= s->info.node_count; i++) {
-    const arpr__node *n = &s->nodes[i];
-    for (j = 0; j < arpr__node_count(n); j++) {
-      arpr__tri tmp;
-      const arpr__tri *T = arpr__leaf_tri(s, arpr__node_first(n), arpr__node_count(n), j, &tmp);
-      for (k = 0; k < 3; k++) {
-        m = arpr__maxf(arpr__absf(T->v0[k]), m);
-        m = arpr__maxf(arpr__absf(T->v1[k]), m);
-        m = arpr__maxf(arpr__absf(T->v2[k]), m);
-      }
-    }
-  }
-  return m;
-}
-
 /* The info fields that follow from the tree and the triangles (creation
    and refit): bounds (0 when nothing can be hit), SAH cost, and maxabs
-   (given, or computed when it is negative). */
+   (the largest |coordinate| of a non-degenerate triangle, which both
+   take in their pass over the triangles). */
 static void arpr__fill_geometry(arpr_scene *s, uint32_t live, float maxabs) {
   arpr_scene_info *in = &s->info;
   int k;
@@ -2737,7 +2717,7 @@ static void arpr__fill_geometry(arpr_scene *s, uint32_t live, float maxabs) {
     in->bounds_min[k] = live ? s->nodes[0].lo[k] : 0;
     in->bounds_max[k] = live ? s->nodes[0].hi[k] : 0;
   }
-  s->maxabs = maxabs >= 0 ? maxabs : arpr__maxabs(s);
+  s->maxabs = maxabs;
 }
 
 static void arpr__fill_info(arpr_scene *s, const arpr__builder *b, uint32_t nt, uint32_t live,
@@ -2883,7 +2863,7 @@ static int arpr__tri_refit(const arpr_scene *s, uint32_t id, arpr__tri *T) {
 }
 
 /* m grows to the largest |coordinate| of T (a NaN vertex of a degenerate
-   triangle adds nothing: the operations of arpr__maxabs). */
+   triangle adds nothing: arpr__maxf's second operand wins). */
 ARPR__INLINE void arpr__grow_maxabs(float *m, const arpr__tri *T) {
   int k;
   for (k = 0; k < 3; k++) {
@@ -2979,7 +2959,7 @@ static uint32_t arpr__refit_wide(arpr_scene *s, float *m) {
 /* The triangles first (records, or the blocks with the wide boxes, and
    the largest |coordinate| with them), then the binary boxes from them;
    allocates nothing. The largest |coordinate| was a pass of its own
-   (arpr__maxabs): 5.5 of the 30.5 ms a refit of Conference took (331k
+   over the leaves: 5.5 of the 30.5 ms a refit of Conference took (331k
    triangles, gcc -O2, SSE; 26.3 ms with it in the triangles' pass). The
    binary boxes take 8 ms of it; reading their leaves' blocks in place
    instead of through arpr__leaf_tri saved nothing. */
@@ -5882,16 +5862,22 @@ static void arpr__auto_ranges(const float *const *o, const float *dx, const floa
    (the scalar test of each ray cost 6% of a tile's time on small scenes,
    in-process). A NaN of an invalid ray may pass or fail it: only the speed
    depends on it. */
-static int arpr__auto_tile(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
-                           const float *dz, int n) {
-  float lo[6], hi[6];
+/* 1 when the ranges of arpr__auto_ranges (origins, scaled directions)
+   make a camera tile of scene s. */
+static int arpr__tile_ranges(const arpr_scene *s, const float lo[6], const float hi[6]) {
   int k;
-  arpr__auto_ranges(o, dx, dy, dz, n, lo, hi);
   for (k = 0; k < 3; k++) {
     float ext = arpr__node_hi(&s->nodes[0])[k] - arpr__node_lo(&s->nodes[0])[k];
     if (!(hi[k] - lo[k] <= ext * (1.0f / 1024.0f)) || !(hi[3 + k] - lo[3 + k] <= ARPR__AUTO_SPREAD)) return 0;
   }
   return 1;
+}
+
+static int arpr__auto_tile(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
+                           const float *dz, int n) {
+  float lo[6], hi[6];
+  arpr__auto_ranges(o, dx, dy, dz, n, lo, hi);
+  return arpr__tile_ranges(s, lo, hi);
 }
 
 /* 1 when the n origins (o[0..2]) lie within 2^-10 of scene s's extent of
@@ -6726,25 +6712,21 @@ static void arpr__stream_sort(arpr__stream *S, size_t n) {
 /* 1 when rays[0..n) form a camera tile: one origin (within 2^-10 of the
    scene's extent) and directions close (AUTO's test). */
 static int arpr__tile_like(const arpr_scene *s, const arpr_ray *q, size_t n) {
-  float olo[3], ohi[3], dlo[3], dhi[3];
+  float lo[6], hi[6];
   size_t i;
   int k;
-  for (k = 0; k < 3; k++) { olo[k] = dlo[k] = FLT_MAX; ohi[k] = dhi[k] = -FLT_MAX; }
+  for (k = 0; k < 6; k++) { lo[k] = FLT_MAX; hi[k] = -FLT_MAX; }
   for (i = 0; i < n; i++) {
     const float *d = q[i].dir;
     float m = arpr__maxf(arpr__absf(d[0]), arpr__maxf(arpr__absf(d[1]), arpr__absf(d[2]))), inv;
     if (!(m > 0 && m < INFINITY)) return 0;
     inv = 1.0f / m;
     for (k = 0; k < 3; k++) {
-      olo[k] = arpr__minf(olo[k], q[i].org[k]); ohi[k] = arpr__maxf(ohi[k], q[i].org[k]);
-      dlo[k] = arpr__minf(dlo[k], d[k] * inv); dhi[k] = arpr__maxf(dhi[k], d[k] * inv);
+      lo[k] = arpr__minf(lo[k], q[i].org[k]); hi[k] = arpr__maxf(hi[k], q[i].org[k]);
+      lo[3 + k] = arpr__minf(lo[3 + k], d[k] * inv); hi[3 + k] = arpr__maxf(hi[3 + k], d[k] * inv);
     }
   }
-  for (k = 0; k < 3; k++) {
-    float ext = arpr__node_hi(&s->nodes[0])[k] - arpr__node_lo(&s->nodes[0])[k];
-    if (!(ohi[k] - olo[k] <= ext * (1.0f / 1024.0f)) || !(dhi[k] - dlo[k] <= ARPR__AUTO_SPREAD)) return 0;
-  }
-  return 1;
+  return arpr__tile_ranges(s, lo, hi);
 }
 
 /* 1 when most of the caller's packets of rays[0..n) are camera tiles
