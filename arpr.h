@@ -617,7 +617,8 @@ typedef struct arpr_trace_options {
   arpr_recompute recompute;
   int switch_to_simd; /* 0: never; n: a range of at most max(n, lanes) rays
                           continues on its own (1: the paper's "one SIMD
-                          group"; default 32) ... */
+                          group"; default 32, or ARPR_PACKET_MAX when
+                          that is smaller) ... */
   int hybrid;         /* ... as SIMD traversal of each group, on the wide
                           tree when the scene has one, else on the binary
                           tree. hybrid 1 (default; wide trees): ADAPTIVE
@@ -1511,6 +1512,8 @@ typedef struct arpr__builder {
   int in_float;          /* extents allow float areas (1e-15..1e15) */
   uint32_t max_depth, leaf_count, max_leaf;
   arpr__bins *bs;        /* the bins, one set for the whole build (33 KB) */
+  float *leaf_area;      /* NULL, or per node: a leaf's triangles' twice area
+                            summed (their references' hi[3], arpr__prepare) */
 } arpr__builder;
 
 ARPR__INLINE void arpr__box_empty(arpr__box *b) {
@@ -1961,6 +1964,12 @@ static void arpr__make_leaf(arpr__builder *b, arpr__node *n, uint32_t begin,
                             uint32_t end, uint32_t depth) {
   n->first = begin;
   n->meta = (end - begin) << 2;
+  if (b->leaf_area) {
+    float x = 0;
+    uint32_t i;
+    for (i = begin; i < end; i++) x += b->refs[i].hi[3];
+    b->leaf_area[n - b->nodes] = x;
+  }
   b->leaf_count++;
   if (end - begin > b->max_leaf) b->max_leaf = end - begin;
   if (depth > b->max_depth) b->max_depth = depth;
@@ -2158,9 +2167,10 @@ static double arpr__sah_cost(const arpr__node *nodes, uint32_t count) {
    the plain binary split always satisfies (heights stay under
    ARPR_STACK_MAX), so every tree collapses. Above the lowest levels it
    also keeps room for them to collapse whole (arpr__wreserve). A node's
-   children go into its slots inner ones first, largest box first: the
-   one-ray and SIMD kernels visit an occlusion ray's children from the
-   last slot, so leaves first, then the smallest boxes. The plan
+   children go into its slots in the order an occlusion ray should visit
+   them, the last slot first (the one-ray and SIMD kernels take them from
+   the last slot): by rising score (arpr__node_facts), so the child most
+   likely to stop such a ray soonest is tested first. The plan
    records, per wide slot, the binary node it holds and (inner ones) the
    wide node made of it. */
 
@@ -2184,6 +2194,7 @@ static uint32_t arpr__wreserve(uint32_t branching, uint32_t h) {
 typedef struct arpr__collapse {
   const arpr__node *nodes;
   uint8_t *height;      /* binary height of each binary node (leaf 0) */
+  float *score;         /* occlusion order of each binary node (arpr__node_facts) */
   uint32_t *kid, *wid;  /* per wide slot: binary node, wide node */
   uint32_t count, slots, branching;
   uint32_t reserve[ARPR__WRESERVE_LEVELS + 1]; /* arpr__wreserve by min(height, the levels) */
@@ -2191,21 +2202,62 @@ typedef struct arpr__collapse {
   int own;              /* 1: height, kid, wid allocated (else scratch) */
 } arpr__collapse;
 
-/* Heights bottom up: binary children come after their parent. */
-static void arpr__heights(const arpr__node *nodes, uint32_t count, uint8_t *h) {
-  uint32_t i = count;
-  while (i-- > 0) {
-    const arpr__node *n = &nodes[i];
-    if (i == 1 || arpr__node_count(n)) { h[i] = 0; continue; }
-    h[i] = (uint8_t)(1 + (h[n->first] > h[n->first + 1] ? h[n->first] : h[n->first + 1]));
-  }
-}
-
 static double arpr__node_area(const arpr__node *n) {
   arpr__box b;
   int k;
   for (k = 0; k < 3; k++) { b.lo[k] = n->lo[k]; b.hi[k] = n->hi[k]; }
   return arpr__box_area(&b);
+}
+
+/* >>occlusion_order: which child an occlusion ray tests first. A ray that
+   enters a box of surface area SA passes through a triangle of area A in
+   it with probability about 2A/SA (Cauchy: a random line meets a convex
+   body in proportion to its surface area); the subtree's SAH cost (its
+   boxes' areas summed, leaves as one test) is what searching it costs,
+   relative to the others. A node's score is that probability (from its
+   triangles' summed area, at most 1) over the square root of that cost.
+   Shadow rays start on surfaces and most that are blocked are blocked
+   near their origin by large triangles, which this finds before the dense
+   subtrees around the origin. Measured (occluded rays of the captured
+   diffuse-2 shadow rays, one-ray calls, SSE), nodes visited per ray
+   against the previous order (leaves first, then the smallest boxes):
+   Sponza 9.43 -> 8.52, Conference 7.44 -> 6.81 (triangle blocks 7.45 ->
+   5.18); rays that are not blocked visit every node they enter either way.
+   The probability alone over the cost (no square root) gave Sponza 8.23
+   but Conference 8.84, the box area instead of the cost 8.96 / 7.13;
+   nearest first (by entry distance, per ray) 10.87 / 9.87. */
+/* Every binary node's binary height (leaf 0) and score, in one pass
+   bottom up (children come after their parent). On entry score[] holds
+   each leaf's triangles' summed twice area (arpr__make_leaf); sum[] and
+   sah[] are scratch of the same size: twice the triangles' area in the
+   subtree, and its SAH cost (the half surface areas of its nodes summed).
+   The score kept is the square (the same order, no root). An empty box
+   (lo > hi: degenerate triangles beside a real leaf) counts no area, so
+   it adds nothing to its ancestors' costs; it scores the most, but no ray
+   enters it. */
+static void arpr__node_facts(const arpr__node *nodes, uint32_t count, uint8_t *h, float *score, float *sum,
+                             float *sah) {
+  uint32_t i = count;
+  h[1] = 0; score[1] = sum[1] = sah[1] = 0; /* the empty slot */
+  while (i-- > 0) {
+    const arpr__node *n = &nodes[i];
+    float x = n->hi[0] - n->lo[0], y = n->hi[1] - n->lo[1], z = n->hi[2] - n->lo[2];
+    float half = (x < 0 || y < 0 || z < 0) ? 0 : x * y + y * z + z * x, p;
+    uint32_t c = n->first;
+    if (i == 1) continue;
+    if (arpr__node_count(n)) {
+      h[i] = 0;
+      sum[i] = score[i];
+      sah[i] = half;
+    } else {
+      h[i] = (uint8_t)(1 + (h[c] > h[c + 1] ? h[c] : h[c + 1]));
+      sum[i] = sum[c] + sum[c + 1];
+      sah[i] = half + sah[c] + sah[c + 1];
+    }
+    p = sum[i] / half;  /* 4A / SA: twice the probability (x / 0: inf or NaN, so 2) */
+    p = p < 2.0f ? p : 2.0f;
+    score[i] = p * p / (sah[i] > FLT_MIN ? sah[i] : FLT_MIN);
+  }
 }
 
 /* The kids of a wide node being planned: binary node, and for an inner
@@ -2224,6 +2276,7 @@ static double arpr__node_area(const arpr__node *n) {
 typedef struct arpr__kids {
   uint32_t node[8], below[8], height[8];
   double area[8], gain[8];
+  float score[8];     /* arpr__node_facts: the slot order */
   double carea[8][2]; /* an inner kid's children's areas (-1: a leaf), for their own kid_set */
   int n;
   unsigned inner; /* bit j: kid j is an inner node */
@@ -2235,6 +2288,7 @@ static void arpr__kid_set(const arpr__collapse *c, arpr__kids *k, int j, uint32_
   const arpr__node *n = &c->nodes[bn];
   uint32_t h = 0, i;
   k->node[j] = bn;
+  k->score[j] = c->score[bn];
   k->area[j] = k->gain[j] = -1;
   k->below[j] = 0;
   k->inner &= ~(1u << j);
@@ -2279,22 +2333,22 @@ static int arpr__expand_pick(const arpr__collapse *c, const arpr__kids *k, uint3
 }
 
 /* The kids ordered for occlusion rays, which visit them from the last
-   slot: inner kids by area, the largest first, then the leaves (area -1).
-   So a shadow ray tests the leaves first, then the smallest boxes first:
-   on captured Conference shadow rays (diffuse 0 and 1, specular 5) 7.6-7.8
-   steps per ray instead of 8.5-8.8 in the order of expansion (areas alone:
-   7.7-7.9). */
-static void arpr__kids_order(arpr__kids *k) { /* node and area (what is read after it) */
+   slot: by rising score (ties in the order of expansion), so the kid of
+   the highest score is tested first. */
+static void arpr__kids_order(arpr__kids *k) { /* node, area and score (what is read after it) */
   int i, j;
   for (i = 1; i < k->n; i++) {
     double ai = k->area[i];
+    float si = k->score[i];
     uint32_t ni = k->node[i];
-    for (j = i; j > 0 && k->area[j - 1] < ai; j--) {
+    for (j = i; j > 0 && k->score[j - 1] > si; j--) {
       k->node[j] = k->node[j - 1];
       k->area[j] = k->area[j - 1];
+      k->score[j] = k->score[j - 1];
     }
     k->node[j] = ni;
     k->area[j] = ai;
+    k->score[j] = si;
   }
 }
 
@@ -2394,7 +2448,8 @@ static int arpr__branching(const arpr_scene_options *o) {
    that are no longer read (scratch, of the given bytes, 16-byte aligned)
    when they fit, else are allocated here, so they cost no fresh pages. */
 static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder *b, uint32_t m,
-                                   const arpr_scene_options *o, void *scratch, size_t bytes, arpr__collapse *c) {
+                                   const arpr_scene_options *o, void *scratch, size_t bytes, float *score,
+                                   arpr__collapse *c) {
   size_t bound = (size_t)(b->node_count - 1 - b->leaf_count) + 1, per;
   int br = arpr__branching(o);
   memset(c, 0, sizeof(*c));
@@ -2415,7 +2470,17 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
     c->wid = (uint32_t *)arpr__alloc_temp(al, per);
     if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
   }
-  arpr__heights(b->nodes, b->node_count, c->height);
+  c->score = score;
+  if (2 * sizeof(float) * b->node_count <= bytes) { /* the references' room: touched pages, and the plan
+                                                      (kid, wid) is written only after this */
+    float *f = (float *)scratch;
+    arpr__node_facts(b->nodes, b->node_count, c->height, score, f, f + b->node_count);
+  } else {
+    float *f = (float *)arpr__alloc_temp(al, 2 * sizeof(float) * b->node_count);
+    if (!f) return ARPR_ERR_OUT_OF_MEMORY;
+    arpr__node_facts(b->nodes, b->node_count, c->height, score, f, f + b->node_count);
+    arpr__free(al, f);
+  }
   arpr__collapse_tree(c);
   c->units = m; /* every binary leaf is one slot: the blocks hold every triangle once */
   /* ADAPTIVE's stack entries name slots (node * S + slot), and references
@@ -2474,17 +2539,22 @@ ARPR__INLINE double arpr__muld(double a, double b) {
 
 /* Zero area in double precision: such a triangle is kept but never hit
    (the same verdict with every compiler flag). */
-static int arpr__degenerate(const float *a, const float *b, const float *c) {
-  double e1[3], e2[3], x, y, z;
+/* The edges' cross product (b - a) x (c - a), products exact in double. */
+static void arpr__tri_cross(const float *a, const float *b, const float *c, double n[3]) {
+  double e1[3], e2[3];
   int k;
   for (k = 0; k < 3; k++) {
     e1[k] = (double)b[k] - (double)a[k];
     e2[k] = (double)c[k] - (double)a[k];
   }
-  x = arpr__muld(e1[1], e2[2]) - arpr__muld(e1[2], e2[1]);
-  y = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
-  z = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
-  return x == 0 && y == 0 && z == 0;
+  n[0] = arpr__muld(e1[1], e2[2]) - arpr__muld(e1[2], e2[1]);
+  n[1] = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
+  n[2] = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
+}
+static int arpr__degenerate(const float *a, const float *b, const float *c) {
+  double n[3];
+  arpr__tri_cross(a, b, c, n);
+  return n[0] == 0 && n[1] == 0 && n[2] == 0;
 }
 
 typedef struct arpr__temp {
@@ -2492,6 +2562,9 @@ typedef struct arpr__temp {
   uint32_t *ids;    /* after the build: the leaf order, over refs (arpr__leaf_order) */
   arpr__node *nodes;
   arpr__bins *bins;
+  float *area;      /* wide trees: per node a leaf's triangles' twice area, then every
+                       node's occlusion score (arpr__node_facts); after the nodes' room,
+                       in their block (huge pages, few fresh ones) */
 } arpr__temp;
 
 static void arpr__temp_free(const arpr_allocator *a, arpr__temp *t) {
@@ -2529,14 +2602,19 @@ static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt
     const float *a, *b, *c;
     float lo[3], hi[3];
     int k;
+    double n[3];
     arpr__tri_verts(pos, idx, i, &a, &b, &c);
-    if (arpr__degenerate(a, b, c)) { arpr__ref_set(&t->refs[--back], none_lo, none_hi, i); continue; }
+    arpr__tri_cross(a, b, c, n);
+    if (n[0] == 0 && n[1] == 0 && n[2] == 0) { arpr__ref_set(&t->refs[--back], none_lo, none_hi, i); continue; }
     for (k = 0; k < 3; k++) {
       lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
       hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
     }
     arpr__extent_add(ext, lo, hi);
-    arpr__ref_set(&t->refs[live++], lo, hi, i);
+    arpr__ref_set(&t->refs[live], lo, hi, i);
+    /* twice its area, for the wide slots' order (>>occlusion_order); the
+       builder reads this lane nowhere else */
+    t->refs[live++].hi[3] = (float)sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   }
   for (i = live; i < live + (nt - live) / 2; i++) { /* the degenerate ones back in index order */
     arpr__box x = t->refs[i];
@@ -2752,6 +2830,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   arpr__extent ext;
   arpr_status st;
   uint32_t m = nt, live;
+  int wide = arpr__branching(o) != 2;
   float maxabs;
   double t0 = arpr__now();
   if (!out) return ARPR_ERR_NULL;
@@ -2762,7 +2841,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   if (o) al = o->allocator;
   memset(&t, 0, sizeof(t));
   t.refs = (arpr__box *)arpr__alloc_temp(&al, sizeof(arpr__box) * (size_t)nt);
-  t.nodes = (arpr__node *)arpr__alloc_temp(&al, sizeof(arpr__node) * 2 * (size_t)nt);
+  t.nodes = (arpr__node *)arpr__alloc_temp(&al, (sizeof(arpr__node) + (wide ? sizeof(float) : 0)) * 2 * (size_t)nt);
   t.bins = (arpr__bins *)arpr__alloc(&al, sizeof(arpr__bins));
   if (!t.refs || !t.nodes || !t.bins) {
     arpr__temp_free(&al, &t);
@@ -2775,6 +2854,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   }
   memset(&b, 0, sizeof(b));
   b.refs = t.refs; b.nodes = t.nodes; b.bs = t.bins;
+  if (wide) t.area = b.leaf_area = (float *)(void *)(t.nodes + 2 * (size_t)nt);
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
   b.in_float = arpr__extent_float(&ext);
@@ -2788,7 +2868,7 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   arpr__leaf_order(&t, m);
   {
     size_t off = arpr__round64(sizeof(uint32_t) * (size_t)nt), all = sizeof(arpr__box) * (size_t)nt;
-    st = arpr__plan_wide(&al, &b, m, o, (char *)t.refs + off, all > off ? all - off : 0, &plan);
+    st = arpr__plan_wide(&al, &b, m, o, (char *)t.refs + off, all > off ? all - off : 0, t.area, &plan);
   }
   if (st == ARPR_OK)
     *out = arpr__pack(&al, &b, m, live, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
@@ -4670,8 +4750,8 @@ ARPR__INLINE const float *arpr__wnode_s(const arpr_scene *s, uint32_t i, int S) 
 /* The loop visits inner nodes until it holds a leaf: one hit child is
    taken at once, two are ordered (the farther pushed), more are pushed and
    sorted (occlusion rays: the hit children from the last slot to the
-   first: leaves, then the smallest boxes, >>bvh_wide); an empty slot
-   (reference ARPR__EMPTY: planes +-inf, hit only by a ray whose
+   first, the likeliest to stop the ray soonest first, >>occlusion_order);
+   an empty slot (reference ARPR__EMPTY: planes +-inf, hit only by a ray whose
    direction flushed to zero) is never pushed and ends the
    descent when it is the one taken. */
 ARPR__INLINE void arpr__trace_wide(const arpr_scene *s, arpr__ray1 *q, arpr_stats *st, int S, int flags,
@@ -4941,7 +5021,7 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    +inf..-inf, or lo > hi) are masked by one compare of the x planes (no
    branch per slot). The hit children are visited in the order of their
    nearest entry over the lanes that hit them (occlusion rays: from the
-   last slot to the first: leaves, then the smallest boxes, >>bvh_wide);
+   last slot to the first, >>occlusion_order);
    the others are pushed with their lanes and entry distances, farthest first, and a popped entry keeps the lanes
    still live whose entry is within their culling distance. A leaf slot's
    block is tested triangle by triangle, read in place (arpr__leaf_triv).
@@ -6006,7 +6086,7 @@ ARPR__DEF arpr_trace_options arpr_trace_options_default(void) {
   o.all_hit = 1;
   o.all_miss = 1;
   o.recompute = ARPR_RECOMPUTE_TIGHT;
-  o.switch_to_simd = 32;
+  o.switch_to_simd = 32 < ARPR_PACKET_MAX ? 32 : ARPR_PACKET_MAX; /* valid for every ARPR_PACKET_MAX */
   o.hybrid = 1;
   o.stream_sort = 0;
   return o;

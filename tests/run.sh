@@ -73,6 +73,7 @@ compile_checks() {
   check compile_gcc_c99_no_simd compile_run gcc -std=c99 $WARN -O2 -DARPR_NO_SIMD -- tests/compile/impl.c
   check compile_gcc_c99_stats compile_run gcc -std=c99 $WARN -O2 -DARPR_STATS -- tests/compile/impl.c
   check compile_gcc_c99_no_threads compile_run gcc -std=c99 $WARN -O2 -DARPR_NO_THREADS -- tests/compile/impl.c
+  check packet_max_16 compile_run gcc -std=c99 $WARN -O2 -DARPR_PACKET_MAX=16 -- tests/compile/packet16.c
   check compile_gpp_cxx11 compile_run g++ -x c++ -std=c++11 $WARN -O2 -- tests/compile/impl.c
   check compile_examples_gpp_cxx11 compile_run g++ -x c++ -std=c++11 $WARN -O1 -Iexamples -- tests/compile/examples_cpp.c
   check compile_instances_gpp_cxx11 g++ -x c++ -std=c++11 $WARN -fsyntax-only -I. -Iexamples examples/instances.c

@@ -423,29 +423,124 @@ static double wb_slot_area(const float *nd, int j, int S) {
   return 2 * (d[0] * d[1] + d[1] * d[2] + d[0] * d[2]);
 }
 
-/* 1 + sum of the inner slots' areas over the root's; order faults into *bad */
+/* A binary node of the scene as the test sees it: the triangles' twice
+   area in its subtree, the subtree's SAH cost (half areas summed), the
+   occlusion score (arpr.h >>occlusion_order, computed here in double from
+   the scene's positions), and the subtree's leaves (block units min, max,
+   count), which name it among the wide slots. */
+typedef struct wb_bnode { double sum, sah, score; uint32_t umin, umax, leaves, next; } wb_bnode;
+
+static double wb_half(const float *lo, const float *hi) {
+  double x = (double)hi[0] - lo[0], y = (double)hi[1] - lo[1], z = (double)hi[2] - lo[2];
+  return x < 0 || y < 0 || z < 0 ? 0 : x * y + y * z + z * x;
+}
+
+static double wb_twice_area(const arpr_scene *s, uint32_t id) {
+  const float *a = s->positions + 3 * (size_t)s->indices[3 * (size_t)id];
+  const float *b = s->positions + 3 * (size_t)s->indices[3 * (size_t)id + 1];
+  const float *c = s->positions + 3 * (size_t)s->indices[3 * (size_t)id + 2];
+  double e[3], f[3], x, y, z;
+  int k;
+  for (k = 0; k < 3; k++) { e[k] = (double)b[k] - a[k]; f[k] = (double)c[k] - a[k]; }
+  x = e[1] * f[2] - e[2] * f[1]; y = e[2] * f[0] - e[0] * f[2]; z = e[0] * f[1] - e[1] * f[0];
+  return sqrt(x * x + y * y + z * z);
+}
+
+static wb_bnode *wb_binary(const arpr_scene *s, uint32_t count) {
+  wb_bnode *bn = (wb_bnode *)calloc(count, sizeof(wb_bnode));
+  uint32_t i = count, q;
+  while (i-- > 0) {
+    const arpr__node *n = &s->nodes[i];
+    double half = wb_half(n->lo, n->hi), p;
+    if (i == 1) continue;
+    if (arpr__node_count(n)) {
+      const float *blk = arpr__block(s, n->first);
+      for (q = 0; q < arpr__node_count(n); q++) bn[i].sum += wb_twice_area(s, arpr__block_id(blk, arpr__node_count(n), q));
+      bn[i].sah = half;
+      bn[i].umin = bn[i].umax = n->first;
+      bn[i].leaves = 1;
+    } else {
+      const wb_bnode *a = &bn[n->first], *b = &bn[n->first + 1];
+      bn[i].sum = a->sum + b->sum;
+      bn[i].sah = half + a->sah + b->sah;
+      bn[i].umin = a->umin < b->umin ? a->umin : b->umin;
+      bn[i].umax = a->umax > b->umax ? a->umax : b->umax;
+      bn[i].leaves = a->leaves + b->leaves;
+    }
+    p = half > 0 ? bn[i].sum / half : 2;
+    p = p < 2 ? p : 2;
+    bn[i].score = p * p / (bn[i].sah > 1e-30 ? bn[i].sah : 1e-30);
+  }
+  return bn;
+}
+
+/* The leaves (unit min, max, count) under wide node w, into wl[]. */
+static void wb_wide_leaves(const arpr_scene *s, uint32_t w, uint32_t (*wl)[3]) {
+  const int S = (int)s->wide_slots;
+  const float *nd = arpr__wnode(s, w);
+  int j;
+  wl[w][0] = 0xFFFFFFFFu; wl[w][1] = 0; wl[w][2] = 0;
+  for (j = 0; j < S; j++) {
+    uint32_t ref = arpr__wchild(nd, j, S), lo = ref, hi = ref, n = 1;
+    if (ref == ARPR__EMPTY) continue;
+    if (!arpr__wcount(nd, j, S)) { wb_wide_leaves(s, ref, wl); lo = wl[ref][0]; hi = wl[ref][1]; n = wl[ref][2]; }
+    if (lo < wl[w][0]) wl[w][0] = lo;
+    if (hi > wl[w][1]) wl[w][1] = hi;
+    wl[w][2] += n;
+  }
+}
+
+/* The binary node of slot j of wide node nd: a leaf by its unit, an inner
+   node by its subtree's leaves; -1 when none is found. */
+static long wb_slot_node(const arpr_scene *s, const float *nd, int j, const wb_bnode *bn, const uint32_t *by_umin,
+                         uint32_t (*wl)[3]) {
+  const int S = (int)s->wide_slots;
+  uint32_t ref = arpr__wchild(nd, j, S), key = ref, leaves = 1, umax = ref, i;
+  if (!arpr__wcount(nd, j, S)) { key = wl[ref][0]; umax = wl[ref][1]; leaves = wl[ref][2]; }
+  for (i = by_umin[key]; i != 0xFFFFFFFFu; i = bn[i].next)
+    if (bn[i].leaves == leaves && bn[i].umax == umax && (leaves > 1) == !arpr__wcount(nd, j, S)) return (long)i;
+  return -1;
+}
+
+/* 1 + sum of the inner slots' areas over the root's. Order faults into
+   *bad: a used slot after an empty one, a slot whose binary node is not
+   found, or slots out of the occlusion order (rising scores, computed here
+   independently of the build; ties within 1e-5 relative are either way). */
 static double wb_wide_inner(const arpr_scene *s, int *bad) {
   const int S = (int)s->wide_slots;
+  uint32_t count = s->info.node_count + 1, i, units = 0, (*wl)[3];
+  wb_bnode *bn = wb_binary(s, count);
+  uint32_t *by_umin;
   double root, sum = 0;
   arpr__box rb;
-  uint32_t i;
   int k;
+  for (i = 0; i < count; i++)
+    if (i != 1 && arpr__node_count(&s->nodes[i]) && s->nodes[i].first + 1 > units) units = s->nodes[i].first + 1;
+  by_umin = (uint32_t *)malloc(sizeof(uint32_t) * (units + 1));
+  for (i = 0; i <= units; i++) by_umin[i] = 0xFFFFFFFFu;
+  for (i = count; i-- > 0;)
+    if (i != 1) { bn[i].next = by_umin[bn[i].umin]; by_umin[bn[i].umin] = i; }
+  wl = (uint32_t(*)[3])calloc(s->wide_count, sizeof *wl);
+  wb_wide_leaves(s, 0, wl);
   for (k = 0; k < 3; k++) { rb.lo[k] = s->nodes[0].lo[k]; rb.hi[k] = s->nodes[0].hi[k]; }
   root = arpr__box_area(&rb);
   for (i = 0; i < s->wide_count; i++) {
     const float *nd = arpr__wnode(s, i);
     double last = -1;
-    int j, leaf_seen = 0, empty_seen = 0;
+    int j, empty_seen = 0;
     for (j = 0; j < S; j++) {
       uint32_t ref = arpr__wchild(nd, j, S);
+      long b;
       if (ref == ARPR__EMPTY) { empty_seen = 1; continue; }
       if (empty_seen) (*bad)++;
-      if (arpr__wcount(nd, j, S)) { leaf_seen = 1; continue; }
-      if (leaf_seen || (last >= 0 && wb_slot_area(nd, j, S) > last)) (*bad)++;
-      last = wb_slot_area(nd, j, S);
-      sum += last;
+      b = wb_slot_node(s, nd, j, bn, by_umin, wl);
+      if (b < 0) { (*bad)++; continue; }
+      if (bn[b].score < last * (1 - 1e-5)) (*bad)++;
+      last = bn[b].score;
+      if (!arpr__wcount(nd, j, S)) sum += wb_slot_area(nd, j, S);
     }
   }
+  free(bn); free(by_umin); free(wl);
   return 1 + sum / root;
 }
 
