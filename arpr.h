@@ -2225,7 +2225,14 @@ static double arpr__node_area(const arpr__node *n) {
    5.18); rays that are not blocked visit every node they enter either way.
    The probability alone over the cost (no square root) gave Sponza 8.23
    but Conference 8.84, the box area instead of the cost 8.96 / 7.13;
-   nearest first (by entry distance, per ray) 10.87 / 9.87. */
+   nearest first (by entry distance, per ray) 10.87 / 9.87; the exponents
+   of probability and cost moved by a quarter, and the cap at 1/2 or 2
+   instead of 1, no better. Time, old and new in one process (captured
+   rays, medians of 7): one-ray occlusion +3-5% Conference, +7-12% Sponza
+   (SSE), +3-14% with AVX-512, SIMD and AUTO occlusion likewise;
+   intersection unchanged (it sorts by distance; the answers never depend
+   on the order). The build pays 3-5%: the leaves' areas (arpr__make_leaf)
+   and this pass. */
 /* Every binary node's binary height (leaf 0) and score, in one pass
    bottom up (children come after their parent). On entry score[] holds
    each leaf's triangles' summed twice area (arpr__make_leaf); sum[] and
