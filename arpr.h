@@ -84,7 +84,9 @@
       allocator; the first builds 0.23 and 0.27 s). The build's
       temporaries are 32 bytes per triangle of references (bounds and
       index, partitioned in place) and room for 2 binary nodes per
-      triangle; bench/BUILD.md has the build times beside Embree's.
+      triangle (with the wide tree, 2 floats more per triangle: the leaves'
+      areas and the slots' occlusion order); bench/BUILD.md has the build
+      times beside Embree's.
       Packet and one-ray traversal allocate nothing: their working set
       lives on the caller's stack. The stream calls allocate their packet,
       its working copy, ADAPTIVE's state, an instance scene's per-ray state
