@@ -2136,6 +2136,7 @@ static void arpr__build_tree(arpr__builder *b, uint32_t m, uint32_t nl) { /* nl:
   p = b->node_count;
   b->node_count += 2;
   b->nodes[p] = b->nodes[leaf];
+  if (b->leaf_area) b->leaf_area[p] = b->leaf_area[leaf]; /* the leaf's area moves with it */
   b->nodes[leaf].first = p;
   b->nodes[leaf].meta = 0;
   if (depth + 1 > b->max_depth) b->max_depth = depth + 1;

@@ -19,7 +19,10 @@
      (plain box test).
    - test_whitebox_refit_maxabs: a refit's largest |coordinate| (taken in
      its pass over the triangles) equals a fresh build's, degenerate
-     triangles ignored, on the binary and the wide layout. */
+     triangles ignored, on the binary and the wide layout.
+   - test_whitebox_wide_fill: the wide tree of a scene with degenerate
+     triangles is the same whatever fresh memory holds (allocators that
+     fill it four ways). */
 #define ARPR_STATIC
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
@@ -763,4 +766,74 @@ void test_whitebox_refit_maxabs(void) {
       tm_free(&m);
     }
   CHECK(seen == 12);
+}
+
+/* The allocator of test_whitebox_wide_fill: fresh memory filled with a
+   pattern, so a build that reads what it never wrote shows it. */
+static int s_fill_byte;
+static void *wb_fill_alloc(size_t n, void *user) {
+  void *p = malloc(n);
+  (void)user;
+  if (p) memset(p, s_fill_byte, n);
+  return p;
+}
+static void wb_fill_free(void *p, void *user) {
+  (void)user;
+  free(p);
+}
+
+/* A wide tree does not depend on what fresh memory holds: scenes that mix
+   degenerate triangles with real ones (the builder hangs the degenerate
+   ones beside a real leaf, which it moves; its leaf area once stayed
+   behind, and the slot order then read uninitialised memory), built with
+   fresh memory filled four ways, give the same wide nodes and blocks, bit
+   for bit. */
+void test_whitebox_wide_fill(void) {
+  static const int fills[4] = { 0x00, 0x7f, 0xff, 0xa5 };
+  int sc, br, f, compared = 0;
+  for (sc = 0; sc < 3; sc++)
+    for (br = 4; br <= 8; br += 4) {
+      tmesh m = { 0 };
+      rng g = { 777u + (uint32_t)sc };
+      float *wide0 = NULL, *blocks0 = NULL;
+      size_t wbytes = 0, bbytes = 0;
+      uint32_t k;
+      gen_soup(&m, &g, sc == 0 ? 4 : 200 * sc, -5, 5, 0.8f);
+      for (k = 0; k < (uint32_t)(1 + 3 * sc); k++) { /* degenerate ones: a repeated vertex */
+        uint32_t v = tm_vert(&m, (float)k, 0.5f, 0.25f);
+        tm_tri(&m, v, v, tm_vert(&m, (float)k + 1, 1, 1));
+      }
+      for (f = 0; f < 4; f++) {
+        arpr_scene_options o;
+        arpr_scene *s = NULL;
+        memset(&o, 0, sizeof o);
+        o.branching = br;
+        o.leaf_max = sc == 0 ? 1 : 0;
+        o.allocator.alloc = wb_fill_alloc;
+        o.allocator.free = wb_fill_free;
+        s_fill_byte = fills[f];
+        CHECK(arpr_scene_create(&s, m.p, m.nv, m.ix, m.nt, &o) == ARPR_OK);
+        if (!s) continue;
+        CHECK(s->info.degenerate_count > 0 && s->info.degenerate_count < s->info.triangle_count);
+        if (f == 0) {
+          wbytes = sizeof(float) * 8 * s->wide_slots * s->wide_count;
+          bbytes = sizeof(float) * ARPR__UNIT * s->block_units;
+          wide0 = (float *)malloc(wbytes);
+          blocks0 = (float *)malloc(bbytes);
+          memcpy(wide0, s->wide, wbytes);
+          memcpy(blocks0, s->blocks, bbytes);
+        } else {
+          CHECKF(sizeof(float) * 8 * s->wide_slots * s->wide_count == wbytes && !memcmp(wide0, s->wide, wbytes) &&
+                     !memcmp(blocks0, s->blocks, bbytes),
+                 "scene %d, branching %d: fill 0x%02x gives another wide tree than fill 0x00", sc, br, fills[f]);
+          compared++;
+        }
+        arpr_scene_destroy(s);
+      }
+      free(wide0);
+      free(blocks0);
+      tm_free(&m);
+    }
+  printf("  %d wide trees compared across allocator fills\n", compared);
+  CHECK(compared == 18);
 }
