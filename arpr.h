@@ -1753,11 +1753,12 @@ static void arpr__bin_all(const arpr__builder *b, uint32_t begin, uint32_t end,
 
 /* Half the surface area in float, for scenes whose extents cannot
    overflow or underflow it (the builder checks; else arpr__box_area). */
-ARPR__INLINE float arpr__box_areaf(const arpr__box *b) {
-  float x = b->hi[0] - b->lo[0], y = b->hi[1] - b->lo[1], z = b->hi[2] - b->lo[2];
+ARPR__INLINE float arpr__areaf3(const float *lo, const float *hi) { /* of the box lo..hi (0 when empty) */
+  float x = hi[0] - lo[0], y = hi[1] - lo[1], z = hi[2] - lo[2];
   if (x < 0 || y < 0 || z < 0) return 0;
   return x * y + y * z + z * x;
 }
+ARPR__INLINE float arpr__box_areaf(const arpr__box *b) { return arpr__areaf3(b->lo, b->hi); }
 ARPR__INLINE double arpr__area(const arpr__box *b, int in_float) {
   return in_float ? (double)arpr__box_areaf(b) : arpr__box_area(b);
 }
@@ -2236,6 +2237,7 @@ static double arpr__node_area(const arpr__node *n) {
    intersection unchanged (it sorts by distance; the answers never depend
    on the order). The build pays 3-5%: the leaves' areas (arpr__make_leaf)
    and this pass. */
+
 /* Every binary node's binary height (leaf 0) and score, in one pass
    bottom up (children come after their parent). On entry score[] holds
    each leaf's triangles' summed twice area (arpr__make_leaf); sum[] and
@@ -2251,8 +2253,7 @@ static void arpr__node_facts(const arpr__node *nodes, uint32_t count, uint8_t *h
   h[1] = 0; score[1] = sum[1] = sah[1] = 0; /* the empty slot */
   while (i-- > 0) {
     const arpr__node *n = &nodes[i];
-    float x = n->hi[0] - n->lo[0], y = n->hi[1] - n->lo[1], z = n->hi[2] - n->lo[2];
-    float half = (x < 0 || y < 0 || z < 0) ? 0 : x * y + y * z + z * x, p;
+    float half = arpr__areaf3(n->lo, n->hi), p;
     uint32_t c = n->first;
     if (i == 1) continue;
     if (arpr__node_count(n)) {
@@ -2481,15 +2482,13 @@ static arpr_status arpr__plan_wide(const arpr_allocator *al, const arpr__builder
     if (!c->height || !c->kid || !c->wid) return ARPR_ERR_OUT_OF_MEMORY;
   }
   c->score = score;
-  if (2 * sizeof(float) * b->node_count <= bytes) { /* the references' room: touched pages, and the plan
-                                                      (kid, wid) is written only after this */
-    float *f = (float *)scratch;
-    arpr__node_facts(b->nodes, b->node_count, c->height, score, f, f + b->node_count);
-  } else {
-    float *f = (float *)arpr__alloc_temp(al, 2 * sizeof(float) * b->node_count);
+  { /* the pass's scratch: the references' room when it fits (touched pages; the plan's kid and wid are
+       written only after this), else allocated */
+    int fits = 2 * sizeof(float) * b->node_count <= bytes;
+    float *f = fits ? (float *)scratch : (float *)arpr__alloc_temp(al, 2 * sizeof(float) * b->node_count);
     if (!f) return ARPR_ERR_OUT_OF_MEMORY;
     arpr__node_facts(b->nodes, b->node_count, c->height, score, f, f + b->node_count);
-    arpr__free(al, f);
+    if (!fits) arpr__free(al, f);
   }
   arpr__collapse_tree(c);
   c->units = m; /* every binary leaf is one slot: the blocks hold every triangle once */
@@ -2547,8 +2546,6 @@ ARPR__INLINE double arpr__muld(double a, double b) {
   return r;
 }
 
-/* Zero area in double precision: such a triangle is kept but never hit
-   (the same verdict with every compiler flag). */
 /* The edges' cross product (b - a) x (c - a), products exact in double. */
 static void arpr__tri_cross(const float *a, const float *b, const float *c, double n[3]) {
   double e1[3], e2[3];
@@ -2561,10 +2558,14 @@ static void arpr__tri_cross(const float *a, const float *b, const float *c, doub
   n[1] = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
   n[2] = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
 }
+/* Zero area in double precision (the cross product n all zero): such a
+   triangle is kept but never hit (the same verdict with every compiler
+   flag). */
+ARPR__INLINE int arpr__cross_zero(const double n[3]) { return n[0] == 0 && n[1] == 0 && n[2] == 0; }
 static int arpr__degenerate(const float *a, const float *b, const float *c) {
   double n[3];
   arpr__tri_cross(a, b, c, n);
-  return n[0] == 0 && n[1] == 0 && n[2] == 0;
+  return arpr__cross_zero(n);
 }
 
 typedef struct arpr__temp {
@@ -2615,7 +2616,7 @@ static uint32_t arpr__prepare(const float *pos, const uint32_t *idx, uint32_t nt
     double n[3];
     arpr__tri_verts(pos, idx, i, &a, &b, &c);
     arpr__tri_cross(a, b, c, n);
-    if (n[0] == 0 && n[1] == 0 && n[2] == 0) { arpr__ref_set(&t->refs[--back], none_lo, none_hi, i); continue; }
+    if (arpr__cross_zero(n)) { arpr__ref_set(&t->refs[--back], none_lo, none_hi, i); continue; }
     for (k = 0; k < 3; k++) {
       lo[k] = arpr__minf(a[k], arpr__minf(b[k], c[k]));
       hi[k] = arpr__maxf(a[k], arpr__maxf(b[k], c[k]));
@@ -5943,15 +5944,6 @@ static void arpr__auto_ranges(const float *const *o, const float *dx, const floa
   }
 }
 
-/* 1 when the n >= W rays are a camera tile: their origins within 2^-10
-   of scene s's extent of each other, their directions, scaled to a
-   largest component of 1, within ARPR__AUTO_SPREAD on every axis. A tile
-   may straddle an axis plane: such tiles took 1.1-1.4x the time of the
-   others in the tile traversal, half of what SINGLE took for them (16x16
-   tiles from Conference's and Sponza's centres, in-process). W rays at a time
-   (the scalar test of each ray cost 6% of a tile's time on small scenes,
-   in-process). A NaN of an invalid ray may pass or fail it: only the speed
-   depends on it. */
 /* 1 when the ranges of arpr__auto_ranges (origins, scaled directions)
    make a camera tile of scene s. */
 static int arpr__tile_ranges(const arpr_scene *s, const float lo[6], const float hi[6]) {
@@ -5963,6 +5955,15 @@ static int arpr__tile_ranges(const arpr_scene *s, const float lo[6], const float
   return 1;
 }
 
+/* 1 when the n >= W rays are a camera tile: their origins within 2^-10
+   of scene s's extent of each other, their directions, scaled to a
+   largest component of 1, within ARPR__AUTO_SPREAD on every axis. A tile
+   may straddle an axis plane: such tiles took 1.1-1.4x the time of the
+   others in the tile traversal, half of what SINGLE took for them (16x16
+   tiles from Conference's and Sponza's centres, in-process). W rays at a time
+   (the scalar test of each ray cost 6% of a tile's time on small scenes,
+   in-process). A NaN of an invalid ray may pass or fail it: only the speed
+   depends on it. */
 static int arpr__auto_tile(const arpr_scene *s, const float *const *o, const float *dx, const float *dy,
                            const float *dz, int n) {
   float lo[6], hi[6];
