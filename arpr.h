@@ -3685,7 +3685,7 @@ static void arpr__ray_swap(arpr__rays *r, int i, int j) {
 /* Relative part of the culling slack: 2^-16 of the distance. */
 #define ARPR__SLACK_REL 1.52587890625e-05f
 ARPR__INLINE float arpr__cull(float t, float slack) {
-  return t + slack + arpr__absf(t) * ARPR__SLACK_REL;
+  return t + slack + arpr__mulx(arpr__absf(t), ARPR__SLACK_REL); /* never fused: arpr__rays_add_v's bits */
 }
 
 static int arpr__ray_valid(const float o[3], const float d[3], float tmin, float tmax) {
@@ -3698,7 +3698,9 @@ static int arpr__ray_valid(const float o[3], const float d[3], float tmin, float
 
 /* One ray's constants and state, for the one-ray paths (SINGLE, the
    reference, arpr_intersect1): the same fields as a record of arpr__rays,
-   computed by the same code (arpr__ray1_init), about 100 bytes. */
+   with the same bits (arpr__ray1_init; a packet's groups of W valid rays
+   through arpr__rays_add_v, its operations lane by lane), about 100
+   bytes. */
 typedef struct arpr__ray1 {
   float o[3], d[3], rcp[3];
   float sx, sy, sz;  /* watertight shear constants */
@@ -3849,18 +3851,88 @@ static void arpr__out_clear(arpr_packet *p, int i) {
   p->occluded[i] = p->front[i] = 0;
 }
 
-/* Copies the valid rays of the packet in; clears the outputs. */
+/* Packet ray i, when valid, through arpr__ray_add. */
+static void arpr__ray_add_p(arpr__rays *r, const arpr_packet *p, int i) {
+  float o[3], d[3];
+  o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
+  d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
+  if (arpr__ray_valid(o, d, p->tmin[i], p->tmax[i])) arpr__ray_add(r, i, o, d, p->tmin[i], p->tmax[i]);
+}
+
+#if ARPR__W >= 4
+/* The rays i..i+W-1 of packet p: the lanes of each of them that are valid
+   (arpr__ray_valid, lane by lane). */
+ARPR__INLINE int arpr__rays_valid_v(const arpr_packet *p, int i) {
+  arpr__vf ox = arpr__vld(p->ox + i), oy = arpr__vld(p->oy + i), oz = arpr__vld(p->oz + i);
+  arpr__vf dx = arpr__vld(p->dx + i), dy = arpr__vld(p->dy + i), dz = arpr__vld(p->dz + i), z = arpr__v1(0);
+  arpr__vf f = arpr__vadd(arpr__vadd(arpr__vsub(ox, ox), arpr__vsub(oy, oy)), arpr__vadd(arpr__vsub(oz, oz), arpr__vsub(dx, dx)));
+  f = arpr__vadd(f, arpr__vadd(arpr__vsub(dy, dy), arpr__vsub(dz, dz)));
+  return arpr__vbits(arpr__veq(f, z)) & ~arpr__vbits(arpr__vand(arpr__vand(arpr__veq(dx, z), arpr__veq(dy, z)), arpr__veq(dz, z))) &
+         arpr__vbits(arpr__vle(arpr__vld(p->tmin + i), arpr__vld(p->tmax + i)));
+}
+
+/* W valid rays i..i+W-1 of packet p into records n..n+W-1: arpr__ray1_init's
+   operations lane by lane, so the same bits (its shear axes chosen by
+   selects, its products never fused). */
+static void arpr__rays_add_v(arpr__rays *r, const arpr_packet *p, int i) {
+  static const int32_t axes[6] = {1 | 2 << 2, 2 | 1 << 2, 2 | 0 << 2 | 1 << 4, 0 | 2 << 2 | 1 << 4,
+                                  0 | 1 << 2 | 2 << 4, 1 | 0 << 2 | 2 << 4}; /* by kz and d[kz] < 0 */
+  int j = r->n, l, b1, b2, bn;
+  arpr__vf ox = arpr__vld(p->ox + i), oy = arpr__vld(p->oy + i), oz = arpr__vld(p->oz + i);
+  arpr__vf dx = arpr__vld(p->dx + i), dy = arpr__vld(p->dy + i), dz = arpr__vld(p->dz + i);
+  arpr__vf tmin = arpr__vld(p->tmin + i), tmax = arpr__vld(p->tmax + i), one = arpr__v1(1.0f);
+  arpr__vf rx = arpr__vdiv(one, dx), ry = arpr__vdiv(one, dy), rz = arpr__vdiv(one, dz);
+  arpr__vf a0 = arpr__vabs(dx), a1 = arpr__vabs(dy), a2 = arpr__vabs(dz);
+  arpr__vm k1 = arpr__vlt(a0, a1), k2 = arpr__vlt(arpr__vmax(a1, a0), a2), neg;
+  arpr__vf m = arpr__vmax(arpr__v1(r->scene->maxabs),
+                          arpr__vmax(arpr__vabs(ox), arpr__vmax(arpr__vabs(oy), arpr__vabs(oz))));
+  arpr__vf dkz = arpr__vsel(k2, dz, arpr__vsel(k1, dy, dx)), sz = arpr__vsel(k2, rz, arpr__vsel(k1, ry, rx));
+  arpr__vf dnext = arpr__vsel(k2, dx, arpr__vsel(k1, dz, dy)), dprev = arpr__vsel(k2, dy, arpr__vsel(k1, dx, dz));
+  arpr__vf slack, tcull;
+  neg = arpr__vlt(dkz, arpr__v1(0));
+  arpr__vst(r->sx + j, arpr__vdiv(arpr__vsel(neg, dprev, dnext), dkz));
+  arpr__vst(r->sy + j, arpr__vdiv(arpr__vsel(neg, dnext, dprev), dkz));
+  arpr__vst(r->sz + j, sz);
+  slack = arpr__vmin(arpr__vmulx(arpr__vmulx(m, arpr__v1(ARPR__SLACK_REL)), arpr__vabs(sz)), arpr__v1(FLT_MAX));
+  tcull = arpr__vadd(arpr__vadd(tmax, slack), arpr__vmulx(arpr__vabs(tmax), arpr__v1(ARPR__SLACK_REL)));
+  arpr__vst(r->ox + j, ox); arpr__vst(r->oy + j, oy); arpr__vst(r->oz + j, oz);
+  arpr__vst(r->dx + j, dx); arpr__vst(r->dy + j, dy); arpr__vst(r->dz + j, dz);
+  arpr__vst(r->rx + j, rx); arpr__vst(r->ry + j, ry); arpr__vst(r->rz + j, rz);
+  arpr__vst(r->slack + j, slack);
+  arpr__vst(r->pad + j, r->robust ? arpr__vmulx(m, arpr__v1(ARPR__PAD_REL)) : arpr__v1(0));
+  arpr__vst(r->tmin + j, tmin);
+  arpr__vst(r->tlo + j, arpr__vsub(tmin, slack));
+  arpr__vst(r->t + j, tmax);
+  arpr__vst(r->tcull + j, tcull);
+  b1 = arpr__vbits(k1); b2 = arpr__vbits(k2); bn = arpr__vbits(neg);
+  for (l = 0; l < ARPR__W; l++) {
+    int kz = (b2 >> l) & 1 ? 2 : (b1 >> l) & 1;
+    r->k[j + l] = axes[2 * kz + ((bn >> l) & 1)];
+    r->idx[j + l] = i + l;
+  }
+  r->n = j + ARPR__W;
+}
+#endif
+
+/* Copies the valid rays of the packet in (W at a time where all W are
+   valid); clears the outputs. */
 static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, int occlusion,
                             arpr_stats *st) {
-  int i;
+  int i = 0, n = p->count;
   arpr__rays_begin(r, s, p, occlusion, st);
-  for (i = 0; i < p->count; i++) {
-    float o[3], d[3];
-    o[0] = p->ox[i]; o[1] = p->oy[i]; o[2] = p->oz[i];
-    d[0] = p->dx[i]; d[1] = p->dy[i]; d[2] = p->dz[i];
-    arpr__out_clear(p, i);
-    if (arpr__ray_valid(o, d, p->tmin[i], p->tmax[i]) && s->tri_count)
-      arpr__ray_add(r, i, o, d, p->tmin[i], p->tmax[i]);
+  for (i = 0; i < n; i++) arpr__out_clear(p, i);
+  i = 0;
+  if (s->tri_count) {
+#if ARPR__W >= 4
+    for (; i + ARPR__W <= n; i += ARPR__W) {
+      if (arpr__rays_valid_v(p, i) == ARPR__WMASK) arpr__rays_add_v(r, p, i);
+      else {
+        int l;
+        for (l = 0; l < ARPR__W; l++) arpr__ray_add_p(r, p, i + l);
+      }
+    }
+#endif
+    for (; i < n; i++) arpr__ray_add_p(r, p, i);
   }
   arpr__rays_finish(r);
 }

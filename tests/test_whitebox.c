@@ -22,7 +22,10 @@
      triangles ignored, on the binary and the wide layout.
    - test_whitebox_wide_fill: the wide tree of a scene with degenerate
      triangles is the same whatever fresh memory holds (allocators that
-     fill it four ways). */
+     fill it four ways).
+   - test_whitebox_rays_load: a packet's working copy (W rays at a time
+     where all W are valid) holds, record by record, the bits that
+     arpr__ray1_init gives each valid ray, in packet order. */
 #define ARPR_STATIC
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
@@ -836,4 +839,90 @@ void test_whitebox_wide_fill(void) {
     }
   printf("  %d wide trees compared across allocator fills\n", compared);
   CHECK(compared == 18);
+}
+
+/* One float of a record against the one-ray state's, bit for bit. */
+static int wb_same(float a, float b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+/* A ray of test_whitebox_rays_load: directions with zero, tied, denormal
+   and negative components; origins inside and far outside the scene; 4 in
+   90 invalid (NaN, infinite, zero direction, tmin > tmax). */
+static void wb_load_ray(rng *g, arpr_packet *p, int i) {
+  static const float comp[8] = { 0.0f, -0.0f, 1.0f, -1.0f, 1e-40f, -3e-39f, 0.5f, -2.0f };
+  float o[3], d[3], scale = rng_int(g, 4) == 0 ? 1e6f : 3.0f;
+  int k, kind = rng_int(g, 90);
+  rng_dir(g, d);
+  for (k = 0; k < 3; k++) {
+    o[k] = rng_range(g, -scale, scale);
+    if (rng_int(g, 4) == 0) d[k] = comp[rng_int(g, 8)]; /* exact ties and zeros */
+  }
+  if (d[0] == 0 && d[1] == 0 && d[2] == 0 && kind != 1) d[2] = 1;
+  p->ox[i] = o[0]; p->oy[i] = o[1]; p->oz[i] = o[2];
+  p->dx[i] = d[0]; p->dy[i] = d[1]; p->dz[i] = d[2];
+  p->tmin[i] = rng_int(g, 3) ? 0.0f : rng_range(g, -2, 1);
+  p->tmax[i] = rng_int(g, 5) ? rng_range(g, 1, 100) : INFINITY;
+  if (kind == 0) p->ox[i] = NAN;
+  if (kind == 1) p->dx[i] = p->dy[i] = p->dz[i] = 0;
+  if (kind == 2) p->tmin[i] = p->tmax[i] + 1;
+  if (kind == 3) p->dz[i] = INFINITY;
+}
+
+/* arpr__rays_load (W rays at a time where all W are valid, else one by
+   one): every record holds exactly what arpr__ray1_init computes for its
+   ray (the one-ray paths' state: the same bits in every mode), the valid
+   rays in packet order, the invalid ones left out. */
+void test_whitebox_rays_load(void) {
+  static arpr_packet p;
+  rng g = { 4242 };
+  arpr_scene *s[2];
+  int trial, vector_groups = 0, mixed_groups = 0, checked = 0;
+  s[0] = wb_scene(2.0f, 0);
+  s[1] = wb_scene(50.0f, 1);
+  if (!s[0] || !s[1]) { arpr_scene_destroy(s[0]); arpr_scene_destroy(s[1]); return; }
+  for (trial = 0; trial < 40; trial++) {
+    const arpr_scene *sc = s[trial & 1];
+    int i, j = 0, n = trial % 5 == 4 ? 1 + rng_int(&g, ARPR_PACKET_MAX) : ARPR_PACKET_MAX, occ = (trial >> 1) & 1;
+    memset(&p, 0, sizeof p);
+    p.count = n;
+    for (i = 0; i < n; i++) wb_load_ray(&g, &p, i);
+    for (i = 0; i + ARPR__W <= n; i += ARPR__W) {
+      int l, all = 1;
+      for (l = 0; l < ARPR__W; l++) {
+        float o[3] = { p.ox[i + l], p.oy[i + l], p.oz[i + l] }, d[3] = { p.dx[i + l], p.dy[i + l], p.dz[i + l] };
+        all &= arpr__ray_valid(o, d, p.tmin[i + l], p.tmax[i + l]);
+      }
+      vector_groups += all;
+      mixed_groups += !all;
+    }
+    arpr__rays_load(&wb_rays, sc, &p, occ, NULL);
+    for (i = 0; i < n; i++) {
+      float o[3] = { p.ox[i], p.oy[i], p.oz[i] }, d[3] = { p.dx[i], p.dy[i], p.dz[i] };
+      arpr__ray1 q;
+      int ok;
+      if (!arpr__ray_valid(o, d, p.tmin[i], p.tmax[i])) continue;
+      if (j >= wb_rays.n || wb_rays.idx[j] != i) { CHECKF(0, "trial %d: record %d is not ray %d", trial, j, i); break; }
+      arpr__ray1_init(&q, sc, o, d, p.tmin[i], p.tmax[i], occ);
+      ok = wb_same(wb_rays.ox[j], q.o[0]) && wb_same(wb_rays.oy[j], q.o[1]) && wb_same(wb_rays.oz[j], q.o[2]) &&
+           wb_same(wb_rays.dx[j], q.d[0]) && wb_same(wb_rays.dy[j], q.d[1]) && wb_same(wb_rays.dz[j], q.d[2]) &&
+           wb_same(wb_rays.rx[j], q.rcp[0]) && wb_same(wb_rays.ry[j], q.rcp[1]) && wb_same(wb_rays.rz[j], q.rcp[2]) &&
+           wb_same(wb_rays.sx[j], q.sx) && wb_same(wb_rays.sy[j], q.sy) && wb_same(wb_rays.sz[j], q.sz) &&
+           wb_rays.k[j] == (q.kx | q.ky << 2 | q.kz << 4) && wb_same(wb_rays.slack[j], q.slack) &&
+           wb_same(wb_rays.pad[j], q.pad) && wb_same(wb_rays.tmin[j], q.tmin) && wb_same(wb_rays.tlo[j], q.tlo) &&
+           wb_same(wb_rays.t[j], q.t) && wb_same(wb_rays.tcull[j], q.tcull);
+      if (!ok) {
+        CHECKF(0, "trial %d, ray %d (d %a %a %a): its record differs from arpr__ray1_init's (k %d against %d, sx %a/%a, "
+               "slack %a/%a, tcull %a/%a)", trial, i, d[0], d[1], d[2], wb_rays.k[j], q.kx | q.ky << 2 | q.kz << 4,
+               wb_rays.sx[j], q.sx, wb_rays.slack[j], q.slack, wb_rays.tcull[j], q.tcull);
+        break;
+      }
+      j++;
+      checked++;
+    }
+    CHECKF(j == wb_rays.n, "trial %d: %d records, %d valid rays", trial, wb_rays.n, j);
+  }
+  /* both paths ran: groups of W valid rays (vector) and groups holding an invalid one */
+  CHECKF(vector_groups > 100 && mixed_groups > 100 && checked > 5000, "groups: %d all valid, %d mixed; %d records",
+         vector_groups, mixed_groups, checked);
+  arpr_scene_destroy(s[0]);
+  arpr_scene_destroy(s[1]);
 }
