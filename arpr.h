@@ -3832,12 +3832,29 @@ static void arpr__rays_begin(arpr__rays *r, const arpr_scene *s, arpr_packet *p,
 
 /* Pads the added rays with inert lanes; the packet-wide flags. */
 static void arpr__rays_finish(arpr__rays *r) {
-  int i;
+  int i = 0;
   for (i = r->n; i < r->n + ARPR__W; i++) arpr__ray_inert(r, i);
   r->live = r->n;
   r->careful = 0;
   r->pad_max = 0;
-  for (i = 0; i < r->n; i++) {
+  i = 0;
+#if ARPR__W >= 4
+  if (r->n >= ARPR__W) { /* W records at a time (pads are never negative or NaN) */
+    arpr__vf z = arpr__v1(0), most = z;
+    int fin = ARPR__WMASK;
+    float pm;
+    for (; i + ARPR__W <= r->n; i += ARPR__W) {
+      arpr__vf x = arpr__vld(r->rx + i), y = arpr__vld(r->ry + i), w = arpr__vld(r->rz + i);
+      fin &= arpr__vbits(arpr__veq(arpr__vsub(x, x), z)) & arpr__vbits(arpr__veq(arpr__vsub(y, y), z)) &
+             arpr__vbits(arpr__veq(arpr__vsub(w, w), z));
+      most = arpr__vmin(most, arpr__vsub(z, arpr__vld(r->pad + i)));
+    }
+    pm = -arpr__vminof(most, ARPR__WMASK);
+    r->careful = fin != ARPR__WMASK;
+    r->pad_max = pm > 0 ? pm : 0;
+  }
+#endif
+  for (; i < r->n; i++) {
     r->careful |= !arpr__finitef(r->rx[i]) || !arpr__finitef(r->ry[i]) || !arpr__finitef(r->rz[i]);
     r->pad_max = arpr__maxf(r->pad_max, r->pad[i]);
   }
@@ -3920,8 +3937,13 @@ static void arpr__rays_load(arpr__rays *r, const arpr_scene *s, arpr_packet *p, 
                             arpr_stats *st) {
   int i = 0, n = p->count;
   arpr__rays_begin(r, s, p, occlusion, st);
-  for (i = 0; i < n; i++) arpr__out_clear(p, i);
-  i = 0;
+  /* arpr__out_clear of every ray (ARPR_NO_HIT is all ones, 0.0f all zeros) */
+  memset(p->tri, 0xFF, (size_t)n * sizeof p->tri[0]);
+  memset(p->inst, 0xFF, (size_t)n * sizeof p->inst[0]);
+  memset(p->u, 0, (size_t)n * sizeof p->u[0]);
+  memset(p->v, 0, (size_t)n * sizeof p->v[0]);
+  memset(p->occluded, 0, (size_t)n);
+  memset(p->front, 0, (size_t)n);
   if (s->tri_count) {
 #if ARPR__W >= 4
     for (; i + ARPR__W <= n; i += ARPR__W) {

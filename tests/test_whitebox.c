@@ -25,7 +25,9 @@
      fill it four ways).
    - test_whitebox_rays_load: a packet's working copy (W rays at a time
      where all W are valid) holds, record by record, the bits that
-     arpr__ray1_init gives each valid ray, in packet order. */
+     arpr__ray1_init gives each valid ray, in packet order, and the
+     packet-wide flags of those records (an infinite reciprocal, the
+     largest pad). */
 #define ARPR_STATIC
 #define ARPR_IMPLEMENTATION
 #include "arpr.h"
@@ -845,16 +847,16 @@ void test_whitebox_wide_fill(void) {
 static int wb_same(float a, float b) { return memcmp(&a, &b, sizeof a) == 0; }
 
 /* A ray of test_whitebox_rays_load: directions with zero, tied, denormal
-   and negative components; origins inside and far outside the scene; 4 in
+   and negative components (specials); origins inside and far outside the scene; 4 in
    90 invalid (NaN, infinite, zero direction, tmin > tmax). */
-static void wb_load_ray(rng *g, arpr_packet *p, int i) {
+static void wb_load_ray(rng *g, arpr_packet *p, int i, int specials) {
   static const float comp[8] = { 0.0f, -0.0f, 1.0f, -1.0f, 1e-40f, -3e-39f, 0.5f, -2.0f };
   float o[3], d[3], scale = rng_int(g, 4) == 0 ? 1e6f : 3.0f;
   int k, kind = rng_int(g, 90);
   rng_dir(g, d);
   for (k = 0; k < 3; k++) {
     o[k] = rng_range(g, -scale, scale);
-    if (rng_int(g, 4) == 0) d[k] = comp[rng_int(g, 8)]; /* exact ties and zeros */
+    if (specials && rng_int(g, 4) == 0) d[k] = comp[rng_int(g, 8)]; /* exact ties and zeros */
   }
   if (d[0] == 0 && d[1] == 0 && d[2] == 0 && kind != 1) d[2] = 1;
   p->ox[i] = o[0]; p->oy[i] = o[1]; p->oz[i] = o[2];
@@ -875,7 +877,7 @@ void test_whitebox_rays_load(void) {
   static arpr_packet p;
   rng g = { 4242 };
   arpr_scene *s[2];
-  int trial, vector_groups = 0, mixed_groups = 0, checked = 0;
+  int trial, vector_groups = 0, mixed_groups = 0, checked = 0, carefuls = 0, padded = 0;
   s[0] = wb_scene(2.0f, 0);
   s[1] = wb_scene(50.0f, 1);
   if (!s[0] || !s[1]) { arpr_scene_destroy(s[0]); arpr_scene_destroy(s[1]); return; }
@@ -884,7 +886,7 @@ void test_whitebox_rays_load(void) {
     int i, j = 0, n = trial % 5 == 4 ? 1 + rng_int(&g, ARPR_PACKET_MAX) : ARPR_PACKET_MAX, occ = (trial >> 1) & 1;
     memset(&p, 0, sizeof p);
     p.count = n;
-    for (i = 0; i < n; i++) wb_load_ray(&g, &p, i);
+    for (i = 0; i < n; i++) wb_load_ray(&g, &p, i, trial % 3 != 0);
     for (i = 0; i + ARPR__W <= n; i += ARPR__W) {
       int l, all = 1;
       for (l = 0; l < ARPR__W; l++) {
@@ -919,10 +921,25 @@ void test_whitebox_rays_load(void) {
       checked++;
     }
     CHECKF(j == wb_rays.n, "trial %d: %d records, %d valid rays", trial, wb_rays.n, j);
+    { /* the packet-wide flags over the records: an infinite reciprocal, the largest pad */
+      int careful = 0;
+      float pad_max = 0;
+      for (i = 0; i < wb_rays.n; i++) {
+        careful |= !isfinite(wb_rays.rx[i]) || !isfinite(wb_rays.ry[i]) || !isfinite(wb_rays.rz[i]);
+        if (wb_rays.pad[i] > pad_max) pad_max = wb_rays.pad[i];
+      }
+      CHECKF(wb_rays.careful == careful && wb_same(wb_rays.pad_max, pad_max),
+             "trial %d: careful %d (records: %d), pad_max %a (records: %a)", trial, wb_rays.careful, careful,
+             wb_rays.pad_max, pad_max);
+      carefuls += careful;
+      padded += pad_max > 0;
+    }
   }
   /* both paths ran: groups of W valid rays (vector) and groups holding an invalid one */
   CHECKF(vector_groups > 100 && mixed_groups > 100 && checked > 5000, "groups: %d all valid, %d mixed; %d records",
          vector_groups, mixed_groups, checked);
+  CHECKF(carefuls > 5 && carefuls < 40 && padded == 20, "%d packets with an infinite reciprocal, %d padded (of 40)",
+         carefuls, padded);
   arpr_scene_destroy(s[0]);
   arpr_scene_destroy(s[1]);
 }
