@@ -3832,18 +3832,16 @@ static void arpr__rays_begin(arpr__rays *r, const arpr_scene *s, arpr_packet *p,
 
 /* Pads the added rays with inert lanes; the packet-wide flags. */
 static void arpr__rays_finish(arpr__rays *r) {
-  int i = 0;
+  int i;
   for (i = r->n; i < r->n + ARPR__W; i++) arpr__ray_inert(r, i);
   r->live = r->n;
-  r->careful = 0;
-  r->pad_max = 0;
-  i = 0;
 #if ARPR__W >= 4
-  if (r->n >= ARPR__W) { /* W records at a time (pads are never negative or NaN) */
+  { /* W records at a time, the last group's padding included (inert records: reciprocals 1, pad 0; pads are
+       never negative or NaN) */
     arpr__vf z = arpr__v1(0), most = z;
     int fin = ARPR__WMASK;
     float pm;
-    for (; i + ARPR__W <= r->n; i += ARPR__W) {
+    for (i = 0; i < r->n; i += ARPR__W) {
       arpr__vf x = arpr__vld(r->rx + i), y = arpr__vld(r->ry + i), w = arpr__vld(r->rz + i);
       fin &= arpr__vbits(arpr__veq(arpr__vsub(x, x), z)) & arpr__vbits(arpr__veq(arpr__vsub(y, y), z)) &
              arpr__vbits(arpr__veq(arpr__vsub(w, w), z));
@@ -3853,11 +3851,14 @@ static void arpr__rays_finish(arpr__rays *r) {
     r->careful = fin != ARPR__WMASK;
     r->pad_max = pm > 0 ? pm : 0;
   }
-#endif
-  for (; i < r->n; i++) {
+#else
+  r->careful = 0;
+  r->pad_max = 0;
+  for (i = 0; i < r->n; i++) {
     r->careful |= !arpr__finitef(r->rx[i]) || !arpr__finitef(r->ry[i]) || !arpr__finitef(r->rz[i]);
     r->pad_max = arpr__maxf(r->pad_max, r->pad[i]);
   }
+#endif
   ARPR__STAT(r->stats, rays, r->n);
 }
 
