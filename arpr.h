@@ -105,17 +105,19 @@
       order, else in the wide tree's leaf blocks (40 bytes per triangle, no
       padding), which the binary leaves then name too; the wide tree adds
       128 or 256 bytes per node. The copy of the indices is 12 bytes per
-      triangle. Measured (arpr_scene_get_info): Conference 87.2 bytes per
-      triangle binary only, 113.5 at 4 wide, 118.4 at 8 (the default on
-      every SIMD back end); Sponza 88.7,
-      116.3, 119.4; Sibenik 89.8, 118.4, 122.5. Degenerate triangles count
+      triangle. Measured (arpr_scene_get_info, SSE to AVX-512 back ends,
+      whose wide trees have leaves sized for blocks of 4: >>bvh_build):
+      Conference 87.2 bytes per triangle binary only, 97.1 at 4 wide,
+      100.7 at 8 (the default on every SIMD back end); Sponza 88.7, 95.4,
+      97.9; Sibenik 89.8, 97.8, 100.0 (the scalar back end's wide trees:
+      Conference 113.5 and 118.4). Degenerate triangles count
       like the others (they keep their place in the tree for
       arpr_scene_refit). The copy of the positions is 12 bytes per vertex
       (rounded up to 64): share_positions = 1 drops it (atrium, 44678
-      triangles, 26172 vertices: 123.5 -> 116.4 bytes per triangle at 8
+      triangles, 26172 vertices: 94.4 -> 87.4 bytes per triangle at 8
       wide; a triangle soup without shared vertices: 36 bytes per
       triangle), share_indices = 1 the index copy (atrium with both shared:
-      104.4; tests/test_refit.c prints the figures). Embree 3.13.5 holds
+      75.4; tests/test_refit.c prints the figures). Embree 3.13.5 holds
       82.5 (isa=sse4.2) to 85.9 (AVX-512) bytes per triangle of Conference
       with its vertex and index buffers, 19 of them the buffers
       (bench/EMBREE-one-ray.md, bench/BUILD.md). arpr_scene_refit
@@ -1496,11 +1498,32 @@ static double arpr__now(void) {
 }
 
 /* >>bvh_build: binned SAH builder ------------------------------------------ */
-/* Binned SAH over all three axes (Wald 2007), C_trav = C_tri = 1. A node
-   becomes a leaf when it holds at most leaf_max triangles and splitting
-   does not pay, or at depth ARPR_STACK_MAX - 1. When the centroids cannot
-   be binned apart (all equal, or one bin takes all) the node is split at its
-   middle index, so the build terminates on every input. */
+/* Binned SAH over all three axes (Wald 2007). A node becomes a leaf when it
+   holds at most leaf_max triangles and splitting does not pay, or at depth
+   ARPR_STACK_MAX - 1. When the centroids cannot be binned apart (all equal,
+   or one bin takes all) the node is split at its middle index, so the
+   build terminates on every input.
+   Two cost models. The binary tree of a scene of branching 2 (the paper's
+   tree, tested a triangle at a time): C_trav = C_tri = 1. A scene with a
+   wide tree tests its leaves ARPR__QL triangles at a time (the leaf
+   blocks), so there a leaf costs one test per block of ARPR__QL triangles
+   (the split sweeps count each side in blocks, as Embree's builders count
+   blocks of 4) and a split ARPR__WIDE_CTRAV of such a test more: a binary
+   split in the wide tree's lower levels is mostly one more slot of a node
+   tested anyway, not a node visit. (The scalar back end, one triangle at
+   a time, keeps the paper's model.) Measured (8 slots, AVX-512 and SSE
+   builds, one-ray calls on the captured rays of Conference and Sponza,
+   diffuse 0 and 2, specular 5; old and new header in one process,
+   medians of 9): 1.01-1.05 for C_trav 0.05 to 0.25 (0.3: Conference
+   0.97-0.99; C_trav 1 with blocks: Conference 0.96-0.98, Sponza
+   0.98-1.05), SIMD, AUTO and PACKET 1.00-1.04; Conference 145458 ->
+   102828 leaves, 118.4 -> 100.7 bytes per triangle, the build about 20%
+   faster (fewer nodes to bin). Its SAH cost in the paper's model
+   (arpr_scene_info.sah_cost, a triangle at a time) rises: Conference
+   40.80 -> 41.87, Sponza 69.26 -> 72.77, Sibenik 47.45 -> 50.53, as the
+   leaves hold more triangles; the expected wide inner nodes per ray fall
+   (tests/test_whitebox.c: atrium 17.15 -> 16.61). */
+#define ARPR__WIDE_CTRAV 0.15
 typedef struct arpr__box { float lo[4], hi[4]; } arpr__box; /* [3] unused (0) */
 
 typedef struct arpr__bins arpr__bins;
@@ -1511,6 +1534,8 @@ typedef struct arpr__builder {
   arpr__node *nodes;
   uint32_t node_count;
   int bins, leaf_max;
+  int block_shift;       /* leaf cost per block of 2^block_shift triangles (0: per triangle) */
+  double c_trav;         /* a split's cost, in leaf tests */
   int in_float;          /* extents allow float areas (1e-15..1e15) */
   uint32_t max_depth, leaf_count, max_leaf;
   arpr__bins *bs;        /* the bins, one set for the whole build (33 KB) */
@@ -1639,6 +1664,7 @@ struct arpr__bins {
   arpr__box box2[3][3][64]; /* the other sets of arpr__bin_all */
   uint32_t cnt2[3][3][64];
   arpr__task task[ARPR_STACK_MAX];
+  int block_shift; /* the split sweeps count each side in leaf blocks of 2^block_shift (arpr__builder) */
 };
 
 static void arpr__bins_clear(arpr__box (*bx)[64], uint32_t (*cn)[64], int nb) {
@@ -1763,9 +1789,13 @@ ARPR__INLINE double arpr__area(const arpr__box *b, int in_float) {
   return in_float ? (double)arpr__box_areaf(b) : arpr__box_area(b);
 }
 
-/* The sum the split sweeps compare: area * count of each side. */
-ARPR__INLINE double arpr__side_cost(double left_area, uint32_t nl, double right_area, uint32_t nr) {
-  return left_area * nl + right_area * nr;
+/* Triangles n in leaf blocks of 2^shift (shift 0: n itself). */
+ARPR__INLINE uint32_t arpr__blocks(uint32_t n, int shift) { return (n + (1u << shift) - 1) >> shift; }
+
+/* The sum the split sweeps compare: area * count of each side, counted in
+   blocks of 2^shift triangles. */
+ARPR__INLINE double arpr__side_cost(double left_area, uint32_t nl, double right_area, uint32_t nr, int shift) {
+  return left_area * arpr__blocks(nl, shift) + right_area * arpr__blocks(nr, shift);
 }
 
 /* Best split of one axis's bins (C_trav = C_tri = 1); updates *best,
@@ -1806,7 +1836,7 @@ static void arpr__split_axis4(const arpr__bins *bs, int axis, const int *idx, in
     lo = _mm_min_ps(lo, _mm_loadu_ps(x->lo));
     hi = _mm_max_ps(hi, _mm_loadu_ps(x->hi));
     nl += bs->cnt[axis][idx[j]];
-    cost = arpr__side_cost((double)arpr__areaf4(lo, hi), nl, rarea[j], rcnt[j]);
+    cost = arpr__side_cost((double)arpr__areaf4(lo, hi), nl, rarea[j], rcnt[j], bs->block_shift);
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
   }
 }
@@ -1841,7 +1871,7 @@ static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_floa
     double cost;
     arpr__box_grow(&left, &bs->box[axis][idx[j]]);
     nl += bs->cnt[axis][idx[j]];
-    cost = arpr__side_cost(arpr__area(&left, in_float), nl, rarea[j], rcnt[j]);
+    cost = arpr__side_cost(arpr__area(&left, in_float), nl, rarea[j], rcnt[j], bs->block_shift);
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
   }
 }
@@ -1878,7 +1908,7 @@ static void arpr__split_pair(const arpr__builder *b, uint32_t begin, const arpr_
   arpr__ref_grow(&side_box[b0[a] > b1[a]], &r[0]);
   arpr__ref_grow(&side_box[b0[a] < b1[a]], &r[1]);
   best->cost = arpr__side_cost(arpr__sweep_area(&side_box[0], b->in_float), 1,
-                               arpr__sweep_area(&side_box[1], b->in_float), 1);
+                               arpr__sweep_area(&side_box[1], b->in_float), 1, 0);
 }
 
 /* Partitions refs[begin,end) by the split; returns the first right index.
@@ -2029,8 +2059,9 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint
         for (k = 0; k < 3; k++)
           if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, &best);
       }
-      if (best.axis >= 0) best.cost = 1.0 + best.cost / area;
-      leaf = count <= (uint32_t)b->leaf_max && (best.axis < 0 || (double)count <= best.cost);
+      if (best.axis >= 0) best.cost = b->c_trav + best.cost / area;
+      leaf = count <= (uint32_t)b->leaf_max &&
+             (best.axis < 0 || (double)arpr__blocks(count, b->block_shift) <= best.cost);
     }
     if (leaf) {
       arpr__make_leaf(b, n, cur.begin, cur.end, cur.depth);
@@ -2865,6 +2896,9 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   }
   memset(&b, 0, sizeof(b));
   b.refs = t.refs; b.nodes = t.nodes; b.bs = t.bins;
+  b.block_shift = (wide && ARPR__QL == 4) ? 2 : 0; /* (a scalar back end tests a triangle at a time) */
+  b.c_trav = b.block_shift ? ARPR__WIDE_CTRAV : 1.0;
+  t.bins->block_shift = b.block_shift;
   if (wide) t.area = b.leaf_area = (float *)(void *)(t.nodes + 2 * (size_t)nt);
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
@@ -3275,6 +3309,8 @@ static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst 
   x->b.refs = x->t.refs; x->b.nodes = x->t.nodes; x->b.bs = x->t.bins;
   x->b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   x->b.leaf_max = (o && o->leaf_max) ? o->leaf_max : 1;
+  x->b.c_trav = 1.0; /* the paper's model: an instance is tested alone */
+  x->t.bins->block_shift = 0;
   x->b.in_float = arpr__float_areas(x->t.refs, m, &maxabs);
   x->b.node_count = 2;
   memset(x->t.nodes, 0, 2 * sizeof(arpr__node));

@@ -558,9 +558,20 @@ void test_whitebox_wide_quality(void) {
      nodes 17.8307 (8 slots), 10679 29.4402 (4); soup 760 55.9854, 1228
      88.4841; deep 190 1.4553, 293 2.1002. */
   static const wb_wide_row table[] = {
+#if ARPR__QL == 4
+    /* The builder's leaf cost in blocks of 4 triangles for wide trees
+       (ARPR__WIDE_CTRAV, 2026-12-21): larger leaves, fewer wide nodes and
+       fewer expected inner nodes per ray (was 5706 17.1475, 10694
+       29.3583; 723 51.4413, 1224 88.1154; 135 1.4544, 287 2.0852, the
+       scalar back end's rows below, which tests a triangle at a time). */
+    { "atrium", 8, 3276, 16.6117 }, { "atrium", 4, 5828, 28.1458 },
+    { "soup", 8, 436, 44.1286 },    { "soup", 4, 728, 76.4272 },
+    { "deep", 8, 119, 1.3420 },     { "deep", 4, 234, 2.0483 },
+#else
     { "atrium", 8, 5706, 17.1475 }, { "atrium", 4, 10694, 29.3583 },
     { "soup", 8, 723, 51.4413 },    { "soup", 4, 1224, 88.1154 },
     { "deep", 8, 135, 1.4544 },     { "deep", 4, 287, 2.0852 },
+#endif
   };
   int t, checked = 0;
   for (t = 0; t < (int)(sizeof table / sizeof table[0]); t++) {
