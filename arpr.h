@@ -1,9 +1,10 @@
 /* arpr.h - v0.1 - adaptive ray packet reordering ray tracer, single header, public domain / MIT (end of file)
 
    Traces rays against triangle meshes, coherent and incoherent alike, with a
-   binned-SAH binary BVH (collapsed into a 4- or 8-wide one for single rays)
-   and five traversal modes, the fastest of which adaptively reorders large
-   ray packets (Boulos, Wald, Benthin, IEEE RT 2008).
+   binned-SAH BVH (a binary tree collapsed into 4- or 8-wide nodes over
+   leaf blocks of triangles; the binary tree alone on request) and five
+   traversal modes, the fastest of which adaptively reorders large ray
+   packets (Boulos, Wald, Benthin, IEEE RT 2008).
 
    Do this:
       #define ARPR_IMPLEMENTATION
@@ -534,7 +535,9 @@ typedef struct arpr_scene_info {
   uint32_t max_depth;
   uint32_t max_leaf_size;
   double build_seconds;
-  double sah_cost; /* C_trav=1 per node, C_tri=1 per triangle, by area */
+  double sah_cost; /* of the binary tree: C_trav=1 per node, C_tri=1 per
+                      triangle, by area (a wide scene's tree is built with
+                      leaves priced per block: >>bvh_build) */
   size_t bytes;    /* memory of the scene */
   double bytes_per_triangle;
   float bounds_min[3], bounds_max[3];
@@ -7409,6 +7412,9 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
    REVISION HISTORY
       0.3  (unreleased, issue 12) two-level scenes: arpr_scene_create_instances,
            arpr_scene_update_instances, arpr_instance_hit_origin; ray masks.
+           Wide trees built with leaves priced per block of 4 triangles
+           (fewer, fuller leaves: 118.4 -> 100.7 bytes per triangle on
+           Conference).
       0.2  (2026-12-15) wide BVH (4/8 children, SoA child boxes, collapsed
            from the binary tree) with triangle leaf blocks for SINGLE and
            the new arpr_intersect1/arpr_occluded1; scene option branching.
