@@ -1792,8 +1792,11 @@ ARPR__INLINE double arpr__area(const arpr__box *b, int in_float) {
   return in_float ? (double)arpr__box_areaf(b) : arpr__box_area(b);
 }
 
-/* Triangles n in leaf blocks of 2^shift (shift 0: n itself). */
-ARPR__INLINE uint32_t arpr__blocks(uint32_t n, int shift) { return (n + (1u << shift) - 1) >> shift; }
+/* Triangles n in leaf blocks of 2^shift (shift 0: n itself; no overflow
+   near 2^32). */
+ARPR__INLINE uint32_t arpr__blocks(uint32_t n, int shift) {
+  return (n >> shift) + ((n & ((1u << shift) - 1)) != 0);
+}
 
 /* The sum the split sweeps compare: area * count of each side, counted in
    blocks of 2^shift triangles. */

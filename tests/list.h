@@ -27,7 +27,7 @@
   X(test_counters_one_ray) X(test_counters_packet_alternating) X(test_counters_simd_wide)                 \
   X(test_counters_interval_tests) X(test_counters_degenerate_tree) X(test_decision_thresholds) X(test_decision_exact_intervals) X(test_decision_switch_floor)                 \
   X(test_quality_sah) X(test_quality_counts)                                   \
-  X(test_whitebox_box_pad) X(test_whitebox_box_grazing) X(test_whitebox_interval_ulps) X(test_whitebox_sys_alloc) X(test_whitebox_wide_quality) X(test_whitebox_split_pair) X(test_whitebox_partition_small) X(test_whitebox_refit_maxabs) X(test_whitebox_wide_fill) X(test_whitebox_rays_load) \
+  X(test_whitebox_box_pad) X(test_whitebox_box_grazing) X(test_whitebox_interval_ulps) X(test_whitebox_sys_alloc) X(test_whitebox_wide_quality) X(test_whitebox_split_pair) X(test_whitebox_blocks) X(test_whitebox_partition_small) X(test_whitebox_refit_maxabs) X(test_whitebox_wide_fill) X(test_whitebox_rays_load) \
   X(test_tail_sizes) X(test_tail_counts) X(test_soundness_cull_slack) \
   X(test_guards_interval_margins) X(test_guards_allhit_face_on_bound) X(test_guards_careful_plain) \
   X(test_guards_sim_counters) X(test_guards_last_bin_split) \

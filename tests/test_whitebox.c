@@ -954,3 +954,23 @@ void test_whitebox_rays_load(void) {
   arpr_scene_destroy(s[0]);
   arpr_scene_destroy(s[1]);
 }
+
+/* test_whitebox_blocks: the builder's count of leaf blocks (arpr__blocks)
+   at the small counts every leaf decision takes and at the top of the
+   range, where n + 2^shift - 1 would wrap: ceil(n / 2^shift) for every
+   shift the builder uses (0: per triangle, 2: blocks of 4) and for 3. */
+void test_whitebox_blocks(void) {
+  static const uint32_t ns[] = { 0, 1, 2, 3, 4, 5, 7, 8, 9, 63, 64, 65, 0x7FFFFFFFu, 0xFFFFFFFCu, 0xFFFFFFFDu, 0xFFFFFFFFu };
+  int i, sh, checked = 0;
+  for (sh = 0; sh <= 3; sh++)
+    for (i = 0; i < (int)(sizeof ns / sizeof ns[0]); i++) {
+      uint64_t want = ((uint64_t)ns[i] + (1u << sh) - 1) >> sh;
+      CHECKF(arpr__blocks(ns[i], sh) == want, "arpr__blocks(%u, %d) = %u, want %llu", ns[i], sh,
+             arpr__blocks(ns[i], sh), (unsigned long long)want);
+      checked++;
+    }
+  CHECK(checked == 64);
+  /* the sweeps' cost counts each side in those blocks */
+  CHECK(arpr__side_cost(2.0, 5, 3.0, 4, 2) == 2.0 * 2 + 3.0 * 1);
+  CHECK(arpr__side_cost(2.0, 5, 3.0, 4, 0) == 2.0 * 5 + 3.0 * 4);
+}
