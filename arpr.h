@@ -1537,8 +1537,8 @@ typedef struct arpr__builder {
   arpr__node *nodes;
   uint32_t node_count;
   int bins, leaf_max;
-  int block_shift;       /* leaf cost per block of 2^block_shift triangles (0: per triangle) */
-  double c_trav;         /* a split's cost, in leaf tests */
+  int block_shift;       /* leaf cost per block of 2^block_shift triangles (0: the paper's
+                            model, per triangle; arpr__split_cost) */
   int in_float;          /* extents allow float areas (1e-15..1e15) */
   uint32_t max_depth, leaf_count, max_leaf;
   arpr__bins *bs;        /* the bins, one set for the whole build (33 KB) */
@@ -1667,7 +1667,6 @@ struct arpr__bins {
   arpr__box box2[3][3][64]; /* the other sets of arpr__bin_all */
   uint32_t cnt2[3][3][64];
   arpr__task task[ARPR_STACK_MAX];
-  int block_shift; /* the split sweeps count each side in leaf blocks of 2^block_shift (arpr__builder) */
 };
 
 static void arpr__bins_clear(arpr__box (*bx)[64], uint32_t (*cn)[64], int nb) {
@@ -1804,9 +1803,12 @@ ARPR__INLINE double arpr__side_cost(double left_area, uint32_t nl, double right_
   return left_area * arpr__blocks(nl, shift) + right_area * arpr__blocks(nr, shift);
 }
 
-/* Best split of one axis's bins (C_trav = C_tri = 1); updates *best,
-   whose cost here is the sum of area * count over the two sides (the
-   caller turns the best into 1 + sum / parent area). Only the non-empty
+/* A split's cost in leaf tests: C_trav of the builder's model. */
+ARPR__INLINE double arpr__split_cost(const arpr__builder *b) { return b->block_shift ? ARPR__WIDE_CTRAV : 1.0; }
+
+/* Best split of one axis's bins; updates *best, whose cost here is the
+   sum of area * count (in blocks of 2^shift) over the two sides (the
+   caller turns the best into C_trav + sum / parent area). Only the non-empty
    bins are swept: a split after an empty bin has the boxes and counts of
    the split before it, so it never costs strictly less. */
 #if ARPR__BACKEND >= 4
@@ -1820,7 +1822,7 @@ ARPR__INLINE float arpr__areaf4(__m128 lo, __m128 hi) {
 }
 
 /* arpr__split_axis's sweeps with float areas and the boxes in registers. */
-static void arpr__split_axis4(const arpr__bins *bs, int axis, const int *idx, int n, arpr__split *best) {
+static void arpr__split_axis4(const arpr__bins *bs, int axis, const int *idx, int n, int shift, arpr__split *best) {
   double rarea[64];
   uint32_t rcnt[64], nl = 0;
   __m128 lo = _mm_set1_ps(FLT_MAX), hi = _mm_set1_ps(-FLT_MAX);
@@ -1842,13 +1844,13 @@ static void arpr__split_axis4(const arpr__bins *bs, int axis, const int *idx, in
     lo = _mm_min_ps(lo, _mm_loadu_ps(x->lo));
     hi = _mm_max_ps(hi, _mm_loadu_ps(x->hi));
     nl += bs->cnt[axis][idx[j]];
-    cost = arpr__side_cost((double)arpr__areaf4(lo, hi), nl, rarea[j], rcnt[j], bs->block_shift);
+    cost = arpr__side_cost((double)arpr__areaf4(lo, hi), nl, rarea[j], rcnt[j], shift);
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
   }
 }
 #endif
 
-static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_float, arpr__split *best) {
+static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_float, int shift, arpr__split *best) {
   arpr__box right, left;
   double rarea[64];
   uint32_t rcnt[64], nl = 0;
@@ -1860,7 +1862,7 @@ static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_floa
   if (n < 2) return;
 #if ARPR__BACKEND >= 4
   if (in_float) {
-    arpr__split_axis4(bs, axis, idx, n, best);
+    arpr__split_axis4(bs, axis, idx, n, shift, best);
     return;
   }
 #endif
@@ -1877,7 +1879,7 @@ static void arpr__split_axis(const arpr__bins *bs, int axis, int nb, int in_floa
     double cost;
     arpr__box_grow(&left, &bs->box[axis][idx[j]]);
     nl += bs->cnt[axis][idx[j]];
-    cost = arpr__side_cost(arpr__area(&left, in_float), nl, rarea[j], rcnt[j], bs->block_shift);
+    cost = arpr__side_cost(arpr__area(&left, in_float), nl, rarea[j], rcnt[j], shift);
     if (cost < best->cost) { best->cost = cost; best->axis = axis; best->bin = idx[j]; }
   }
 }
@@ -2063,9 +2065,9 @@ static void arpr__build_node(arpr__builder *b, uint32_t ni, uint32_t begin, uint
       } else {
         arpr__bin_all(b, cur.begin, cur.end, &cur.cb, nb, bs);
         for (k = 0; k < 3; k++)
-          if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, &best);
+          if (bs->scale[k] > 0) arpr__split_axis(bs, k, nb, b->in_float, b->block_shift, &best);
       }
-      if (best.axis >= 0) best.cost = b->c_trav + best.cost / area;
+      if (best.axis >= 0) best.cost = arpr__split_cost(b) + best.cost / area;
       leaf = count <= (uint32_t)b->leaf_max &&
              (best.axis < 0 || (double)arpr__blocks(count, b->block_shift) <= best.cost);
     }
@@ -2903,8 +2905,6 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   memset(&b, 0, sizeof(b));
   b.refs = t.refs; b.nodes = t.nodes; b.bs = t.bins;
   b.block_shift = (wide && ARPR__QL == 4) ? 2 : 0; /* (a scalar back end tests a triangle at a time) */
-  b.c_trav = b.block_shift ? ARPR__WIDE_CTRAV : 1.0;
-  t.bins->block_shift = b.block_shift;
   if (wide) t.area = b.leaf_area = (float *)(void *)(t.nodes + 2 * (size_t)nt);
   b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   b.leaf_max = (o && o->leaf_max) ? o->leaf_max : ARPR_LEAF_MAX;
@@ -3315,8 +3315,6 @@ static arpr_status arpr__itree_build(const arpr_allocator *al, const arpr__inst 
   x->b.refs = x->t.refs; x->b.nodes = x->t.nodes; x->b.bs = x->t.bins;
   x->b.bins = (o && o->bins) ? o->bins : ARPR_BVH_BINS;
   x->b.leaf_max = (o && o->leaf_max) ? o->leaf_max : 1;
-  x->b.c_trav = 1.0; /* the paper's model: an instance is tested alone */
-  x->t.bins->block_shift = 0;
   x->b.in_float = arpr__float_areas(x->t.refs, m, &maxabs);
   x->b.node_count = 2;
   memset(x->t.nodes, 0, 2 * sizeof(arpr__node));

@@ -675,9 +675,9 @@ void test_whitebox_split_pair(void) {
           if (bins.scale[k] > 0) {
             arpr__split s1;
             s1.axis = -1; s1.bin = 0; s1.cost = DBL_MAX;
-            arpr__split_axis(&bins, k, nb, in_float, &s1);
+            arpr__split_axis(&bins, k, nb, in_float, 0, &s1);
             axes += s1.axis >= 0;
-            arpr__split_axis(&bins, k, nb, in_float, &s);
+            arpr__split_axis(&bins, k, nb, in_float, 0, &s);
           }
         CHECKF(f.axis == s.axis && f.bin == s.bin && memcmp(&f.cost, &s.cost, sizeof f.cost) == 0,
                "trial %d: pair axis %d bin %d cost %.17g, bins axis %d bin %d cost %.17g\n", trial, f.axis, f.bin,
