@@ -118,7 +118,10 @@
       triangles, 26172 vertices: 94.4 -> 87.4 bytes per triangle at 8
       wide; a triangle soup without shared vertices: 36 bytes per
       triangle), share_indices = 1 the index copy (atrium with both shared:
-      75.4; tests/test_refit.c prints the figures). Embree 3.13.5 holds
+      75.4; tests/test_refit.c prints the figures). wide_only = 1 drops the
+      binary tree (PACKET and AUTO's camera tiles then run ADAPTIVE's wide
+      traversal, >>wide_only): Conference 80.8, and 61.8 with both shared
+      (Sponza 79.0 and 59.8). Embree 3.13.5 holds
       82.5 (isa=sse4.2) to 85.9 (AVX-512) bytes per triangle of Conference
       with its vertex and index buffers, 19 of them the buffers
       (bench/EMBREE-one-ray.md, bench/BUILD.md). arpr_scene_refit
@@ -444,6 +447,13 @@ typedef struct arpr_scene_options {
                         of a copy, 12 bytes per triangle less (they must
                         stay alive and unchanged until the scene is
                         destroyed) */
+  int wide_only;       /* 1: keep the wide tree only (branching 4 or 8; 2
+                        is ARPR_ERR_BAD_OPTION): the binary tree that
+                        PACKET and AUTO's camera tiles traverse beside it
+                        is dropped (32 bytes per binary node: 19.9 bytes
+                        per triangle on Conference), and those packets run
+                        ADAPTIVE's wide traversal instead. The same
+                        answers; camera tiles slower (>>wide_only) */
   arpr_filter_fn filter; /* or NULL: any-hit filter (alpha testing); may be
                             called more than once per triangle and ray, in
                             any order, from any thread tracing the scene
@@ -530,14 +540,16 @@ ARPR_API arpr_status arpr_scene_update_instances(arpr_scene *scene, const arpr_i
 typedef struct arpr_scene_info {
   uint32_t triangle_count;
   uint32_t degenerate_count; /* zero-area triangles (in the tree, never hit) */
-  uint32_t node_count;
+  uint32_t node_count;       /* of the binary tree as built (a wide_only
+                                scene keeps its root only) */
   uint32_t leaf_count;
   uint32_t max_depth;
   uint32_t max_leaf_size;
   double build_seconds;
   double sah_cost; /* of the binary tree: C_trav=1 per node, C_tri=1 per
                       triangle, by area (a wide scene's tree is built with
-                      leaves priced per block: >>bvh_build) */
+                      leaves priced per block: >>bvh_build; a wide_only
+                      scene's is the build's, which a refit keeps) */
   size_t bytes;    /* memory of the scene */
   double bytes_per_triangle;
   float bounds_min[3], bounds_max[3];
@@ -1354,6 +1366,7 @@ struct arpr_scene {
   uint32_t vertex_count;
   float maxabs;            /* largest |coordinate| of a non-degenerate triangle */
   int triangle_test, box_test, cull_back;
+  int wide_only;           /* nodes holds the binary root (and slot 1) only */
   arpr_filter_fn filter;   /* any-hit filter or NULL, and its argument */
   void *filter_user;
   arpr_scene_info info;
@@ -2457,8 +2470,9 @@ static arpr_status arpr__check_options(const arpr_scene_options *o) {
   if (o->box_test != ARPR_BOX_ROBUST && o->box_test != ARPR_BOX_PLAIN) return ARPR_ERR_BAD_OPTION;
   if ((o->allocator.alloc == NULL) != (o->allocator.free == NULL)) return ARPR_ERR_BAD_OPTION;
   if (o->cull_back < 0 || o->cull_back > 1 || o->share_positions < 0 || o->share_positions > 1 ||
-      o->share_indices < 0 || o->share_indices > 1)
+      o->share_indices < 0 || o->share_indices > 1 || o->wide_only < 0 || o->wide_only > 1)
     return ARPR_ERR_BAD_OPTION;
+  if (o->wide_only && o->branching == 2) return ARPR_ERR_BAD_OPTION; /* no wide tree to keep */
   return ARPR_OK;
 }
 
@@ -2721,9 +2735,9 @@ static void arpr__block_lane(float *dst, uint32_t count, uint32_t j, const arpr_
 }
 
 /* Writes wide node w of the plan into s (S = c->slots floats per plane),
-   gives its leaves the blocks from unit *unit on and points those binary
-   leaves at them (arpr__fill_blocks writes the blocks). */
-static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s, uint32_t *unit) {
+   gives its leaves the blocks from unit *unit on and notes each binary
+   leaf's first unit in unit_of (arpr__fill_blocks writes the blocks). */
+static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s, uint32_t *unit, uint32_t *unit_of) {
   int S = (int)c->slots, j, k;
   float *dst = s->wide + (size_t)w * 8 * c->slots;
   for (j = 0; j < S; j++) {
@@ -2736,7 +2750,7 @@ static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s,
       cnt = arpr__node_count(n);
       ref = cnt ? *unit : c->wid[(size_t)w * c->slots + j];
       if (cnt) {
-        s->nodes[b].first = *unit;
+        unit_of[b] = *unit;
         *unit += cnt;
       }
     }
@@ -2756,13 +2770,17 @@ static void arpr__wide_write(const arpr__collapse *c, uint32_t w, arpr_scene *s,
    leaves come in index order, whose positions increase, so the indices
    and vertices of the triangles ahead are prefetched: the leaf order
    jumps about the caller's arrays. tn: the builder's nodes (leaf order
-   positions); s->nodes: the same leaves pointing at their blocks. */
+   positions); unit_of: each leaf's first block unit (arpr__wide_write),
+   which the scene's binary leaves take (unless it is wide_only). */
 static void arpr__fill_blocks(arpr_scene *s, const arpr__node *tn, uint32_t count, const arpr__temp *t, uint32_t m,
-                              uint32_t live, const float *pos, const uint32_t *idx) {
+                              uint32_t live, const float *pos, const uint32_t *idx, const uint32_t *unit_of) {
   uint32_t b, i;
   for (b = 0; b < count; b++) {
     uint32_t cnt = arpr__node_count(&tn[b]), first = tn[b].first;
-    float *dst = s->blocks + (size_t)s->nodes[b].first * ARPR__UNIT;
+    float *dst;
+    if (!cnt) continue;
+    dst = s->blocks + (size_t)unit_of[b] * ARPR__UNIT;
+    if (!s->wide_only) s->nodes[b].first = unit_of[b];
     for (i = 0; i < cnt; i++) {
       uint32_t p = first + i;
       arpr__tri T;
@@ -2779,18 +2797,19 @@ static void arpr__fill_blocks(arpr_scene *s, const arpr__node *tn, uint32_t coun
   }
 }
 
-/* Copies the build into one 64-byte aligned block: scene, nodes, triangle
-   records (binary scenes) or wide nodes and leaf blocks, positions (unless
-   shared: share bit 0), indices (unless shared: bit 1). The first `live`
-   triangles of the leaf order are the non-degenerate ones
-   (arpr__build_tree). */
+/* Copies the build into one 64-byte aligned block: scene, binary nodes
+   (wide_only: the root and the empty slot 1), triangle records (binary
+   scenes) or wide nodes and leaf blocks, positions (unless shared: share
+   bit 0), indices (unless shared: bit 1). The first `live` triangles of
+   the leaf order are the non-degenerate ones (arpr__build_tree). */
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m, uint32_t live,
                               const arpr__temp *t, const arpr__collapse *c, const float *pos,
-                              uint32_t nv, const uint32_t *idx, uint32_t nt, int share) {
+                              uint32_t nv, const uint32_t *idx, uint32_t nt, int share, int wide_only) {
+  uint32_t kept = (wide_only && c) ? 2 : b->node_count; /* binary nodes in the block */
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
   size_t block_bytes = c ? sizeof(float) * (ARPR__UNIT * c->units + ARPR__W) : 0; /* + the tail loads' floats */
-  size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * b->node_count);
+  size_t o_wide = o_nodes + arpr__round64(sizeof(arpr__node) * kept);
   size_t o_blocks = o_wide + arpr__round64(wide_bytes);
   size_t o_tris = o_blocks + arpr__round64(block_bytes);
   size_t o_pos = o_tris + (c ? 0 : arpr__round64(sizeof(arpr__tri) * (size_t)m)); /* records: binary scenes only */
@@ -2813,20 +2832,23 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->vertex_count = nv;
   s->tri_count = m;
   s->info.wide_bytes = wide_bytes + block_bytes;
-  memcpy(s->nodes, t->nodes, sizeof(arpr__node) * b->node_count);
+  memcpy(s->nodes, t->nodes, sizeof(arpr__node) * kept);
+  s->wide_only = wide_only && c;
   if (!(share & 1)) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
   if (!(share & 2)) memcpy(base + o_idx, idx, sizeof(uint32_t) * 3 * (size_t)nt);
   for (i = 0; !c && i < m; i++) arpr__tri_set(&s->tris[i], pos, idx, t->ids[i], i < live);
   if (c) {
-    uint32_t unit = 0;
+    /* the leaves' first units where the slots' scores were (the plan has
+       read them): a binary node each */
+    uint32_t unit = 0, *unit_of = (uint32_t *)(void *)t->area;
     s->wide = (float *)(void *)(base + o_wide);
     s->blocks = (float *)(void *)(base + o_blocks);
     s->block_units = c->units;
     memset(s->blocks + ARPR__UNIT * c->units, 0, sizeof(float) * ARPR__W);
     s->wide_count = c->count;
     s->wide_slots = c->slots;
-    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit);
-    arpr__fill_blocks(s, t->nodes, b->node_count, t, m, live, pos, idx);
+    for (i = 0; i < c->count; i++) arpr__wide_write(c, i, s, &unit, unit_of);
+    arpr__fill_blocks(s, t->nodes, b->node_count, t, m, live, pos, idx, unit_of);
   }
   s->block = raw;
   return s;
@@ -2840,7 +2862,7 @@ static void arpr__fill_geometry(arpr_scene *s, uint32_t live, float maxabs) {
   arpr_scene_info *in = &s->info;
   int k;
   in->degenerate_count = in->triangle_count - live;
-  in->sah_cost = arpr__sah_cost(s->nodes, in->node_count + 1);
+  if (!s->wide_only) in->sah_cost = arpr__sah_cost(s->nodes, in->node_count + 1); /* wide_only: the build's */
   for (k = 0; k < 3; k++) {
     in->bounds_min[k] = live ? s->nodes[0].lo[k] : 0;
     in->bounds_max[k] = live ? s->nodes[0].hi[k] : 0;
@@ -2923,7 +2945,8 @@ ARPR__DEF arpr_status arpr_scene_create(arpr_scene **out, const float *pos, uint
   }
   if (st == ARPR_OK)
     *out = arpr__pack(&al, &b, m, live, &t, plan.kid ? &plan : NULL, pos, nv, idx, nt,
-                      (o && o->share_positions) | ((o && o->share_indices) << 1));
+                      (o && o->share_positions) | ((o && o->share_indices) << 1), o && o->wide_only);
+  if (*out && (*out)->wide_only) (*out)->info.sah_cost = arpr__sah_cost(t.nodes, b.node_count); /* from the build's */
   arpr__plan_free(&al, &plan);
   arpr__temp_free(&al, &t);
   if (st != ARPR_OK) return st;
@@ -3106,7 +3129,13 @@ ARPR__DEF arpr_status arpr_scene_refit(arpr_scene *s, const float *positions) {
       memcpy(s->own_positions, positions, sizeof(float) * 3 * (size_t)s->vertex_count);
   } else s->positions = positions;
   live = s->wide ? arpr__refit_wide(s, &m) : arpr__refit_tris(s, &m);
-  arpr__refit_binary(s);
+  if (!s->wide_only) arpr__refit_binary(s);
+  else { /* the binary root only: the union of the wide root's slots */
+    arpr__node *root = &s->nodes[0];
+    int k;
+    for (k = 0; k < 3; k++) { root->lo[k] = FLT_MAX; root->hi[k] = -FLT_MAX; }
+    arpr__wide_union(s, 0, root->lo, root->hi);
+  }
   arpr__fill_geometry(s, live, m);
   return ARPR_OK;
 }
@@ -3659,8 +3688,8 @@ ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   seen = (uint8_t *)arpr__alloc(&s->alloc, s->tri_count);
   if (!seen) return ARPR_ERR_OUT_OF_MEMORY;
   memset(seen, 0, s->tri_count);
-  ok = arpr__validate_node(s, 0, 0, seen);
-  for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
+  ok = s->wide_only || arpr__validate_node(s, 0, 0, seen); /* wide_only: no binary tree below the root */
+  for (i = 0; ok && !s->wide_only && i < s->tri_count; i++) ok = seen[i];
   arpr__free(&s->alloc, seen);
   if (ok && s->wide) { /* flags per caller triangle: each live one seen once */
     uint32_t n = s->info.triangle_count, got = 0;
@@ -6257,12 +6286,28 @@ static arpr_status arpr__check_trace(const arpr_scene *s, const arpr_packet *p, 
   return arpr__check_trace_options(o);
 }
 
+/* >>wide_only: a scene that keeps its wide tree only (the option) drops
+   the binary tree, 32 bytes per node, that PACKET and AUTO's camera tiles
+   traverse; their packets then run ADAPTIVE's wide traversal, with the
+   same answers. Measured (arpr_scene_get_info): Conference 100.7 -> 80.8
+   bytes per triangle, 61.8 with share_positions and share_indices (Sponza
+   97.9 -> 79.0 and 59.8). The price, in one process on the bench's
+   captured rays (Conference, Sponza; all rays of a workload; the same
+   scene built with and without it, interleaved, medians of 5): AUTO 0.94
+   and 0.88-0.90 on diffuse-0 (half of its rays camera tiles), 0.98-1.01 on
+   diffuse-2 and specular-5, SSE and AVX-512 alike; PACKET itself 0.83-1.01
+   on diffuse-0 and 1.05-1.74 on the bounces (ADAPTIVE's wide traversal is
+   the faster one there). The one-ray calls, SIMD and ADAPTIVE run as
+   before. */
+
 /* The loaded rays of r (a packet's working copy) traced in `mode`; w:
    ADAPTIVE's working state, or NULL for one on the stack. */
 static void arpr__run(arpr__rays *r, arpr_mode mode, const arpr_trace_options *o, arpr__awork *w) {
   int i;
   if (!r->n) return;
   if (mode == ARPR_MODE_AUTO) mode = arpr__auto_mode(r);
+  if ((mode == ARPR_MODE_PACKET || mode == ARPR__MODE_TILE) && r->scene->wide_only)
+    mode = ARPR_MODE_ADAPTIVE; /* no binary tree for PACKET's traversal: ADAPTIVE's wide one (>>wide_only) */
   switch (mode) {
   case ARPR_MODE_SINGLE:
     for (i = 0; i < r->n; i++) {
@@ -7415,7 +7460,9 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
            arpr_scene_update_instances, arpr_instance_hit_origin; ray masks.
            Wide trees built with leaves priced per block of 4 triangles
            (fewer, fuller leaves: 118.4 -> 100.7 bytes per triangle on
-           Conference).
+           Conference). Scene option wide_only: no binary tree beside the
+           wide one (80.8 bytes per triangle; 61.8 with shared positions and
+           indices).
       0.2  (2026-12-15) wide BVH (4/8 children, SoA child boxes, collapsed
            from the binary tree) with triangle leaf blocks for SINGLE and
            the new arpr_intersect1/arpr_occluded1; scene option branching.

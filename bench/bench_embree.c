@@ -717,30 +717,33 @@ static void run_scene_one(RTCDevice dev, const scene_def *d) {
 }
 
 /* --builds N: N rounds of builds of the scene, interleaved (arpr with the
-   default branching, arpr binary, Embree), each freed before the next, so
+   default branching, arpr binary, arpr lean: the wide tree only with the
+   caller's positions and indices, Embree), each freed before the next, so
    that every build allocates anew; the first round pays for memory the
    process has never touched. */
 static void run_builds(RTCDevice dev, const scene_def *d) {
   char path[1024], err[2048];
   obj_mesh mesh;
-  meas T[3];
-  double first[3];
-  arpr_scene_info info[2];
+  meas T[4];
+  double first[4];
+  arpr_scene_info info[3];
   double e_bytes = 0;
   int r, k;
   memset(T, 0, sizeof T);
+  memset(info, 0, sizeof info);
   if (!strcmp(d->name, "atrium")) snprintf(path, sizeof path, "scenes/atrium.obj");
   else snprintf(path, sizeof path, "%s/%s", O.dir, d->file);
   if (obj_load(path, &mesh, err, sizeof err)) { fprintf(stderr, "bench_embree: %s\n", err); exit(1); }
   for (r = 0; r < O.builds; r++)
-    for (k = 0; k < 3; k++) {
-      int j = (k + r) % 3;
+    for (k = 0; k < 4; k++) {
+      int j = (k + r) % 4;
       double t;
-      if (j < 2) {
+      if (j < 3) {
         arpr_scene *s;
         arpr_scene_options o;
         memset(&o, 0, sizeof o);
         if (j == 1) o.branching = 2;
+        if (j == 2) o.wide_only = o.share_positions = o.share_indices = 1;
         t = bench_now();
         if (arpr_scene_create(&s, mesh.positions, mesh.vertex_count, mesh.indices, mesh.triangle_count, &o) != ARPR_OK) exit(1);
         t = bench_now() - t;
@@ -763,10 +766,12 @@ static void run_builds(RTCDevice dev, const scene_def *d) {
       info[0].bytes_per_triangle, info[0].sah_cost);
   out("| arpr, binary (branching 2) | %.3f | %.3f | %.1f | %.2f |\n", first[1], med(&T[1]), info[1].bytes_per_triangle,
       info[1].sah_cost);
+  out("| arpr, %d-wide, wide_only, shared positions and indices | %.3f | %.3f | %.1f | %.2f |\n", info[2].branching,
+      first[2], med(&T[2]), info[2].bytes_per_triangle, info[2].sah_cost);
   out("| Embree %d.%d.%d | %.3f | %.3f | %.1f | - |\n\nRatio arpr default / Embree: first %.2f, median %.2f (below 1: arpr "
-      "faster).\n", RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, first[2], med(&T[2]), e_bytes / mesh.triangle_count,
-      first[0] / first[2],
-      med(&T[0]) / med(&T[2]));
+      "faster).\n", RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, first[3], med(&T[3]), e_bytes / mesh.triangle_count,
+      first[0] / first[3],
+      med(&T[0]) / med(&T[3]));
   obj_free(&mesh);
 }
 

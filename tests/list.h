@@ -32,7 +32,7 @@
   X(test_guards_interval_margins) X(test_guards_allhit_face_on_bound) X(test_guards_careful_plain) \
   X(test_guards_sim_counters) X(test_guards_last_bin_split) \
   X(test_core_one_ray_api) X(test_core_fast_exit) X(test_core_modes_branching) X(test_core_wide_validate) \
-  X(test_core_block_edges) X(test_core_bad_rays) X(test_core_stack) \
+  X(test_core_block_edges) X(test_core_bad_rays) X(test_core_stack) X(test_core_wide_only) \
   X(test_stream_counts_modes) X(test_stream_caller_order) X(test_stream_bad_input_and_memory) \
   X(test_stream_auto_hybrid) X(test_stream_auto_rule) X(test_stream_stack) \
   X(test_instances_modes_identical) X(test_instances_tie_lower_position) X(test_instances_vs_merged) X(test_instances_translation_exact) \

@@ -95,6 +95,14 @@ void test_api_bad_options(void) {
   EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
   memset(&o, 0, sizeof o); o.share_positions = 1; o.share_indices = 1;
   EXPECT_CREATE(ARPR_OK, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.wide_only = 2;
+  EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.wide_only = -1;
+  EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.wide_only = 1; o.branching = 2; /* no wide tree to keep */
+  EXPECT_CREATE(ARPR_ERR_BAD_OPTION, pos4, 4, idx1, 1, &o);
+  memset(&o, 0, sizeof o); o.wide_only = 1; o.branching = 4;
+  EXPECT_CREATE(ARPR_OK, pos4, 4, idx1, 1, &o);
 }
 
 static arpr_status trace(int which, const arpr_scene *s, arpr_packet *p, int mode) {

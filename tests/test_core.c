@@ -424,3 +424,138 @@ void test_core_stack(void) {
   tm_free(&m);
   free(p);
 }
+
+/* wide_only: a wide scene without the binary tree beside it (the tree
+   PACKET and AUTO's camera tiles traverse; those packets then run
+   ADAPTIVE's wide traversal). Against the same scene with the binary tree:
+   the same build (wide tree, SAH cost, bounds), the binary nodes' bytes
+   gone but the root pair's, every mode, the one-ray calls and the streams
+   on the full scene's bits (random packets and a camera tile), PACKET and
+   AUTO's tiles traced as ADAPTIVE (their counters equal ADAPTIVE's, and
+   differ from the full scene's PACKET), and after a refit the same bounds
+   and answers again. */
+static void c_tile_at(arpr_packet *p, const tmesh *m) {
+  float lo[3], hi[3], o[3], d[3];
+  int i, k;
+  tm_bounds(m, lo, hi);
+  for (k = 0; k < 3; k++) o[k] = 0.5f * (lo[k] + hi[k]);
+  o[2] = lo[2] - 2.0f * (hi[2] - lo[2]) - 1.0f; /* in front of the scene, looking along +z at its centre */
+  for (i = 0; i < ARPR_PACKET_MAX; i++) {
+    d[0] = 0.003f * (float)(i % 16 - 8); d[1] = 0.003f * (float)(i / 16 - 8); d[2] = 1; /* a camera tile to AUTO */
+    pk_ray(p, i, o, d, 0, INFINITY);
+  }
+  p->count = ARPR_PACKET_MAX;
+}
+
+static arpr_stats c_stats_of(const arpr_scene *s, const arpr_packet *p, arpr_mode mode, int hybrid) {
+  static arpr_packet g;
+  arpr_trace_options o = arpr_trace_options_default();
+  arpr_stats st;
+  o.hybrid = hybrid;
+  arpr_stats_reset(&st);
+  g = *p;
+  CHECK(arpr_intersect_ex(s, &g, mode, &o, &st) == ARPR_OK);
+  return st;
+}
+
+/* the counters that say which traversal ran */
+static int c_same_walk(const arpr_stats *a, const arpr_stats *b) {
+  return a->rays == b->rays && a->traversal_steps == b->traversal_steps && a->box_tests == b->box_tests &&
+         a->interval_tests == b->interval_tests && a->triangle_tests == b->triangle_tests;
+}
+
+/* The scene's positions moved (scaled by 1.5 and translated) and both
+   scenes refitted to them; checks the bounds agree. */
+static void c_refit_both(arpr_scene *full, arpr_scene *lean, const tmesh *m, const char *what) {
+  float *q = (float *)malloc(sizeof(float) * 3 * m->nv);
+  arpr_scene_info fi, li;
+  uint32_t i;
+  int k;
+  if (!q) { CHECK(q != NULL); return; }
+  for (i = 0; i < 3 * m->nv; i++) q[i] = 1.5f * m->p[i] + (float)(i % 3) - 1.0f;
+  CHECK(arpr_scene_refit(full, q) == ARPR_OK && arpr_scene_refit(lean, q) == ARPR_OK);
+  CHECK(arpr_scene_get_info(full, &fi) == ARPR_OK && arpr_scene_get_info(lean, &li) == ARPR_OK);
+  for (k = 0; k < 3; k++)
+    CHECKF(same_f(fi.bounds_min[k], li.bounds_min[k]) && same_f(fi.bounds_max[k], li.bounds_max[k]),
+           "%s: refitted bounds axis %d: full %a..%a, wide_only %a..%a", what, k, fi.bounds_min[k], fi.bounds_max[k],
+           li.bounds_min[k], li.bounds_max[k]);
+  CHECKF(arpr_scene_validate(lean) == ARPR_OK, "%s: refitted wide_only scene does not validate", what);
+  free(q);
+}
+
+void test_core_wide_only(void) {
+  static const int wide[3] = { 0, 4, 8 };
+  arpr_packet *p = pk_new(), *ri = pk_new(), *ro = pk_new();
+  rng r = { 1008 };
+  int sc, b, k, bad = 0, scenes = scaled(12, 6), walks = 0;
+  long hits = 0, tile_hits = 0;
+  char what[96];
+  for (sc = 0; sc < scenes; sc++) {
+    tmesh m = { 0 };
+    c_mesh(&m, &r, sc);
+    for (b = 0; b < 3; b++) {
+      arpr_scene_options o;
+      arpr_scene *full, *lean;
+      arpr_scene_info fi, li;
+      memset(&o, 0, sizeof o);
+      o.branching = wide[b];
+      full = tm_scene(&m, &o);
+      o.wide_only = 1;
+      lean = tm_scene(&m, &o);
+      CHECK(full != NULL && lean != NULL);
+      if (!full || !lean) { arpr_scene_destroy(full); arpr_scene_destroy(lean); continue; }
+      snprintf(what, sizeof what, "wide_only scene %d branching %d", sc, wide[b]);
+      CHECK(arpr_scene_get_info(full, &fi) == ARPR_OK && arpr_scene_get_info(lean, &li) == ARPR_OK);
+      CHECKF(arpr_scene_validate(lean) == ARPR_OK, "%s: does not validate", what);
+      CHECKF(li.branching == fi.branching && li.wide_node_count == fi.wide_node_count &&
+             li.wide_bytes == fi.wide_bytes && li.node_count == fi.node_count && li.sah_cost == fi.sah_cost &&
+             same_f(li.bounds_min[0], fi.bounds_min[0]) && same_f(li.bounds_max[2], fi.bounds_max[2]),
+             "%s: not the full scene's build (wide nodes %u/%u, binary %u/%u, SAH %g/%g)", what,
+             li.wide_node_count, fi.wide_node_count, li.node_count, fi.node_count, li.sah_cost, fi.sah_cost);
+      { /* 32-byte binary nodes (node_count + the empty slot 1), in 64-byte units; the root pair kept */
+        size_t binary = ((size_t)32 * (fi.node_count + 1) + 63) / 64 * 64;
+        CHECKF(fi.bytes - li.bytes == binary - 64, "%s: %zu bytes, full %zu: %zu less, %zu expected", what, li.bytes,
+               fi.bytes, fi.bytes - li.bytes, binary - 64);
+      }
+      for (k = 0; k < 4; k++) {
+        int kind = (sc + k) % RK_COUNT, n = k == 0 ? 1 + rng_int(&r, ARPR_PACKET_MAX) : ARPR_PACKET_MAX, i;
+        if (k == 3) c_tile_at(p, &m);
+        else pk_fill(p, &r, n, kind, &m, k);
+        trace_ref(full, p, ri, ro);
+        for (i = 0; i < p->count; i++) hits += ri->tri[i] != ARPR_NO_HIT;
+        for (i = 0; k == 3 && i < p->count; i++) tile_hits += ri->tri[i] != ARPR_NO_HIT;
+        bad += check_expected(lean, p, ri, ro, what);
+        if (arpr_stats_enabled()) { /* PACKET (and AUTO on the tile) ran ADAPTIVE's wide traversal */
+          arpr_stats pl = c_stats_of(lean, p, ARPR_MODE_PACKET, 1), al = c_stats_of(lean, p, ARPR_MODE_ADAPTIVE, 0);
+          arpr_stats pf = c_stats_of(full, p, ARPR_MODE_PACKET, 1);
+          CHECKF(c_same_walk(&pl, &al), "%s packet %d: PACKET %llu steps, ADAPTIVE %llu", what, k,
+                 (unsigned long long)pl.traversal_steps, (unsigned long long)al.traversal_steps);
+          walks += !c_same_walk(&pl, &pf); /* the binary tree's walk differs (not on every tiny scene) */
+          if (k == 3) {
+            arpr_stats au = c_stats_of(lean, p, ARPR_MODE_AUTO, 1);
+            CHECKF(c_same_walk(&au, &al), "%s: AUTO's tile %llu steps, ADAPTIVE %llu", what,
+                   (unsigned long long)au.traversal_steps, (unsigned long long)al.traversal_steps);
+          }
+        }
+      }
+      c_refit_both(full, lean, &m, what);
+      {
+        arpr_scene_info after;
+        CHECK(arpr_scene_get_info(lean, &after) == ARPR_OK);
+        CHECKF(after.sah_cost == li.sah_cost, "%s: refit changed the build's SAH cost", what);
+      }
+      pk_fill(p, &r, ARPR_PACKET_MAX, sc % RK_COUNT, &m, 0);
+      trace_ref(full, p, ri, ro);
+      bad += check_expected(lean, p, ri, ro, what);
+      arpr_scene_destroy(full);
+      arpr_scene_destroy(lean);
+    }
+    tm_free(&m);
+  }
+  printf("  wide_only: %ld reference hits (%ld of camera tiles); PACKET walks unlike the full scene's: %d\n", hits,
+         tile_hits, walks);
+  CHECKF(hits > 1000 && tile_hits > 1000, "only %ld hits, %ld of tiles", hits, tile_hits);
+  CHECK(!arpr_stats_enabled() || walks > scenes);
+  CHECK(bad == 0);
+  free(p); free(ri); free(ro);
+}
