@@ -11,7 +11,8 @@
    - bad rays and NULL pointers are misses of the one-ray API;
    - arpr_intersect1 runs in under 2 KB of stack (measured in a thread);
    - the fast robust exit of the one-ray path enters every box holding a
-     hit: rays from, along and at axis-aligned squares at 2^-20..2^30. */
+     hit: rays from, along and at axis-aligned squares at 2^-20..2^30, also
+     with a direction component of 2^-120. */
 #define _POSIX_C_SOURCE 200809L
 #include "util.h"
 #include <pthread.h>
@@ -131,7 +132,7 @@ static void c_squares(tmesh *m, rng *r, float scale) {
 void test_core_fast_exit(void) {
   arpr_packet *p = pk_new(), *ri = pk_new(), *ro = pk_new();
   rng r = { 1009 };
-  long rays = 0, hits = 0;
+  long rays = 0, hits = 0, tiny_hits = 0;
   int e, b, i, k, bad = 0, on = 0;
   char what[96];
   for (e = -20; e <= 30; e += 5) {
@@ -142,7 +143,7 @@ void test_core_fast_exit(void) {
       arpr_scene *s = c_scene(&m, branchings[b]);
       CHECK(s != NULL);
       if (!s) continue;
-      for (k = 0; k < 4; k++) {
+      for (k = 0; k < 5; k++) {
         p->count = ARPR_PACKET_MAX;
         for (i = 0; i < p->count; i++) {
           /* a vertex, an edge midpoint or an inner point of a random triangle */
@@ -160,21 +161,31 @@ void test_core_fast_exit(void) {
             int ax = (A[0] == B[0] && A[0] == C[0]) ? 0 : (A[1] == B[1] && A[1] == C[1]) ? 1 : 2;
             d[ax] = ldexpf(d[ax], -rng_int(&r, 20));
             for (j = 0; j < 3; j++) o[j] = pt[j] - 3 * scale * d[j];
-          } else { /* from afar, at the point */
+          } else if (k < 4) { /* from afar, at the point */
             for (j = 0; j < 3; j++) o[j] = pt[j] - (k == 2 ? 2 : 40) * scale * d[j];
+          } else { /* from afar with one direction component 2^-120 (normal, its reciprocal 2^120): origin
+                      times reciprocal overflows float from scale 2^8 on (a node test that took o * rcp once
+                      per ray, the fused form, lost these hits: measured, not kept) */
+            d[i % 3] = copysignf(ldexpf(1.0f, -120), d[i % 3]);
+            for (j = 0; j < 3; j++) o[j] = pt[j] - 2 * scale * d[j];
           }
           pk_ray(p, i, o, d, 0.0f, INFINITY);
         }
         snprintf(what, sizeof what, "squares 2^%d branching %d kind %d", e, branchings[b], k);
-        bad += c_one_ray(s, p, ri, ro, what, &rays, &hits);
+        {
+          long h0 = hits;
+          bad += c_one_ray(s, p, ri, ro, what, &rays, &hits);
+          if (k == 4 && e >= 10) tiny_hits += hits - h0;
+        }
       }
       arpr_scene_destroy(s);
     }
     tm_free(&m);
   }
-  printf("  %ld rays (%d from a surface), %ld hits at 2^-20..2^30: the one-ray calls equal the reference\n", rays,
-         on, hits);
+  printf("  %ld rays (%d from a surface), %ld hits at 2^-20..2^30 (%ld with a 2^-120 direction component at 2^10 and "
+         "up): the one-ray calls equal the reference\n", rays, on, hits, tiny_hits);
   CHECK(bad == 0);
+  CHECKF(tiny_hits > 0, "no hit of the rays whose origin times reciprocal overflows: the case did not happen");
   CHECKF(hits > rays / 3 && hits < rays, "%ld hits of %ld rays: the case did not happen", hits, rays);
   free(p); free(ri); free(ro);
 }
