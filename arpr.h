@@ -437,7 +437,8 @@ typedef struct arpr_scene_options {
   int branching;     /* children per node of the wide tree: 0 = 8 (the
                         fastest on every back end, measured), 4, 8, or 2 =
                         the paper's binary tree only (every mode then
-                        traverses it; PACKET always does) */
+                        traverses it; PACKET always does, but in a
+                        wide_only scene) */
   int cull_back;     /* 1: a triangle seen from its back (front = 0 in the
                         hit) is never hit, in every mode */
   int share_positions; /* 1: keep a pointer to the caller's positions
@@ -447,8 +448,8 @@ typedef struct arpr_scene_options {
                         of a copy, 12 bytes per triangle less (they must
                         stay alive and unchanged until the scene is
                         destroyed) */
-  int wide_only;       /* 1: keep the wide tree only (branching 4 or 8; 2
-                        is ARPR_ERR_BAD_OPTION): the binary tree that
+  int wide_only;       /* 1: keep the wide tree only (branching 0, 4 or 8;
+                        2 is ARPR_ERR_BAD_OPTION): the binary tree that
                         PACKET and AUTO's camera tiles traverse beside it
                         is dropped (32 bytes per binary node: 19.9 bytes
                         per triangle on Conference), and those packets run
@@ -4699,10 +4700,19 @@ ARPR__INLINE int arpr__leaf1(const arpr_scene *s, arpr__ray1 *q, uint32_t first,
 }
 
 /* Every triangle of the scene against one ray, leaf by leaf in node order
-   (the reference's brute force). */
+   (the reference's brute force; a wide_only scene's leaves are its wide
+   slots, the same leaves: the order does not change the answer). */
 static void arpr__all1(const arpr_scene *s, arpr__ray1 *q) {
   uint32_t i;
-  for (i = 0; i <= s->info.node_count; i++) {
+  int S = (int)s->wide_slots, j;
+  for (i = 0; s->wide_only && i < s->wide_count; i++) {
+    const float *nd = arpr__wnode(s, i);
+    for (j = 0; j < S; j++) {
+      uint32_t cnt = arpr__wcount(nd, j, S);
+      if (cnt && arpr__leaf1(s, q, arpr__wchild(nd, j, S), cnt)) return;
+    }
+  }
+  for (i = 0; !s->wide_only && i <= s->info.node_count; i++) {
     const arpr__node *n = &s->nodes[i];
     if (arpr__node_count(n) && arpr__leaf1(s, q, arpr__node_first(n), arpr__node_count(n))) return;
   }

@@ -443,8 +443,8 @@ void test_core_stack(void) {
    gone but the root pair's, every mode, the one-ray calls and the streams
    on the full scene's bits (random packets and a camera tile), PACKET and
    AUTO's tiles traced as ADAPTIVE (their counters equal ADAPTIVE's, and
-   differ from the full scene's PACKET), and after a refit the same bounds
-   and answers again. */
+   differ from the full scene's PACKET), the reference on it (plain and as
+   an instance), and after a refit the same bounds and answers again. */
 static void c_tile_at(arpr_packet *p, const tmesh *m) {
   float lo[3], hi[3], o[3], d[3];
   int i, k;
@@ -473,6 +473,36 @@ static arpr_stats c_stats_of(const arpr_scene *s, const arpr_packet *p, arpr_mod
 static int c_same_walk(const arpr_stats *a, const arpr_stats *b) {
   return a->rays == b->rays && a->traversal_steps == b->traversal_steps && a->box_tests == b->box_tests &&
          a->interval_tests == b->interval_tests && a->triangle_tests == b->triangle_tests;
+}
+
+/* The reference on the wide_only scene, plain and as the one instance
+   (identity) of an instance scene, against the full scene's (ri, ro);
+   returns the mismatches. */
+static int c_lean_reference(const arpr_scene *lean, const arpr_packet *p, const arpr_packet *ri, const arpr_packet *ro,
+                            const char *what) {
+  arpr_packet *li = pk_new(), *lo = pk_new();
+  arpr_instance in;
+  arpr_scene *is = NULL;
+  int pass, i, bad = 0;
+  memset(&in, 0, sizeof in);
+  in.scene = lean;
+  in.transform[0] = in.transform[5] = in.transform[10] = 1;
+  in.mask = ~0u; /* every ray */
+  CHECK(arpr_scene_create_instances(&is, &in, 1, NULL) == ARPR_OK);
+  for (pass = 0; pass < 2 && is; pass++) {
+    trace_ref(pass ? is : lean, p, li, lo);
+    for (i = 0; i < p->count; i++) {
+      int ok = li->tri[i] == ri->tri[i] && same_f(li->tmax[i], ri->tmax[i]) && same_f(li->u[i], ri->u[i]) &&
+               same_f(li->v[i], ri->v[i]) && lo->occluded[i] == ro->occluded[i];
+      CHECKF(ok, "%s: the reference on the wide_only scene%s, ray %d: tri %u t %a occ %d, full scene tri %u t %a occ %d",
+             what, pass ? " as an instance" : "", i, li->tri[i], li->tmax[i], lo->occluded[i], ri->tri[i], ri->tmax[i],
+             ro->occluded[i]);
+      bad += !ok;
+    }
+  }
+  arpr_scene_destroy(is);
+  free(li); free(lo);
+  return bad;
 }
 
 /* The scene's positions moved (scaled by 1.5 and translated) and both
@@ -536,6 +566,7 @@ void test_core_wide_only(void) {
         for (i = 0; i < p->count; i++) hits += ri->tri[i] != ARPR_NO_HIT;
         for (i = 0; k == 3 && i < p->count; i++) tile_hits += ri->tri[i] != ARPR_NO_HIT;
         bad += check_expected(lean, p, ri, ro, what);
+        bad += c_lean_reference(lean, p, ri, ro, what);
         if (arpr_stats_enabled()) { /* PACKET (and AUTO on the tile) ran ADAPTIVE's wide traversal */
           arpr_stats pl = c_stats_of(lean, p, ARPR_MODE_PACKET, 1), al = c_stats_of(lean, p, ARPR_MODE_ADAPTIVE, 0);
           arpr_stats pf = c_stats_of(full, p, ARPR_MODE_PACKET, 1);
