@@ -2806,7 +2806,8 @@ static void arpr__fill_blocks(arpr_scene *s, const arpr__node *tn, uint32_t coun
 static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, uint32_t m, uint32_t live,
                               const arpr__temp *t, const arpr__collapse *c, const float *pos,
                               uint32_t nv, const uint32_t *idx, uint32_t nt, int share, int wide_only) {
-  uint32_t kept = (wide_only && c) ? 2 : b->node_count; /* binary nodes in the block */
+  int lean = wide_only && c; /* (a binary scene keeps its tree whatever the option) */
+  uint32_t kept = lean ? 2 : b->node_count; /* binary nodes in the block */
   size_t o_nodes = arpr__round64(sizeof(arpr_scene));
   size_t wide_bytes = c ? sizeof(float) * 8 * (size_t)c->slots * c->count : 0;
   size_t block_bytes = c ? sizeof(float) * (ARPR__UNIT * c->units + ARPR__W) : 0; /* + the tail loads' floats */
@@ -2834,7 +2835,7 @@ static arpr_scene *arpr__pack(const arpr_allocator *al, const arpr__builder *b, 
   s->tri_count = m;
   s->info.wide_bytes = wide_bytes + block_bytes;
   memcpy(s->nodes, t->nodes, sizeof(arpr__node) * kept);
-  s->wide_only = wide_only && c;
+  s->wide_only = lean;
   if (!(share & 1)) memcpy(s->own_positions, pos, sizeof(float) * 3 * (size_t)nv);
   if (!(share & 2)) memcpy(base + o_idx, idx, sizeof(uint32_t) * 3 * (size_t)nt);
   for (i = 0; !c && i < m; i++) arpr__tri_set(&s->tris[i], pos, idx, t->ids[i], i < live);
@@ -3686,12 +3687,14 @@ ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   if (!s) return ARPR_ERR_NULL;
   if (s->inst) return arpr__validate_instances(s);
   if (s->tri_count == 0) return ARPR_OK;
-  seen = (uint8_t *)arpr__alloc(&s->alloc, s->tri_count);
-  if (!seen) return ARPR_ERR_OUT_OF_MEMORY;
-  memset(seen, 0, s->tri_count);
-  ok = s->wide_only || arpr__validate_node(s, 0, 0, seen); /* wide_only: no binary tree below the root */
-  for (i = 0; ok && !s->wide_only && i < s->tri_count; i++) ok = seen[i];
-  arpr__free(&s->alloc, seen);
+  if (!s->wide_only) { /* a wide_only scene has no binary tree below the root */
+    seen = (uint8_t *)arpr__alloc(&s->alloc, s->tri_count);
+    if (!seen) return ARPR_ERR_OUT_OF_MEMORY;
+    memset(seen, 0, s->tri_count);
+    ok = arpr__validate_node(s, 0, 0, seen);
+    for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
+    arpr__free(&s->alloc, seen);
+  } else ok = 1;
   if (ok && s->wide) { /* flags per caller triangle: each live one seen once */
     uint32_t n = s->info.triangle_count, got = 0;
     seen = (uint8_t *)arpr__alloc(&s->alloc, n);
@@ -4704,15 +4707,17 @@ ARPR__INLINE int arpr__leaf1(const arpr_scene *s, arpr__ray1 *q, uint32_t first,
    slots, the same leaves: the order does not change the answer). */
 static void arpr__all1(const arpr_scene *s, arpr__ray1 *q) {
   uint32_t i;
-  int S = (int)s->wide_slots, j;
-  for (i = 0; s->wide_only && i < s->wide_count; i++) {
-    const float *nd = arpr__wnode(s, i);
-    for (j = 0; j < S; j++) {
-      uint32_t cnt = arpr__wcount(nd, j, S);
-      if (cnt && arpr__leaf1(s, q, arpr__wchild(nd, j, S), cnt)) return;
-    }
+  if (s->wide_only) {
+    int S = (int)s->wide_slots, j;
+    for (i = 0; i < s->wide_count; i++)
+      for (j = 0; j < S; j++) {
+        const float *nd = arpr__wnode(s, i);
+        uint32_t cnt = arpr__wcount(nd, j, S);
+        if (cnt && arpr__leaf1(s, q, arpr__wchild(nd, j, S), cnt)) return;
+      }
+    return;
   }
-  for (i = 0; !s->wide_only && i <= s->info.node_count; i++) {
+  for (i = 0; i <= s->info.node_count; i++) {
     const arpr__node *n = &s->nodes[i];
     if (arpr__node_count(n) && arpr__leaf1(s, q, arpr__node_first(n), arpr__node_count(n))) return;
   }
