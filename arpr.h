@@ -7484,7 +7484,8 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
            (fewer, fuller leaves: 118.4 -> 100.7 bytes per triangle on
            Conference). Scene option wide_only: no binary tree beside the
            wide one (80.8 bytes per triangle; 61.8 with shared positions and
-           indices).
+           indices). SIMD groups on the wide tree keep no entry distances
+           for occlusion rays (16 lanes: shadow rays +3-4%).
       0.2  (2026-12-15) wide BVH (4/8 children, SoA child boxes, collapsed
            from the binary tree) with triangle leaf blocks for SINGLE and
            the new arpr_intersect1/arpr_occluded1; scene option branching.
