@@ -5215,11 +5215,13 @@ static void arpr__trace_simd(arpr__rays *r, int p, int lanes, uint32_t start, in
    the others are pushed with their lanes and entry distances, farthest first, and a popped entry keeps the lanes
    still live whose entry is within their culling distance. An occlusion
    ray's culling distance never falls while it is live (its first accepted
-   hit ends it), so its entries are not culled again at the pop and keep
-   no distances (>>occlusion_cull: in one process on the captured
-   Conference diffuse-2 shadow rays, 16 lanes: SIMD +3.4%, ADAPTIVE +3.5%,
-   AUTO +4.2%; SSE SIMD +4.9%, the one-ray kernel level, so it keeps its
-   check). A leaf slot's
+   hit ends it and leaves the lanes; a lane that starts dead, a padding or
+   done record, has tlo = FLT_MAX and enters no box), so occlusion entries
+   keep no distances and are not culled again at the pop (in one process
+   on the captured Conference diffuse-2 shadow rays, 16 lanes: SIMD +3.4%,
+   ADAPTIVE +3.5%, AUTO +4.2%; SSE SIMD +4.9%; the same change measured
+   level in the one-ray kernel and is not made there, nor in the binary
+   tree's arpr__trace_simd). A leaf slot's
    block is tested triangle by triangle, read in place (arpr__leaf_triv).
    Once at most ARPR__SIMD_ALONE lanes enter an inner node, each goes on
    alone from it with the one-ray kernel (Benthin et al. 2012's hybrid;
@@ -5311,7 +5313,7 @@ ARPR__INLINE void arpr__trace_simd_wide(arpr__rays *r, int p, int lanes, int S, 
           for (i = 0; i < n; i++) o[i] = i; /* the last slot taken first */
         }
         for (i = 0; i < n - 1; i++) {
-          if (!r->occlusion) stn[sp] = ctn[o[i]]; /* (>>occlusion_cull) */
+          if (!r->occlusion) stn[sp] = ctn[o[i]]; /* occlusion: no distances (above) */
           se[sp].ref = arpr__wchild(nd, cj[o[i]], S);
           se[sp].count = arpr__wcount(nd, cj[o[i]], S);
           se[sp].mask = cm[o[i]];

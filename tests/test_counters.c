@@ -321,60 +321,76 @@ void test_counters_simd_wide(void) {
   free(p); free(out);
 }
 
-/* SIMD mode on the wide tree, a group's pushed entry culled at the pop:
-   T0 and T2 = T0 + (0,0,3) (plane z = y + 3), one behind the other along
-   +z. Root box 1x1x4, area 1 + 4 + 4 = 9, each leaf's 3: 1 + (3 + 3)/9 =
-   1.67 < 2, so 3 nodes, 2 leaves; wide node 0 holds both in two slots.
-   W rays (a full group: more than ARPR__SIMD_ALONE, so it stays a group) at
-   x = 0.25 + i/64, y = 0.25 from z = -1 along +z hit T0 at t = 1.25
-   and would hit T2 at t = 4.25. Intersection: root step, box 2 (its used
-   slots), both entered by every lane; the nearer (T0, entry ~1) first,
-   T2 (entry ~4) pushed with its lanes and entry distances. {T0}: step,
-   leaf, 1 triangle test: every lane's culling distance falls to about
-   1.25, so the popped T2 keeps no lane: box 2, steps 2, leaves 1, tri 1.
-   Occlusion: the first leaf ends every lane: the same counts (the pop is
-   never reached). Without the pop's cull T2 would add a step, a leaf and a
-   triangle test. */
-void test_counters_simd_wide_cull(void) {
+/* The pop's cull, in each traversal: T0 and T2 = T0 + (0,0,3) (plane
+   z = y + 3), one behind the other along +z. Root box 1x1x4, area 1 + 4 +
+   4 = 9, each leaf's 3: 1 + (3 + 3)/9 = 1.67 < 2, so 3 nodes, 2 leaves; a
+   wide tree's node 0 holds both in two slots. Rays at x = 0.25 + i/64,
+   y = 0.25 from z = -1 along +z hit T0 at t = 1.25 and would hit T2 at
+   t = 4.25. Every traversal enters both children at the root and goes to
+   the nearer (T0, entry ~1) with T2 (entry ~4) pushed; after T0's hit the
+   ray's culling distance is about 1.25, so the popped T2 is dropped:
+   - wide tree, SIMD, W rays (a full group: more than ARPR__SIMD_ALONE, so
+     it stays a group): root step, box 2 (its used slots); {T0}: step,
+     leaf, 1 triangle test: box 2, steps 2, leaves 1, tri 1;
+   - wide tree, SINGLE (the one-ray kernel), 1 ray: root step, its child
+     test of NL = min(W, 8) slots up to the 2 used ones ((2 + NL - 1) / NL
+     box tests), {T0}: box (2 + NL - 1) / NL, steps 2, leaves 1, tri 1;
+   - binary tree (branching 2), SIMD (W rays) and SINGLE (1 ray): root box
+     test, step, both children tested (2): box 3, steps 2, leaves 1, tri 1.
+   Occlusion: the first leaf visited ends every ray (T2 may be the one
+   visited first): the same counts. Without the pop's cull T2 would add a
+   step, a leaf and a triangle test. */
+void test_counters_pop_cull(void) {
   tmesh m;
-  arpr_scene_options so;
-  arpr_scene *s;
-  arpr_scene_info in;
   arpr_packet *p = pk_new(), *out = pk_new();
-  int occ, i, n = TEST_W;
+  int occ, i, b;
   float dz;
   if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
   if (TEST_W == 0) { free(p); free(out); SKIP("back end width not derived"); }
   memset(&m, 0, sizeof m);
   for (dz = 0; dz <= 3; dz += 3) {
-    uint32_t a = tm_vert(&m, 0, 0, dz), b = tm_vert(&m, 1, 0, dz), c = tm_vert(&m, 0, 1, 1 + dz);
-    tm_tri(&m, a, b, c);
+    uint32_t a = tm_vert(&m, 0, 0, dz), c = tm_vert(&m, 1, 0, dz), d = tm_vert(&m, 0, 1, 1 + dz);
+    tm_tri(&m, a, c, d);
   }
-  memset(&so, 0, sizeof so);
-  so.branching = 8;
-  s = counter_scene(&m, &so);
-  CHECK(s != NULL);
-  if (!s) { tm_free(&m); free(p); free(out); return; }
-  arpr_scene_get_info(s, &in);
-  CHECKF(in.node_count == 3 && in.leaf_count == 2 && in.wide_node_count == 1, "tree: %u nodes, %u leaves, %u wide",
-         in.node_count, in.leaf_count, in.wide_node_count);
-  p->count = n;
-  for (i = 0; i < n; i++) {
-    float o[3], d[3];
-    o[0] = 0.25f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = -1; /* exact steps: x + y <= 0.73 */
-    d[0] = 0; d[1] = 0; d[2] = 1;
-    pk_ray(p, i, o, d, 0, INFINITY);
+  for (b = 0; b < 2; b++) {
+    arpr_scene_options so;
+    arpr_scene *s;
+    arpr_scene_info in;
+    int single;
+    memset(&so, 0, sizeof so);
+    so.branching = b ? 2 : 8;
+    s = counter_scene(&m, &so);
+    CHECK(s != NULL);
+    if (!s) continue;
+    arpr_scene_get_info(s, &in);
+    CHECKF(in.node_count == 3 && in.leaf_count == 2 && in.wide_node_count == (b ? 0u : 1u),
+           "branching %d tree: %u nodes, %u leaves, %u wide", so.branching, in.node_count, in.leaf_count,
+           in.wide_node_count);
+    for (single = 0; single < 2; single++) {
+      int n = single ? 1 : TEST_W;
+      long nl = TEST_W < 8 ? TEST_W : 8;
+      p->count = n;
+      for (i = 0; i < n; i++) {
+        float o[3], d[3];
+        o[0] = 0.25f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = -1; /* exact steps: x + y <= 0.73 */
+        d[0] = 0; d[1] = 0; d[2] = 1;
+        pk_ray(p, i, o, d, 0, INFINITY);
+      }
+      for (occ = 0; occ < 2; occ++) {
+        want w = { 3, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
+        arpr_stats st;
+        int bad = 0;
+        if (!b) w.box = single ? (2 + nl - 1) / nl : 2;
+        st = trace(s, p, single ? ARPR_MODE_SINGLE : ARPR_MODE_SIMD, NULL, occ, out);
+        expect(b ? (single ? "binary single" : "binary simd") : (single ? "wide single" : "wide simd"), &st, w);
+        for (i = 0; i < n; i++)
+          bad += occ ? out->occluded[i] != 1 : (out->tri[i] != 0 || out->tmax[i] != 1.25f);
+        CHECKF(bad == 0, "pop cull (branching %d, %s, occlusion %d): %d of %d rays with wrong answers", so.branching,
+               single ? "single" : "simd", occ, bad, n);
+      }
+    }
+    arpr_scene_destroy(s);
   }
-  for (occ = 0; occ < 2; occ++) {
-    want w = { 2, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
-    arpr_stats st = trace(s, p, ARPR_MODE_SIMD, NULL, occ, out);
-    int bad = 0;
-    expect(occ ? "simd wide cull occ" : "simd wide cull", &st, w);
-    for (i = 0; i < n; i++)
-      bad += occ ? out->occluded[i] != 1 : (out->tri[i] != 0 || out->tmax[i] != 1.25f);
-    CHECKF(bad == 0, "simd wide cull%s: %d of %d rays with wrong answers", occ ? " occ" : "", bad, n);
-  }
-  arpr_scene_destroy(s);
   tm_free(&m);
   free(p); free(out);
 }
