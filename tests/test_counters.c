@@ -339,11 +339,15 @@ void test_counters_simd_wide(void) {
      test, step, both children tested (2): box 3, steps 2, leaves 1, tri 1.
    Occlusion: the first leaf visited ends every ray (T2 may be the one
    visited first): the same counts. Without the pop's cull T2 would add a
-   step, a leaf and a triangle test. */
+   step, a leaf and a triangle test. The same rays reversed (from z = 10
+   along -z: T2 at t = 6.75, T0's box entered at t = 9) give the same
+   counts with T2 the nearer child, in the second slot (T0 has the lower
+   centroid): a traversal that did not take the nearer child first would
+   visit both leaves. */
 void test_counters_pop_cull(void) {
   tmesh m;
   arpr_packet *p = pk_new(), *out = pk_new();
-  int occ, i, b;
+  int occ, i, b, up;
   float dz;
   if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
   if (TEST_W == 0) { free(p); free(out); SKIP("back end width not derived"); }
@@ -366,27 +370,31 @@ void test_counters_pop_cull(void) {
     CHECKF(in.node_count == 3 && in.leaf_count == 2 && in.wide_node_count == (b ? 0u : 1u),
            "branching %d tree: %u nodes, %u leaves, %u wide", so.branching, in.node_count, in.leaf_count,
            in.wide_node_count);
-    for (single = 0; single < 2; single++) {
-      int n = single ? 1 : TEST_W;
+    for (single = 0; single < 4; single++) {
+      int n = single & 1 ? 1 : TEST_W;
       long nl = TEST_W < 8 ? TEST_W : 8;
+      up = single < 2; /* along +z, then -z */
       p->count = n;
       for (i = 0; i < n; i++) {
         float o[3], d[3];
-        o[0] = 0.25f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = -1; /* exact steps: x + y <= 0.73 */
-        d[0] = 0; d[1] = 0; d[2] = 1;
+        o[0] = 0.25f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = up ? -1.0f : 10.0f; /* exact steps: x + y <= 0.73 */
+        d[0] = 0; d[1] = 0; d[2] = up ? 1.0f : -1.0f;
         pk_ray(p, i, o, d, 0, INFINITY);
       }
       for (occ = 0; occ < 2; occ++) {
         want w = { 3, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
         arpr_stats st;
         int bad = 0;
-        if (!b) w.box = single ? (2 + nl - 1) / nl : 2;
-        st = trace(s, p, single ? ARPR_MODE_SINGLE : ARPR_MODE_SIMD, NULL, occ, out);
-        expect(b ? (single ? "binary single" : "binary simd") : (single ? "wide single" : "wide simd"), &st, w);
+        char what[64];
+        if (!b) w.box = single & 1 ? (2 + nl - 1) / nl : 2;
+        st = trace(s, p, single & 1 ? ARPR_MODE_SINGLE : ARPR_MODE_SIMD, NULL, occ, out);
+        snprintf(what, sizeof what, "%s %s %s%s", b ? "binary" : "wide", single & 1 ? "single" : "simd",
+                 up ? "+z" : "-z", occ ? " occ" : "");
+        expect(what, &st, w);
         for (i = 0; i < n; i++)
-          bad += occ ? out->occluded[i] != 1 : (out->tri[i] != 0 || out->tmax[i] != 1.25f);
-        CHECKF(bad == 0, "pop cull (branching %d, %s, occlusion %d): %d of %d rays with wrong answers", so.branching,
-               single ? "single" : "simd", occ, bad, n);
+          bad += occ ? out->occluded[i] != 1
+                     : (out->tri[i] != (up ? 0u : 1u) || out->tmax[i] != (up ? 1.25f : 6.75f));
+        CHECKF(bad == 0, "pop cull (%s): %d of %d rays with wrong answers", what, bad, n);
       }
     }
     arpr_scene_destroy(s);
