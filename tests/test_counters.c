@@ -403,67 +403,75 @@ void test_counters_pop_cull(void) {
   free(p); free(out);
 }
 
-/* Occlusion order on the wide tree (>>occlusion_order): B = (0,0,1)
-   (1,1,1) (1,1,1.1), a sliver in the plane x = y (area 0.07, box
-   [0,1]^2 x [1,1.1], half area 1.2), and A = (0,0,3) (2,0,3) (0,2,3)
-   (area 2, box [0,2]^2 at z = 3, half area 4). Root half area 12: 1 + (1.2
-   + 4)/12 = 1.43 < 2 (binary costs) and 0.15 + 5.2/12 = 0.58 < 1 block
-   (wide costs): two leaves, in two slots of wide node 0. Scores: B 2 *
-   0.07 / 2.4 = 0.06, A 2 * 2 / 8 = 0.5: A takes the last slot. Rays at
-   x = 0.625 + i/64, y = 0.25 from z = 0 along +z enter B's box at t = 1 but
-   miss B (x != y) and hit A at t = 3.
-   - Occlusion tests the last slot first: A, and the ray is done: the one-
-     ray kernel (SINGLE, 1 ray) box (2 + NL - 1) / NL, steps 2, leaves 1,
-     tri 1; SIMD (W rays) box 2, steps 2, leaves 1, tri 1.
-   - Intersection takes the nearer first: B (no hit), then A: steps 3,
-     leaves 2, tri 2 (box as above).
-   Occlusion rays visiting the nearer child first would visit both. */
+/* Occlusion order on the wide tree (>>occlusion_order): K = 1 or 2
+   slivers B1 = (0,0,1) (1,1,1) (1,1,1.1) and B2 = B1 + (0,0,1), in the
+   plane x = y (area 0.07, boxes [0,1]^2 x [1,1.1] and x [2,2.1], half area
+   1.2), and A = (0,0,4) (2,0,4) (0,2,4) (area 2, box [0,2]^2 at z = 4,
+   half area 4). Wide costs: B1 | B2 0.15 + 2.4/3.2 = 0.9 < 1 block; B | A
+   with K = 1: 0.15 + 5.2/12 = 0.58 < 1 (binary costs 1 + 5.2/12 < 2 as
+   well): every triangle its own leaf, K + 1 leaves in K + 1 slots of wide
+   node 0. Scores: each B 2 * 0.07 / 2.4 = 0.06, A 2 * 2 / 8 = 0.5: A
+   takes the last slot. Rays at x = 0.625 + i/64, y = 0.25 from z = 0
+   along +z enter every B's box but miss B (x != y) and hit A at t = 4.
+   - Occlusion takes the last slot first (K = 1: the swap of two children;
+     K = 2: the pushed entries left in slot order, the last on top): A,
+     and the ray is done. One-ray kernel (SINGLE, 1 ray): box
+     (K + 1 + NL - 1) / NL, steps 2, leaves 1, tri 1; SIMD (W rays): box
+     K + 1, steps 2, leaves 1, tri 1.
+   - Intersection takes the nearest first: every B (no hit), then A:
+     steps 2 + K, leaves 1 + K, tri 1 + K.
+   Occlusion rays visiting the nearer children first would visit them all. */
 void test_counters_occlusion_order(void) {
-  tmesh m;
-  arpr_scene_options so;
-  arpr_scene *s;
-  arpr_scene_info in;
   arpr_packet *p = pk_new(), *out = pk_new();
-  int occ, i, single;
+  int occ, i, single, k;
   long nl = TEST_W < 8 ? TEST_W : 8;
   if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
   if (TEST_W == 0) { free(p); free(out); SKIP("back end width not derived"); }
-  memset(&m, 0, sizeof m);
-  tm_tri(&m, tm_vert(&m, 0, 0, 1), tm_vert(&m, 1, 1, 1), tm_vert(&m, 1, 1, 1.1f));
-  tm_tri(&m, tm_vert(&m, 0, 0, 3), tm_vert(&m, 2, 0, 3), tm_vert(&m, 0, 2, 3));
-  memset(&so, 0, sizeof so);
-  so.branching = 8;
-  s = counter_scene(&m, &so);
-  CHECK(s != NULL);
-  if (!s) { tm_free(&m); free(p); free(out); return; }
-  arpr_scene_get_info(s, &in);
-  CHECKF(in.node_count == 3 && in.leaf_count == 2 && in.wide_node_count == 1, "tree: %u nodes, %u leaves, %u wide",
-         in.node_count, in.leaf_count, in.wide_node_count);
-  for (single = 0; single < 2; single++) {
-    int n = single ? 1 : TEST_W;
-    p->count = n;
-    for (i = 0; i < n; i++) {
-      float o[3], d[3];
-      o[0] = 0.625f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = 0; /* exact: t = 3 exactly */
-      d[0] = 0; d[1] = 0; d[2] = 1;
-      pk_ray(p, i, o, d, 0, INFINITY);
+  for (k = 1; k <= 2; k++) {
+    tmesh m;
+    arpr_scene_options so;
+    arpr_scene *s;
+    arpr_scene_info in;
+    float z;
+    memset(&m, 0, sizeof m);
+    for (z = 1; z <= (float)k; z += 1)
+      tm_tri(&m, tm_vert(&m, 0, 0, z), tm_vert(&m, 1, 1, z), tm_vert(&m, 1, 1, z + 0.1f));
+    tm_tri(&m, tm_vert(&m, 0, 0, 4), tm_vert(&m, 2, 0, 4), tm_vert(&m, 0, 2, 4));
+    memset(&so, 0, sizeof so);
+    so.branching = 8;
+    s = counter_scene(&m, &so);
+    CHECK(s != NULL);
+    if (!s) { tm_free(&m); continue; }
+    arpr_scene_get_info(s, &in);
+    CHECKF(in.node_count == 2u * (uint32_t)k + 1 && in.leaf_count == (uint32_t)k + 1 && in.wide_node_count == 1,
+           "K = %d tree: %u nodes, %u leaves, %u wide", k, in.node_count, in.leaf_count, in.wide_node_count);
+    for (single = 0; single < 2; single++) {
+      int n = single ? 1 : TEST_W;
+      p->count = n;
+      for (i = 0; i < n; i++) {
+        float o[3], d[3];
+        o[0] = 0.625f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = 0; /* exact: t = 4 exactly */
+        d[0] = 0; d[1] = 0; d[2] = 1;
+        pk_ray(p, i, o, d, 0, INFINITY);
+      }
+      for (occ = 0; occ < 2; occ++) {
+        want w = { 0, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
+        arpr_stats st;
+        int bad = 0;
+        char what[48];
+        w.box = single ? (k + 1 + nl - 1) / nl : k + 1;
+        if (!occ) { w.tri = 1 + k; w.steps = 2 + k; w.leaves = 1 + k; }
+        st = trace(s, p, single ? ARPR_MODE_SINGLE : ARPR_MODE_SIMD, NULL, occ, out);
+        snprintf(what, sizeof what, "occlusion order K = %d: %s%s", k, single ? "single" : "simd", occ ? " occ" : "");
+        expect(what, &st, w);
+        for (i = 0; i < n; i++)
+          bad += occ ? out->occluded[i] != 1 : (out->tri[i] != (uint32_t)k || out->tmax[i] != 4.0f);
+        CHECKF(bad == 0, "%s: %d of %d rays with wrong answers", what, bad, n);
+      }
     }
-    for (occ = 0; occ < 2; occ++) {
-      want w = { 2, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
-      arpr_stats st;
-      int bad = 0;
-      char what[48];
-      if (single) w.box = (2 + nl - 1) / nl;
-      if (!occ) { w.tri = 2; w.steps = 3; w.leaves = 2; }
-      st = trace(s, p, single ? ARPR_MODE_SINGLE : ARPR_MODE_SIMD, NULL, occ, out);
-      snprintf(what, sizeof what, "occlusion order: %s%s", single ? "single" : "simd", occ ? " occ" : "");
-      expect(what, &st, w);
-      for (i = 0; i < n; i++) bad += occ ? out->occluded[i] != 1 : (out->tri[i] != 1 || out->tmax[i] != 3.0f);
-      CHECKF(bad == 0, "%s: %d of %d rays with wrong answers", what, bad, n);
-    }
+    arpr_scene_destroy(s);
+    tm_free(&m);
   }
-  arpr_scene_destroy(s);
-  tm_free(&m);
   free(p); free(out);
 }
 
