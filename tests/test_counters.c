@@ -321,6 +321,18 @@ void test_counters_simd_wide(void) {
   free(p); free(out);
 }
 
+/* n rays at x = x0 + i/64 (exact steps), y = 0.25, z = z0, along (0, 0, dz) */
+static void column(arpr_packet *p, int n, float x0, float z0, float dz) {
+  int i;
+  p->count = n;
+  for (i = 0; i < n; i++) {
+    float o[3], d[3];
+    o[0] = x0 + 0.015625f * (float)i; o[1] = 0.25f; o[2] = z0;
+    d[0] = 0; d[1] = 0; d[2] = dz;
+    pk_ray(p, i, o, d, 0, INFINITY);
+  }
+}
+
 /* The pop's cull, in each traversal: T0 and T2 = T0 + (0,0,3) (plane
    z = y + 3), one behind the other along +z. Root box 1x1x4, area 1 + 4 +
    4 = 9, each leaf's 3: 1 + (3 + 3)/9 = 1.67 < 2, so 3 nodes, 2 leaves; a
@@ -374,13 +386,7 @@ void test_counters_pop_cull(void) {
       int n = single & 1 ? 1 : TEST_W;
       long nl = TEST_W < 8 ? TEST_W : 8;
       up = single < 2; /* along +z, then -z */
-      p->count = n;
-      for (i = 0; i < n; i++) {
-        float o[3], d[3];
-        o[0] = 0.25f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = up ? -1.0f : 10.0f; /* exact steps: x + y <= 0.73 */
-        d[0] = 0; d[1] = 0; d[2] = up ? 1.0f : -1.0f;
-        pk_ray(p, i, o, d, 0, INFINITY);
-      }
+      column(p, n, 0.25f, up ? -1.0f : 10.0f, up ? 1.0f : -1.0f); /* x + y <= 0.73 */
       for (occ = 0; occ < 2; occ++) {
         want w = { 3, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
         arpr_stats st;
@@ -447,13 +453,7 @@ void test_counters_occlusion_order(void) {
            "K = %d tree: %u nodes, %u leaves, %u wide", k, in.node_count, in.leaf_count, in.wide_node_count);
     for (single = 0; single < 2; single++) {
       int n = single ? 1 : TEST_W;
-      p->count = n;
-      for (i = 0; i < n; i++) {
-        float o[3], d[3];
-        o[0] = 0.625f + 0.015625f * (float)i; o[1] = 0.25f; o[2] = 0; /* exact: t = 4 exactly */
-        d[0] = 0; d[1] = 0; d[2] = 1;
-        pk_ray(p, i, o, d, 0, INFINITY);
-      }
+      column(p, n, 0.625f, 0, 1); /* exact: t = 4 exactly */
       for (occ = 0; occ < 2; occ++) {
         want w = { 0, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
         arpr_stats st;
