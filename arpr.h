@@ -3683,7 +3683,7 @@ static arpr_status arpr__validate_instances(const arpr_scene *s) {
 ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
   uint8_t *seen;
   uint32_t i;
-  int ok;
+  int ok = 1;
   if (!s) return ARPR_ERR_NULL;
   if (s->inst) return arpr__validate_instances(s);
   if (s->tri_count == 0) return ARPR_OK;
@@ -3694,7 +3694,7 @@ ARPR__DEF arpr_status arpr_scene_validate(const arpr_scene *s) {
     ok = arpr__validate_node(s, 0, 0, seen);
     for (i = 0; ok && i < s->tri_count; i++) ok = seen[i];
     arpr__free(&s->alloc, seen);
-  } else ok = 1;
+  }
   if (ok && s->wide) { /* flags per caller triangle: each live one seen once */
     uint32_t n = s->info.triangle_count, got = 0;
     seen = (uint8_t *)arpr__alloc(&s->alloc, n);
@@ -4709,12 +4709,13 @@ static void arpr__all1(const arpr_scene *s, arpr__ray1 *q) {
   uint32_t i;
   if (s->wide_only) {
     int S = (int)s->wide_slots, j;
-    for (i = 0; i < s->wide_count; i++)
+    for (i = 0; i < s->wide_count; i++) {
+      const float *nd = arpr__wnode(s, i);
       for (j = 0; j < S; j++) {
-        const float *nd = arpr__wnode(s, i);
         uint32_t cnt = arpr__wcount(nd, j, S);
         if (cnt && arpr__leaf1(s, q, arpr__wchild(nd, j, S), cnt)) return;
       }
+    }
     return;
   }
   for (i = 0; i <= s->info.node_count; i++) {

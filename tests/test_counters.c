@@ -359,7 +359,8 @@ static void column(arpr_packet *p, int n, float x0, float z0, float dz) {
 void test_counters_pop_cull(void) {
   tmesh m;
   arpr_packet *p = pk_new(), *out = pk_new();
-  int occ, i, b, up;
+  int occ, i, b, up, single;
+  long nl = TEST_W < 8 ? TEST_W : 8;
   float dz;
   if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
   if (TEST_W == 0) { free(p); free(out); SKIP("back end width not derived"); }
@@ -372,7 +373,6 @@ void test_counters_pop_cull(void) {
     arpr_scene_options so;
     arpr_scene *s;
     arpr_scene_info in;
-    int single;
     memset(&so, 0, sizeof so);
     so.branching = b ? 2 : 8;
     s = counter_scene(&m, &so);
@@ -382,25 +382,25 @@ void test_counters_pop_cull(void) {
     CHECKF(in.node_count == 3 && in.leaf_count == 2 && in.wide_node_count == (b ? 0u : 1u),
            "branching %d tree: %u nodes, %u leaves, %u wide", so.branching, in.node_count, in.leaf_count,
            in.wide_node_count);
-    for (single = 0; single < 4; single++) {
-      int n = single & 1 ? 1 : TEST_W;
-      long nl = TEST_W < 8 ? TEST_W : 8;
-      up = single < 2; /* along +z, then -z */
-      column(p, n, 0.25f, up ? -1.0f : 10.0f, up ? 1.0f : -1.0f); /* x + y <= 0.73 */
-      for (occ = 0; occ < 2; occ++) {
-        want w = { 3, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
-        arpr_stats st;
-        int bad = 0;
-        char what[64];
-        if (!b) w.box = single & 1 ? (2 + nl - 1) / nl : 2;
-        st = trace(s, p, single & 1 ? ARPR_MODE_SINGLE : ARPR_MODE_SIMD, NULL, occ, out);
-        snprintf(what, sizeof what, "%s %s %s%s", b ? "binary" : "wide", single & 1 ? "single" : "simd",
-                 up ? "+z" : "-z", occ ? " occ" : "");
-        expect(what, &st, w);
-        for (i = 0; i < n; i++)
-          bad += occ ? out->occluded[i] != 1
-                     : (out->tri[i] != (up ? 0u : 1u) || out->tmax[i] != (up ? 1.25f : 6.75f));
-        CHECKF(bad == 0, "pop cull (%s): %d of %d rays with wrong answers", what, bad, n);
+    for (up = 1; up >= 0; up--) { /* along +z, then -z */
+      for (single = 0; single < 2; single++) {
+        int n = single ? 1 : TEST_W;
+        column(p, n, 0.25f, up ? -1.0f : 10.0f, up ? 1.0f : -1.0f); /* x + y <= 0.73 */
+        for (occ = 0; occ < 2; occ++) {
+          want w = { 3, 1, 2, 1, 0, 0, 0, 0, 0, 0, 0 };
+          arpr_stats st;
+          int bad = 0;
+          char what[64];
+          if (!b) w.box = single ? (2 + nl - 1) / nl : 2;
+          st = trace(s, p, single ? ARPR_MODE_SINGLE : ARPR_MODE_SIMD, NULL, occ, out);
+          snprintf(what, sizeof what, "%s %s %s%s", b ? "binary" : "wide", single ? "single" : "simd",
+                   up ? "+z" : "-z", occ ? " occ" : "");
+          expect(what, &st, w);
+          for (i = 0; i < n; i++)
+            bad += occ ? out->occluded[i] != 1
+                       : (out->tri[i] != (up ? 0u : 1u) || out->tmax[i] != (up ? 1.25f : 6.75f));
+          CHECKF(bad == 0, "pop cull (%s): %d of %d rays with wrong answers", what, bad, n);
+        }
       }
     }
     arpr_scene_destroy(s);
