@@ -24,7 +24,7 @@
   X(test_interval_conservative) X(test_interval_mechanisms) \
   X(test_holes_big_floor_self_hits) X(test_holes_t_underflow) X(test_holes_coordinate_range) \
   X(test_holes_render_checks) X(test_holes_stack_64k) X(test_holes_scale_invariance) \
-  X(test_counters_one_ray) X(test_counters_packet_alternating) X(test_counters_simd_wide) X(test_counters_pop_cull) X(test_counters_occlusion_order)                 \
+  X(test_counters_one_ray) X(test_counters_packet_alternating) X(test_counters_simd_wide) X(test_counters_pop_cull) X(test_counters_occlusion_order) X(test_counters_alone_done)                 \
   X(test_counters_interval_tests) X(test_counters_degenerate_tree) X(test_decision_thresholds) X(test_decision_exact_intervals) X(test_decision_switch_floor)                 \
   X(test_quality_sah) X(test_quality_counts)                                   \
   X(test_whitebox_box_pad) X(test_whitebox_box_grazing) X(test_whitebox_interval_ulps) X(test_whitebox_sys_alloc) X(test_whitebox_wide_quality) X(test_whitebox_split_pair) X(test_whitebox_blocks) X(test_whitebox_partition_small) X(test_whitebox_refit_maxabs) X(test_whitebox_wide_fill) X(test_whitebox_rays_load) \

@@ -475,6 +475,74 @@ void test_counters_occlusion_order(void) {
   free(p); free(out);
 }
 
+/* Lanes that go on alone and end there leave the group (SIMD on the wide
+   tree, occlusion). W rays at x = x0 + i/64 (x0 = 0.3125), y = 0.25, from
+   z = 0 along +z; a = ARPR__SIMD_ALONE (4 lanes on the 16-lane back end,
+   2 on the others: arpr.h, >>trav_simd) "A" lanes i < a, the rest "B";
+   xa = x0 + (a - 1/2)/64 lies between them. Branching 4, five triangles:
+   - Z = (0,0,1) (1,1,1) (1,1,1.1) and W1 = Z + (0,0,4): slivers in the
+     plane x = y (missed: x != 0.25), boxes [0,1]^2 entered by every lane;
+   - X = (xa,-1,3) (3,-1,3) (xa,3,3): at y = 0.25 it covers x in
+     [xa, 2.2], the B lanes; its box x >= xa is entered by them only;
+   - Y3 = (x0-1/2,-1/2,8) (xa,-1/2,8) (xa,1,8): at y = 0.25 it covers
+     x in [(x0+xa)/2 - 1/4, xa], the A lanes; Y1 = (0.6,0.1,8.2)
+     (0.7,0.2,8.2) (0.7,0.2,8.3), a sliver no ray's box test enters.
+   Every triangle is its own leaf; the collapse expands the larger inner
+   nodes first, so with 4 slots the smallest, {Y3, Y1}, stays inner: wide
+   node 0 holds W1, Z, Y = {Y3, Y1} and X, in rising occlusion score
+   (the slivers' triangles cover 0.06 of their boxes' area, X's 0.5; the
+   test checks the shape by its node counts). Occlusion (every ray is
+   occluded: B by X, A by Y3):
+   - root: step, box 4 (its used slots); all four hit, X (the last slot)
+     taken, W1, Z, Y pushed in slot order (Y on top);
+   - X: step, leaf, 1 triangle test (one group): the B lanes are done;
+   - Y popped with the a A lanes: step; at most a lanes: each goes on
+     alone from Y with the one-ray kernel: Y's child test (1 box test: its
+     2 slots in one group of NL >= 2), only Y3 hit: step, leaf, 1
+     triangle test; the ray is occluded and leaves the group;
+   - no lane left: done, Z and W1 never visited.
+   steps 3 + 2a, box 4 + a, leaves 1 + a, tri 1 + a. A group that kept
+   the lanes that ended alone would pop Z and W1 with them (2 steps, 2
+   leaves, 2 triangle tests more). */
+void test_counters_alone_done(void) {
+  tmesh m;
+  arpr_scene_options so;
+  arpr_scene *s;
+  arpr_scene_info in;
+  arpr_packet *p = pk_new(), *out = pk_new();
+  long a = TEST_W >= 16 ? 4 : 2;
+  float x0 = 0.3125f, xa = x0 + ((float)a - 0.5f) / 64;
+  int i, bad = 0;
+  if (!arpr_stats_enabled()) { free(p); free(out); SKIP("counters need ARPR_STATS (config e)"); }
+  if (TEST_W < 4) { free(p); free(out); SKIP("no group to go alone from (scalar back end or width not derived)"); }
+  memset(&m, 0, sizeof m);
+  tm_tri(&m, tm_vert(&m, 0, 0, 1), tm_vert(&m, 1, 1, 1), tm_vert(&m, 1, 1, 1.1f));
+  tm_tri(&m, tm_vert(&m, xa, -1, 3), tm_vert(&m, 3, -1, 3), tm_vert(&m, xa, 3, 3));
+  tm_tri(&m, tm_vert(&m, 0, 0, 5), tm_vert(&m, 1, 1, 5), tm_vert(&m, 1, 1, 5.1f));
+  tm_tri(&m, tm_vert(&m, 0.6f, 0.1f, 8.2f), tm_vert(&m, 0.7f, 0.2f, 8.2f), tm_vert(&m, 0.7f, 0.2f, 8.3f));
+  tm_tri(&m, tm_vert(&m, x0 - 0.5f, -0.5f, 8), tm_vert(&m, xa, -0.5f, 8), tm_vert(&m, xa, 1, 8));
+  memset(&so, 0, sizeof so);
+  so.branching = 4;
+  s = counter_scene(&m, &so);
+  CHECK(s != NULL);
+  if (s) {
+    want w = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 };
+    arpr_stats st;
+    w.box = 4 + a; w.tri = 1 + a; w.steps = 3 + 2 * a; w.leaves = 1 + a;
+    arpr_scene_get_info(s, &in);
+    CHECKF(in.node_count == 9 && in.leaf_count == 5 && in.wide_node_count == 2, "tree: %u nodes, %u leaves, %u wide",
+           in.node_count, in.leaf_count, in.wide_node_count);
+    column(p, TEST_W, x0, 0, 1);
+    st = trace(s, p, ARPR_MODE_SIMD, NULL, 1, out);
+    expect("alone and done", &st, w);
+    for (i = 0; i < TEST_W; i++) bad += out->occluded[i] != 1;
+    CHECKF(bad == 0, "alone and done: %d of %d rays not occluded", bad, TEST_W);
+    arpr_scene_destroy(s);
+  }
+  tm_free(&m);
+  free(p); free(out);
+}
+
 /* 16 rays at T0 with dx = 2^-10 (x grows by 2^-10 per unit t: at most
    0.25 + 2 * 2^-10 inside z in [0,1]), W = 4; every ray hits T0 at t = 1.25.
    PACKET: root: step, speculative box 1. {T0}: step, speculative box 1,
