@@ -96,7 +96,10 @@
       and free them before they return. Measured (tests/test_holes.c, every mode, intersect and
       occluded, ARPR_PACKET_MAX 256, gcc 12): about 40 KB with the SSE and
       scalar back ends, 43 KB with AVX2, 48-50 KB with AVX-512, at -O0 to
-      -O3 alike (clang: up to 52 KB): a 64 KB stack is enough.
+      -O3 alike (clang: up to 52 KB): a 64 KB stack is enough. A tracer
+      (arpr_tracer_create, about 60 KB once, through the allocator given)
+      holds that working set instead: packets traced through it keep only
+      the traversal stacks on the caller's (under 16 KB, tests/test_stream.c).
       arpr_intersect1/arpr_occluded1 use under 2 KB when optimised (-O1
       and up: 1.2-2.0 KB measured with gcc and clang, SSE to AVX-512,
       ARPR_STACK_MAX 64; tests/test_core.c); at -O0 up to 4.9 KB (gcc
@@ -126,8 +129,8 @@
       with its vertex and index buffers, 19 of them the buffers
       (bench/EMBREE-one-ray.md, bench/BUILD.md). arpr_scene_refit
       allocates nothing.
-      The rendering driver allocates one tile buffer and one worker record
-      per thread, through the scene's allocator.
+      The rendering driver allocates one tile buffer, one tracer and one
+      worker record per thread, through the scene's allocator.
       An instance scene owns one block (through the allocator of its
       options): the top-level tree (32 bytes per node plus 16 for its
       growth, 2 nodes per instance), the instance records (160 bytes each), and the
@@ -702,6 +705,26 @@ ARPR_API arpr_status arpr_occluded_ex(const arpr_scene *scene,
                                       const arpr_trace_options *options,
                                       arpr_stats *stats);
 
+/* A tracer: the working memory of packet traces, allocated once. The
+   calls above keep a packet's working copy (and ADAPTIVE's state, and an
+   instance scene's per-ray state) on the caller's stack: 40-50 KB
+   (README, "Limits"). Traced through a tracer, the packet's working set
+   lives in the tracer (about 60 KB, from `allocator`; NULL: ARPR_MALLOC or
+   malloc), and the stack holds only the traversal stacks (under 16 KB,
+   tests/test_stream.c). The answers and counters are those of
+   arpr_intersect_ex / arpr_occluded_ex, bit for bit. One tracer serves any
+   scene, one call at a time: give each thread its own. create returns
+   ARPR_ERR_NULL (out NULL) or ARPR_ERR_OUT_OF_MEMORY (*out = NULL then);
+   the traces return what arpr_intersect_ex returns, and ARPR_ERR_NULL for
+   a NULL tracer. */
+typedef struct arpr_tracer arpr_tracer;
+ARPR_API arpr_status arpr_tracer_create(arpr_tracer **out, const arpr_allocator *allocator);
+ARPR_API void arpr_tracer_destroy(arpr_tracer *tracer); /* NULL is fine */
+ARPR_API arpr_status arpr_tracer_intersect(arpr_tracer *tracer, const arpr_scene *scene, arpr_packet *packet,
+                                           arpr_mode mode, const arpr_trace_options *options, arpr_stats *stats);
+ARPR_API arpr_status arpr_tracer_occluded(arpr_tracer *tracer, const arpr_scene *scene, arpr_packet *packet,
+                                          arpr_mode mode, const arpr_trace_options *options, arpr_stats *stats);
+
 /* ---- one ray ---------------------------------------------------------- */
 
 /* One ray: origin, tmin, direction (need not be normalised), tmax, and
@@ -825,6 +848,8 @@ typedef struct arpr_shade_batch {
   const arpr_trace_options *options;
   arpr_stats *stats;       /* this thread's counters (may be NULL) */
   int thread;              /* 0..threads-1 */
+  arpr_tracer *tracer;     /* this thread's tracer, for the shader's own
+                              packets (arpr_tracer_intersect) */
 } arpr_shade_batch;
 
 typedef void (*arpr_shade_fn)(void *user, const arpr_shade_batch *batch);
@@ -6748,8 +6773,36 @@ ARPR__NOINLINE void arpr__trace_plain(const arpr_scene *s, arpr_packet *p, arpr_
   arpr__plain_run(s, p, mode, o, st, occlusion, &r, NULL);
 }
 
-static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
-                               const arpr_trace_options *o, arpr_stats *st, int occlusion) {
+/* >>tracer: a packet's working set in caller-owned memory instead of the
+   stack frames above (arpr__trace_plain, arpr__inst_trace); the same
+   traversal on the same buffers' contents, so the same bits. */
+struct arpr_tracer {
+  arpr_allocator alloc; /* what made it, and frees it */
+  arpr__rays r;         /* the working copy of a packet */
+  arpr__awork work;     /* ADAPTIVE's and EXACT's state */
+  arpr__iwork iwork;    /* an instance scene's per-ray state */
+};
+
+/* The packet in `mode` with the working set of t, or (t NULL) on the stack. */
+static void arpr__trace_in(arpr_tracer *t, const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                           const arpr_trace_options *o, arpr_stats *st, int occlusion) {
+  arpr__ictx c;
+  if (!t) {
+    if (s->inst) arpr__inst_trace(s, p, mode, o, st, occlusion);
+    else arpr__trace_plain(s, p, mode, o, st, occlusion);
+    return;
+  }
+  if (!s->inst) {
+    arpr__plain_run(s, p, mode, o, st, occlusion, &t->r, &t->work);
+    return;
+  }
+  c.s = s; c.p = p; c.occlusion = occlusion; c.mode = mode; c.opt = o; c.st = st;
+  c.r = &t->r; c.aw = &t->work; c.w = &t->iwork;
+  arpr__inst_run(&c);
+}
+
+static arpr_status arpr__trace_with(arpr_tracer *t, const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                    const arpr_trace_options *o, arpr_stats *st, int occlusion) {
   arpr_trace_options def;
   arpr_status status = arpr__check_trace(s, p, mode, o);
   if (status != ARPR_OK) return status;
@@ -6760,9 +6813,45 @@ static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mo
 #ifdef ARPR_USE_REFERENCE
   mode = ARPR_MODE_SINGLE;
 #endif
-  if (s->inst) arpr__inst_trace(s, p, mode, o, st, occlusion);
-  else arpr__trace_plain(s, p, mode, o, st, occlusion);
+  arpr__trace_in(t, s, p, mode, o, st, occlusion);
   return ARPR_OK;
+}
+
+static arpr_status arpr__trace(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                               const arpr_trace_options *o, arpr_stats *st, int occlusion) {
+  return arpr__trace_with(NULL, s, p, mode, o, st, occlusion);
+}
+
+ARPR__DEF arpr_status arpr_tracer_create(arpr_tracer **out, const arpr_allocator *allocator) {
+  arpr_allocator a;
+  arpr_tracer *t;
+  if (!out) return ARPR_ERR_NULL;
+  *out = NULL;
+  if (allocator) a = *allocator;
+  else { a.alloc = NULL; a.free = NULL; a.user = NULL; }
+  t = (arpr_tracer *)arpr__alloc(&a, sizeof(arpr_tracer));
+  if (!t) return ARPR_ERR_OUT_OF_MEMORY;
+  t->alloc = a;
+  *out = t;
+  return ARPR_OK;
+}
+
+ARPR__DEF void arpr_tracer_destroy(arpr_tracer *t) {
+  arpr_allocator a;
+  if (!t) return;
+  a = t->alloc;
+  arpr__free(&a, t);
+}
+
+ARPR__DEF arpr_status arpr_tracer_intersect(arpr_tracer *t, const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                            const arpr_trace_options *o, arpr_stats *st) {
+  if (!t) return ARPR_ERR_NULL;
+  return arpr__trace_with(t, s, p, mode, o, st, 0);
+}
+ARPR__DEF arpr_status arpr_tracer_occluded(arpr_tracer *t, const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+                                           const arpr_trace_options *o, arpr_stats *st) {
+  if (!t) return ARPR_ERR_NULL;
+  return arpr__trace_with(t, s, p, mode, o, st, 1);
 }
 
 ARPR__DEF arpr_status arpr_intersect(const arpr_scene *s, arpr_packet *p, arpr_mode mode,
@@ -7319,6 +7408,7 @@ typedef struct arpr__worker {
   int thread;
   arpr_stats stats;
   arpr_packet packet;
+  arpr_tracer *tracer; /* its packets' working set (and the shader's) */
   int x[ARPR_PACKET_MAX], y[ARPR_PACKET_MAX];
   uint32_t seed[ARPR_PACKET_MAX];
   float rgb[3 * ARPR_PACKET_MAX];
@@ -7356,11 +7446,11 @@ static arpr_status arpr__render_batch(arpr__worker *w, int x0, int y0, int tw, i
     arpr_packet_set_ray(&w->packet, i, o, dir, 0.0f, INFINITY);
   }
   w->packet.count = count;
-  st = arpr_intersect_ex(d->scene, &w->packet, d->mode, d->options, &w->stats);
+  st = arpr_tracer_intersect(w->tracer, d->scene, &w->packet, d->mode, d->options, &w->stats);
   if (st != ARPR_OK) return st;
   b.scene = d->scene; b.hits = &w->packet; b.count = count;
   b.x = w->x; b.y = w->y; b.sample = sample; b.seed = w->seed; b.rgb = w->rgb;
-  b.mode = d->mode; b.options = d->options; b.stats = &w->stats; b.thread = w->thread;
+  b.mode = d->mode; b.options = d->options; b.stats = &w->stats; b.thread = w->thread; b.tracer = w->tracer;
   d->shade(d->user, &b);
   return ARPR_OK;
 }
@@ -7390,7 +7480,8 @@ static void *arpr__render_thread(void *arg) {
   arpr__render *j = w->job;
   arpr_status st;
   float *acc = (float *)arpr__alloc(&j->d->scene->alloc, sizeof(float) * 3 * (size_t)j->tile_w * (size_t)j->tile_h);
-  if (!acc) {
+  if (!acc || arpr_tracer_create(&w->tracer, &j->d->scene->alloc) != ARPR_OK) {
+    arpr__free(&j->d->scene->alloc, acc);
     arpr__lock(j); j->status = ARPR_ERR_OUT_OF_MEMORY; arpr__unlock(j);
     return NULL;
   }
@@ -7407,6 +7498,7 @@ static void *arpr__render_thread(void *arg) {
     if (j->d->progress) j->d->progress(j->d->user, j->done, j->tiles);
     arpr__unlock(j);
   }
+  arpr_tracer_destroy(w->tracer);
   arpr__free(&j->d->scene->alloc, acc);
   return NULL;
 }

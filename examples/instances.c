@@ -234,7 +234,7 @@ static void shade(void *user, const arpr_shade_batch *b) {
     if (arpr_instance_hit_origin(&a->placed[h->inst[i]], h->tri[i], h->u[i], h->v[i], a->sun, o) == ARPR_OK)
       arpr_packet_set_ray(s, i, o, a->sun, 0, INFINITY);
   }
-  if (arpr_occluded_ex(b->scene, s, b->mode, b->options, b->stats) != ARPR_OK) memset(s->occluded, 0, sizeof s->occluded);
+  if (arpr_tracer_occluded(b->tracer, b->scene, s, b->mode, b->options, b->stats) != ARPR_OK) memset(s->occluded, 0, sizeof s->occluded);
   for (i = 0; i < b->count; i++) {
     float c[3];
     if (h->tri[i] == ARPR_NO_HIT) {

@@ -643,7 +643,7 @@ WL__FN void wl__direct(wl__batch *w, int depth) {
     wl__shadow_ray(w, j, &w->path[i], b->seed[i], depth);
   }
   wl__count(w, WL_KIND_SHADOW, &w->pk, 1);
-  arpr_occluded_ex(b->scene, &w->pk, b->mode, b->options, b->stats);
+  arpr_tracer_occluded(b->tracer, b->scene, &w->pk, b->mode, b->options, b->stats); /* the thread's working set */
   for (j = 0; j < w->nlive; j++)
     if (!w->pk.occluded[j])
       for (k = 0; k < 3; k++) w->path[w->live[j]].rad[k] += w->cand[j][k];
@@ -691,7 +691,7 @@ WL__FN void wl__bounce(wl__batch *w, int depth) {
   if (n == 0) return;
   w->pk.count = n;
   wl__count(w, WL_KIND_BOUNCE(depth + 1), &w->pk, 0);
-  arpr_intersect_ex(b->scene, &w->pk, b->mode, b->options, b->stats);
+  arpr_tracer_intersect(b->tracer, b->scene, &w->pk, b->mode, b->options, b->stats);
   wl__gather(w, &w->pk);
 }
 

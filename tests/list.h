@@ -4,7 +4,7 @@
   X(test_api_bad_options) X(test_api_bad_trace_input) X(test_api_bad_trace_options) X(test_api_packet_set_ray) \
   X(test_api_invalid_rays) X(test_api_counting_allocator)                      \
   X(test_api_failing_allocator) X(test_api_stats_basics)                       \
-  X(test_api_stats_counters)                                                   \
+  X(test_api_stats_counters) X(test_api_tracer)                                \
   X(test_modes_soup) X(test_modes_mixed_scene) X(test_modes_closed_meshes)     \
   X(test_modes_grid_ties) X(test_modes_duplicates) X(test_modes_packet_sizes)  \
   X(test_modes_trace_options) X(test_modes_moller_plain) X(test_modes_plain_box) X(test_modes_axis_planes) \

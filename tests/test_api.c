@@ -566,3 +566,96 @@ void test_api_bad_trace_options(void) {
   arpr_scene_destroy(s);
   free(p);
 }
+
+/* ---- tracers ---- */
+/* arpr_tracer_create / _destroy through the allocator given (counted: one
+   block, freed), its statuses, and traces through one tracer against
+   arpr_intersect_ex / arpr_occluded_ex: every output field of the packet
+   and every counter the same, bit for bit, in every mode with the default
+   and the paper's options (hybrid 0), on a plain scene and on an instance
+   scene of it, the one tracer reused for all. */
+static void tracer_same(arpr_tracer *t, const arpr_scene *s, const arpr_packet *in, const char *what, long *hits) {
+  arpr_packet *a = pk_new(), *b = pk_new();
+  int mi, occ, hy;
+  for (hy = 0; hy < 2; hy++)
+    for (occ = 0; occ < 2; occ++)
+      for (mi = 0; mi < 6; mi++) {
+        arpr_mode m = mi < 5 ? all_modes[mi] : ARPR_MODE_AUTO;
+        arpr_trace_options o = arpr_trace_options_default();
+        arpr_stats sa, sb;
+        int i;
+        o.hybrid = hy;
+        arpr_stats_reset(&sa); arpr_stats_reset(&sb);
+        *a = *in; *b = *in;
+        if (occ) {
+          CHECK(arpr_occluded_ex(s, a, m, &o, &sa) == ARPR_OK);
+          CHECK(arpr_tracer_occluded(t, s, b, m, &o, &sb) == ARPR_OK);
+        } else {
+          CHECK(arpr_intersect_ex(s, a, m, &o, &sa) == ARPR_OK);
+          CHECK(arpr_tracer_intersect(t, s, b, m, &o, &sb) == ARPR_OK);
+        }
+        CHECKF(memcmp(a, b, sizeof *a) == 0, "%s: tracer %s%s hybrid %d: the packet differs", what,
+               arpr_mode_name(m), occ ? " occluded" : "", hy);
+        CHECKF(memcmp(&sa, &sb, sizeof sa) == 0, "%s: tracer %s%s hybrid %d: the counters differ", what,
+               arpr_mode_name(m), occ ? " occluded" : "", hy);
+        for (i = 0; i < in->count; i++) *hits += occ ? b->occluded[i] : b->tri[i] != ARPR_NO_HIT;
+      }
+  free(a); free(b);
+}
+
+void test_api_tracer(void) {
+  rng r = { 3311 };
+  tmesh m = { 0 };
+  counting c;
+  arpr_scene_options so = counted(&c);
+  arpr_allocator al = so.allocator;
+  arpr_scene *s = NULL, *is = NULL;
+  arpr_tracer *t = NULL;
+  arpr_packet *p = pk_new();
+  arpr_instance inst[2];
+  long hits = 0, ihits = 0;
+  int k;
+  /* statuses: a NULL out, a failing allocator (*out cleared), NULL tracer, scene, packet; a bad mode */
+  CHECK(arpr_tracer_create(NULL, NULL) == ARPR_ERR_NULL);
+  t = (arpr_tracer *)&c;
+  c.always_fail = 1;
+  CHECK(arpr_tracer_create(&t, &al) == ARPR_ERR_OUT_OF_MEMORY && t == NULL);
+  CHECKF(c.calls == 1 && c.nlive == 0, "failing create: %ld calls, %d live", c.calls, c.nlive);
+  c.always_fail = 0;
+  CHECK(arpr_tracer_create(&t, &al) == ARPR_OK && t != NULL);
+  CHECKF(c.allocs == 1 && c.nlive == 1, "create: %ld allocations, %d live", c.allocs, c.nlive);
+  gen_soup(&m, &r, 2000, -1, 1, 0.2f);
+  s = tm_scene(&m, NULL);
+  CHECK(s != NULL);
+  pk_fill(p, &r, 100, RK_INCOHERENT, &m, 0);
+  CHECK(arpr_tracer_intersect(NULL, s, p, ARPR_MODE_SINGLE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_tracer_occluded(NULL, s, p, ARPR_MODE_SINGLE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_tracer_intersect(t, NULL, p, ARPR_MODE_SINGLE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_tracer_occluded(t, s, NULL, ARPR_MODE_SINGLE, NULL, NULL) == ARPR_ERR_NULL);
+  CHECK(arpr_tracer_intersect(t, s, p, (arpr_mode)ARPR_MODE_COUNT, NULL, NULL) == ARPR_ERR_BAD_MODE);
+  if (s) {
+    for (k = 0; k < 2; k++) {
+      memset(&inst[k], 0, sizeof inst[k]);
+      inst[k].scene = s;
+      inst[k].transform[0] = inst[k].transform[5] = inst[k].transform[10] = 1;
+      inst[k].transform[3] = k ? 0.5f : 0; /* the second moved along x */
+      inst[k].id = (uint32_t)k;
+      inst[k].mask = 0xFFFFFFFFu;
+    }
+    CHECK(arpr_scene_create_instances(&is, inst, 2, NULL) == ARPR_OK);
+    for (k = 0; k < 2; k++) {
+      pk_fill(p, &r, ARPR_PACKET_MAX, k ? RK_INCOHERENT : RK_PINHOLE, &m, 0);
+      tracer_same(t, s, p, k ? "plain, incoherent" : "plain, pinhole", &hits);
+      if (is) tracer_same(t, is, p, k ? "instances, incoherent" : "instances, pinhole", &ihits);
+    }
+    CHECKF(hits > 0 && ihits > 0, "hits: plain %ld, instances %ld: the cases did not happen", hits, ihits);
+  }
+  arpr_tracer_destroy(t);
+  arpr_tracer_destroy(NULL);
+  CHECKF(c.frees == 1 && c.nlive == 0 && c.bad_frees == 0, "destroy: %ld frees, %d live, %ld foreign", c.frees,
+         c.nlive, c.bad_frees);
+  arpr_scene_destroy(is);
+  arpr_scene_destroy(s);
+  tm_free(&m);
+  free(p);
+}

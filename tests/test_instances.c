@@ -136,8 +136,8 @@ static int i_same(const arpr_packet *a, const arpr_packet *b, int i) {
          same_f(a->u[i], b->u[i]) && same_f(a->v[i], b->v[i]);
 }
 
-/* Every mode (AUTO too), the one-ray API and both streams against the
-   reference on instance scene s; returns mismatches; *hits counts the
+/* Every mode (AUTO too), through a tracer as well, the one-ray API and
+   both streams against the reference on instance scene s; returns mismatches; *hits counts the
    reference's hits. */
 static int i_all_paths(const arpr_scene *s, const arpr_packet *in, const char *what, long *hits) {
   arpr_packet *ri = pk_new(), *ro = pk_new(), *g = pk_new();
@@ -145,7 +145,9 @@ static int i_all_paths(const arpr_scene *s, const arpr_packet *in, const char *w
   arpr_hit hs[ARPR_PACKET_MAX];
   uint8_t occ[ARPR_PACKET_MAX];
   arpr_trace_options opt = arpr_trace_options_default();
+  arpr_tracer *t = NULL;
   int mi, i, bad = 0, sort;
+  CHECK(arpr_tracer_create(&t, NULL) == ARPR_OK && t != NULL);
   trace_ref(s, in, ri, ro);
   for (i = 0; i < in->count; i++) {
     *hits += ri->tri[i] != ARPR_NO_HIT;
@@ -168,6 +170,12 @@ static int i_all_paths(const arpr_scene *s, const arpr_packet *in, const char *w
       }
     *g = *in;
     CHECK(arpr_occluded(s, g, m, NULL) == ARPR_OK);
+    for (i = 0; i < in->count; i++) bad += g->occluded[i] != ro->occluded[i];
+    *g = *in; /* the tracer's working set, not the stack's */
+    CHECK(arpr_tracer_intersect(t, s, g, m, NULL, NULL) == ARPR_OK);
+    for (i = 0; i < in->count; i++) bad += !i_same(g, ri, i);
+    *g = *in;
+    CHECK(arpr_tracer_occluded(t, s, g, m, NULL, NULL) == ARPR_OK);
     for (i = 0; i < in->count; i++) bad += g->occluded[i] != ro->occluded[i];
   }
   for (i = 0; i < in->count; i++) {
@@ -197,6 +205,7 @@ static int i_all_paths(const arpr_scene *s, const arpr_packet *in, const char *w
     }
   }
   CHECKF(bad == 0, "%s: %d mismatches", what, bad);
+  arpr_tracer_destroy(t);
   free(ri); free(ro); free(g);
   return bad;
 }

@@ -450,7 +450,7 @@ done:
   tm_free(&m);
 }
 
-/* ---- the stack of the stream calls ---- */
+/* ---- the stack of the stream calls and of tracers ---- */
 /* As tests/test_core.c measures arpr_intersect1: two threads on painted
    stacks, one trivial, one tracing streams in every mode; the difference of
    their high-water marks is the calls' stack. Their packet and its working
@@ -468,12 +468,36 @@ done:
 #endif
 #define S_STACK (128 * 1024)
 #define S_STACK_LIMIT (16 * 1024)
-typedef struct s_job { const arpr_scene *s; const arpr_ray *rays; arpr_hit *h; uint8_t *o; size_t n; int trace; long hits; } s_job;
+typedef struct s_job {
+  const arpr_scene *s; const arpr_ray *rays; arpr_hit *h; uint8_t *o; size_t n;
+  int trace;              /* 0: nothing, 1: the streams, 2: packets through tracer t */
+  arpr_tracer *t; arpr_packet *pk; /* (heap) */
+  long hits;
+} s_job;
+/* The rays in packets of up to ARPR_PACKET_MAX through the tracer, every mode. */
+static void s_run_tracer(s_job *j) {
+  int mode, occ, k;
+  size_t a, i;
+  for (mode = 0; mode < ARPR_MODE_COUNT; mode++)
+    for (occ = 0; occ < 2; occ++)
+      for (a = 0; a < j->n; a += ARPR_PACKET_MAX) {
+        arpr_packet *p = j->pk;
+        p->count = (int)(j->n - a < ARPR_PACKET_MAX ? j->n - a : ARPR_PACKET_MAX);
+        for (k = 0; k < p->count; k++) {
+          const arpr_ray *q = &j->rays[a + (size_t)k];
+          arpr_packet_set_ray(p, k, q->org, q->dir, q->tmin, q->tmax);
+        }
+        if (occ) CHECK(arpr_tracer_occluded(j->t, j->s, p, (arpr_mode)mode, NULL, NULL) == ARPR_OK);
+        else CHECK(arpr_tracer_intersect(j->t, j->s, p, (arpr_mode)mode, NULL, NULL) == ARPR_OK);
+        for (i = 0; i < (size_t)p->count; i++) j->hits += occ ? p->occluded[i] : p->tri[i] != ARPR_NO_HIT;
+      }
+}
 static void *s_run(void *arg) {
   s_job *j = (s_job *)arg;
   int mode;
   size_t i;
   if (!j->trace) return NULL;
+  if (j->trace == 2) { s_run_tracer(j); return NULL; }
   for (mode = 0; mode < ARPR_MODE_COUNT; mode++) {
     CHECK(arpr_intersect_stream(j->s, j->rays, j->h, j->n, (arpr_mode)mode, NULL, NULL) == ARPR_OK);
     CHECK(arpr_occluded_stream(j->s, j->rays, j->o, j->n, (arpr_mode)mode, NULL, NULL) == ARPR_OK);
@@ -524,6 +548,20 @@ void test_stream_stack(void) {
            arpr_simd_width(), used - base, used, base, j.hits);
     CHECKF(j.hits > 0, "no ray hit: the case did not happen");
     CHECKF(used > base && used - base < S_STACK_LIMIT, "%zu bytes", used - base);
+    /* packets through a tracer: their working set in the tracer, so the
+       same bound (arpr_intersect_ex's frames are about 40-50 KB) */
+    j.hits = 0;
+    j.trace = 2;
+    j.pk = p;
+    CHECK(arpr_tracer_create(&j.t, NULL) == ARPR_OK);
+    if (j.t) {
+      used = s_stack_used(&j);
+      printf("  %d lanes: packets through a tracer (every mode) use %zu bytes of stack (%zu - %zu), %ld hits\n",
+             arpr_simd_width(), used - base, used, base, j.hits);
+      CHECKF(j.hits > 0, "tracer: no ray hit: the case did not happen");
+      CHECKF(used > base && used - base < S_STACK_LIMIT, "tracer: %zu bytes", used - base);
+      arpr_tracer_destroy(j.t);
+    }
     arpr_scene_destroy(s);
   }
   tm_free(&m);

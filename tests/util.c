@@ -407,8 +407,8 @@ static int same_hit(uint32_t tri, float t, float u, float v, int front, const ar
   return tri == ARPR_NO_HIT || (same_f(u, e->u[i]) && same_f(v, e->v[i]) && front == e->front[i]);
 }
 
-/* Every mode (AUTO too), the one-ray API and the streams (sorted and
-   not, every mode) on scene s against the expected answers ei (intersect,
+/* Every mode (AUTO too), through a tracer as well, the one-ray API and the
+   streams (sorted and not, every mode) on scene s against the expected answers ei (intersect,
    front included) and eo (occluded) of packet in. */
 int check_expected(const arpr_scene *s, const arpr_packet *in, const arpr_packet *ei, const arpr_packet *eo,
                    const char *what) {
@@ -416,7 +416,9 @@ int check_expected(const arpr_scene *s, const arpr_packet *in, const arpr_packet
   arpr_ray *q = (arpr_ray *)malloc(sizeof(arpr_ray) * (size_t)in->count);
   arpr_hit *h = (arpr_hit *)malloc(sizeof(arpr_hit) * (size_t)in->count);
   uint8_t *o = (uint8_t *)malloc((size_t)in->count);
+  arpr_tracer *t = NULL;
   int mi, i, bad = 0, sort;
+  CHECK(arpr_tracer_create(&t, NULL) == ARPR_OK && t != NULL);
   for (i = 0; i < in->count; i++) ray_of(in, i, &q[i]);
   for (mi = 0; mi < 6; mi++) {
     arpr_mode m = mi < 5 ? all_modes[mi] : ARPR_MODE_AUTO;
@@ -434,6 +436,21 @@ int check_expected(const arpr_scene *s, const arpr_packet *in, const arpr_packet
     for (i = 0; i < in->count; i++) {
       CHECKF(g->occluded[i] == eo->occluded[i], "%s: %s occluded ray %d: want %d got %d", what, arpr_mode_name(m),
              i, eo->occluded[i], g->occluded[i]);
+      bad += g->occluded[i] != eo->occluded[i];
+    }
+    *g = *in; /* through a tracer: the working set in its memory, not the stack */
+    CHECK(arpr_tracer_intersect(t, s, g, m, NULL, NULL) == ARPR_OK);
+    for (i = 0; i < in->count; i++) {
+      int ok = same_hit(g->tri[i], g->tmax[i], g->u[i], g->v[i], g->front[i], ei, i);
+      CHECKF(ok, "%s: tracer %s ray %d: want tri %u t %a, got tri %u t %a", what, arpr_mode_name(m), i, ei->tri[i],
+             ei->tmax[i], g->tri[i], g->tmax[i]);
+      bad += !ok;
+    }
+    *g = *in;
+    CHECK(arpr_tracer_occluded(t, s, g, m, NULL, NULL) == ARPR_OK);
+    for (i = 0; i < in->count; i++) {
+      CHECKF(g->occluded[i] == eo->occluded[i], "%s: tracer %s occluded ray %d: want %d got %d", what,
+             arpr_mode_name(m), i, eo->occluded[i], g->occluded[i]);
       bad += g->occluded[i] != eo->occluded[i];
     }
     for (sort = 0; sort < 2; sort++) {
@@ -458,6 +475,7 @@ int check_expected(const arpr_scene *s, const arpr_packet *in, const arpr_packet
            ei->front[i], eo->occluded[i], one.tri, one.front, occ);
     bad += !ok;
   }
+  arpr_tracer_destroy(t);
   free(g); free(q); free(h); free(o);
   return bad;
 }
