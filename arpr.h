@@ -794,8 +794,10 @@ ARPR_API arpr_status arpr_scene_get_normal(const arpr_scene *scene,
    coplanar neighbour), at any scale and distance from the origin, because
    the triangle test rejects hits within its own error bound of the origin.
    The best origin for secondary rays. Returns ARPR_OK, ARPR_ERR_NULL,
-   ARPR_ERR_INDEX_RANGE, ARPR_ERR_NONFINITE or ARPR_ERR_KIND (an instance
-   scene: use arpr_instance_hit_origin) (out untouched then). */
+   ARPR_ERR_INDEX_RANGE, ARPR_ERR_NONFINITE (NaN or Inf in u, v or dir, or
+   a point beyond float: barycentrics far outside the triangle) or
+   ARPR_ERR_KIND (an instance scene: use arpr_instance_hit_origin) (out
+   untouched then). */
 ARPR_API arpr_status arpr_hit_origin(const arpr_scene *scene, uint32_t tri,
                                      float u, float v, const float dir[3],
                                      float out[3]);
@@ -3829,6 +3831,16 @@ static void arpr__ray_shear(arpr__ray1 *q) {
   q->sz = q->rcp[kz]; /* 1.0f / d[kz], set before */
 }
 
+/* The reciprocal r = 1/d as the box tests take it: a nonzero component
+   whose reciprocal overflowed (|d| < 2^-128) gets NaN (inf + (inf - inf)),
+   which every box test's careful path reads as no constraint on that axis,
+   as arpr__inst_box does: its slab distances overflow where the ray's own
+   hit distances need not (found from outside: a ray along (0, FLT_MIN,
+   1e-40) hit a triangle at t = 1e37 that the boxes hid from every mode but
+   the reference). d = +-0 keeps +-inf and the exact slab rule; a finite r
+   keeps its bits (r + 0). */
+ARPR__INLINE float arpr__box_rcp(float d, float r) { return d != 0 ? r + (r - r) : r; }
+
 /* The constants of a valid ray (arpr__ray_valid) against scene s. */
 static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3], const float d[3],
                             float tmin, float tmax, int occlusion) {
@@ -3838,7 +3850,8 @@ static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3]
   q->o[0] = ox; q->o[1] = oy; q->o[2] = oz;
   q->d[0] = dx; q->d[1] = dy; q->d[2] = dz;
   q->rcp[0] = rx; q->rcp[1] = ry; q->rcp[2] = rz;
-  arpr__ray_shear(q);
+  arpr__ray_shear(q); /* sz = 1/d[kz] as computed */
+  q->rcp[0] = rx = arpr__box_rcp(dx, rx); q->rcp[1] = ry = arpr__box_rcp(dy, ry); q->rcp[2] = rz = arpr__box_rcp(dz, rz);
   q->occlusion = occlusion;
   q->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
   q->robust = s->box_test == ARPR_BOX_ROBUST;
@@ -4013,6 +4026,12 @@ static void arpr__rays_add_v(arpr__rays *r, const arpr_packet *p, int i) {
   tcull = arpr__vadd(arpr__vadd(tmax, slack), arpr__vmulx(arpr__vabs(tmax), arpr__v1(ARPR__SLACK_REL)));
   arpr__vst(r->ox + j, ox); arpr__vst(r->oy + j, oy); arpr__vst(r->oz + j, oz);
   arpr__vst(r->dx + j, dx); arpr__vst(r->dy + j, dy); arpr__vst(r->dz + j, dz);
+  { /* arpr__box_rcp lane by lane */
+    arpr__vf zero = arpr__v1(0);
+    rx = arpr__vsel(arpr__veq(dx, zero), rx, arpr__vadd(rx, arpr__vsub(rx, rx)));
+    ry = arpr__vsel(arpr__veq(dy, zero), ry, arpr__vadd(ry, arpr__vsub(ry, ry)));
+    rz = arpr__vsel(arpr__veq(dz, zero), rz, arpr__vadd(rz, arpr__vsub(rz, rz)));
+  }
   arpr__vst(r->rx + j, rx); arpr__vst(r->ry + j, ry); arpr__vst(r->rz + j, rz);
   arpr__vst(r->slack + j, slack);
   arpr__vst(r->pad + j, r->robust ? arpr__vmulx(m, arpr__v1(ARPR__PAD_REL)) : arpr__v1(0));
@@ -4164,7 +4183,8 @@ static int arpr__tri_mt1(const arpr__tri *T, const arpr__ray1 *q, float *t, floa
 /* A candidate (t, id) beats the hit so far (tcur, cur) when it is within
    [tmin, tcur] and wins the tie rule (equal t: lower triangle id). */
 ARPR__INLINE int arpr__wins(float t, uint32_t id, float tmin, float tcur, uint32_t cur) {
-  if (!(t >= tmin && t <= tcur && t < INFINITY)) return 0; /* overflowed t: no hit */
+  /* an overflowed t is no hit, -inf as well (tmin = -inf lets it through the range) */
+  if (!(t >= tmin && t <= tcur && arpr__absf(t) < INFINITY)) return 0;
   return !(t == tcur && id >= cur);
 }
 
@@ -4584,10 +4604,11 @@ static int arpr__block1_mt(const arpr_scene *s, uint32_t ref, uint32_t count, ar
 /* >>box: slab test of one ray and of W rays --------------------------------- */
 /* Entry = max of the near slab distances and tlo; exit = min of the far ones
    (moved outward by a factor 1+2*gamma(3) when robust) and tcull. A ray
-   parallel to a slab (zero or denormal direction: infinite reciprocal) that
-   starts exactly on one of its planes gets 0*inf = NaN: that axis then
-   constrains nothing, as the ray stays on the (closed) slab. The check only
-   runs when the packet holds such a ray ("careful"). */
+   parallel to a slab (d = +-0: infinite reciprocal) that starts exactly on
+   one of its planes gets 0*inf = NaN: that axis then constrains nothing,
+   as the ray stays on the (closed) slab; a denormal component's reciprocal
+   is NaN already (arpr__box_rcp), so its axis constrains nothing either.
+   The check only runs when the packet holds such a ray ("careful"). */
 ARPR__INLINE void arpr__slab1(float t0, float t1, float *tn, float *tf) {
   if (t0 != t0 || t1 != t1) return;
   *tn = arpr__maxf(arpr__minf(t0, t1), *tn);
@@ -7232,7 +7253,7 @@ ARPR__DEF void arpr_offset_origin(const float p[3], const float n[3], float out[
 
 ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u, float v,
                                       const float dir[3], float out[3]) {
-  float a[3], b[3], c[3], p[3];
+  float a[3], b[3], c[3], p[3], q[3];
   double e1[3], e2[3], n[3], len, dn, err = 0, w = 1.0 - (double)u - (double)v;
   arpr_status st;
   int k;
@@ -7245,13 +7266,18 @@ ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u
     p[k] = (float)((arpr__muld(w, a[k]) + arpr__muld(u, b[k])) + arpr__muld(v, c[k]));
     e1[k] = (double)b[k] - a[k];
     e2[k] = (double)c[k] - a[k];
-    out[k] = p[k];
   }
+  /* barycentrics far outside the triangle can put the point beyond float
+     (found from outside): a status, out untouched, as arpr_instance_hit_origin */
+  if (!arpr__finitef(p[0]) || !arpr__finitef(p[1]) || !arpr__finitef(p[2])) return ARPR_ERR_NONFINITE;
   n[0] = arpr__muld(e1[1], e2[2]) - arpr__muld(e1[2], e2[1]);
   n[1] = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
   n[2] = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
   len = sqrt(arpr__dot3d(n[0], n[1], n[2], n[0], n[1], n[2]));
-  if (!(len > 0) || !(len < INFINITY)) return ARPR_OK; /* degenerate: no plane to leave */
+  if (!(len > 0) || !(len < INFINITY)) { /* degenerate: no plane to leave */
+    for (k = 0; k < 3; k++) out[k] = p[k];
+    return ARPR_OK;
+  }
   dn = arpr__dot3d(n[0], n[1], n[2], dir[0], dir[1], dir[2]);
   for (k = 0; k < 3; k++) {
     double terms = (fabs(arpr__muld(w, a[k])) + fabs(arpr__muld(u, b[k]))) + fabs(arpr__muld(v, c[k]));
@@ -7261,7 +7287,9 @@ ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u
     err += arpr__muld(fabs(n[k]), (double)arpr__ulp(arpr__absf(p[k]) > FLT_MIN ? arpr__absf(p[k]) : FLT_MIN) +
                                       arpr__muld(terms, 1.7763568394002505e-15));
   }
-  arpr__step_off(p, n, 2.0 * err, out);
+  arpr__step_off(p, n, 2.0 * err, q);
+  if (!arpr__finitef(q[0]) || !arpr__finitef(q[1]) || !arpr__finitef(q[2])) return ARPR_ERR_NONFINITE;
+  for (k = 0; k < 3; k++) out[k] = q[k];
   return ARPR_OK;
 }
 
@@ -7580,7 +7608,14 @@ ARPR__DEF arpr_status arpr_render(const arpr_render_desc *d) {
            Conference). Scene option wide_only: no binary tree beside the
            wide one (80.8 bytes per triangle; 61.8 with shared positions and
            indices). SIMD groups on the wide tree keep no entry distances
-           for occlusion rays (16 lanes: shadow rays +3-4%).
+           for occlusion rays (16 lanes: shadow rays +3-4%). arpr_tracer:
+           packets traced with their working set in memory allocated once
+           (5-10 KB of stack instead of 40-50 KB); the rendering driver and
+           its shaders use one per thread. Fixes found from outside: a hit
+           at t = -inf (tmin = -inf) is no hit; a direction component whose
+           reciprocal overflows (|d| < 2^-128, not 0) no longer hides hits
+           from the box tests (that axis bounds nothing); arpr_hit_origin
+           returns ARPR_ERR_NONFINITE when the point overflows float.
       0.2  (2026-12-15) wide BVH (4/8 children, SoA child boxes, collapsed
            from the binary tree) with triangle leaf blocks for SINGLE and
            the new arpr_intersect1/arpr_occluded1; scene option branching.

@@ -4,7 +4,7 @@
   X(test_api_bad_options) X(test_api_bad_trace_input) X(test_api_bad_trace_options) X(test_api_packet_set_ray) \
   X(test_api_invalid_rays) X(test_api_counting_allocator)                      \
   X(test_api_failing_allocator) X(test_api_stats_basics)                       \
-  X(test_api_stats_counters) X(test_api_tracer)                                \
+  X(test_api_stats_counters) X(test_api_tracer) X(test_api_hit_origin_overflow) \
   X(test_modes_soup) X(test_modes_mixed_scene) X(test_modes_closed_meshes)     \
   X(test_modes_grid_ties) X(test_modes_duplicates) X(test_modes_packet_sizes)  \
   X(test_modes_trace_options) X(test_modes_moller_plain) X(test_modes_plain_box) X(test_modes_axis_planes) \
@@ -19,7 +19,7 @@
   X(test_obj_valid) X(test_obj_errors) X(test_obj_mtl_opacity) X(test_scene_cornell) X(test_scene_atrium) \
   X(test_extremes_scale_translate) X(test_extremes_ray_values)                 \
   X(test_extremes_degenerate_triangles) X(test_extremes_identical_one_empty)   \
-  X(test_extremes_packet_shapes)                                               \
+  X(test_extremes_packet_shapes) X(test_extremes_float_ends)                                               \
   X(test_accuracy_leaks) X(test_accuracy_self_intersection) X(test_accuracy_fuzz_regressions) \
   X(test_interval_conservative) X(test_interval_mechanisms) \
   X(test_holes_big_floor_self_hits) X(test_holes_t_underflow) X(test_holes_coordinate_range) \

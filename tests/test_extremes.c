@@ -571,3 +571,60 @@ done:
   free(p); free(g);
   tm_free(&m);
 }
+
+/* ---- distances at the ends of float ---- */
+/* Found from outside (a fresh-eyes probe of the API): on the triangle
+   T = (0,0,0) (1,0,0) (0,1,0),
+   - a ray from (0.25, 0.25, -20) along (0, 0, -2e-38) with tmin = -inf
+     meets T's plane at t = -1e39, which overflows to -inf: no hit (it was
+     reported at t = -inf by every path, the reference too); the same ray
+     along (0, 0, -4) hits at t = -5 (tmin = -inf lets it: the control);
+   - a ray from (0.25, 0.1, -1e-3) along (0, FLT_MIN, 1e-40) hits T at
+     t = 1e-3 / 1e-40 = 1e37 (finite): the box tests' reciprocal 1/1e-40
+     overflows, and the boxes hid the hit from every mode but the
+     reference (now such an axis bounds nothing: arpr__box_rcp);
+   - 1024 rays like it: origins in [0,1)^2 x +-1e-2, components of
+     +-1.2e-38 * 2^[0,8) (many denormal), tmin 0 or -inf.
+   Every path (check_expected: each mode, a tracer, the one-ray calls, the
+   streams) against the reference, whose answers on the three made rays
+   are checked first. */
+void test_extremes_float_ends(void) {
+  static const float pos[] = { 0, 0, 0, 1, 0, 0, 0, 1, 0 };
+  static const uint32_t idx[] = { 0, 1, 2 };
+  arpr_scene *s = NULL;
+  arpr_packet *p = pk_new(), *ei = pk_new(), *eo = pk_new();
+  rng r = { 7707 };
+  float o1[3] = { 0.25f, 0.25f, -20 }, d1[3] = { 0, 0, -2e-38f }, d2[3] = { 0, 0, -4 };
+  float o3[3] = { 0.25f, 0.1f, -1e-3f }, d3[3] = { 0, FLT_MIN, 1e-40f };
+  long hits = 0;
+  int it, i, k;
+  CHECK(arpr_scene_create(&s, pos, 3, idx, 1, NULL) == ARPR_OK);
+  if (!s) goto done;
+  p->count = 3;
+  pk_ray(p, 0, o1, d1, -INFINITY, INFINITY);
+  pk_ray(p, 1, o1, d2, -INFINITY, INFINITY);
+  pk_ray(p, 2, o3, d3, 0, INFINITY);
+  trace_ref(s, p, ei, eo);
+  CHECKF(ei->tri[0] == ARPR_NO_HIT && eo->occluded[0] == 0, "t = -inf: reference tri %u t %a", ei->tri[0], ei->tmax[0]);
+  CHECKF(ei->tri[1] == 0 && fabsf(ei->tmax[1] + 5) < 1e-5f, "t = -5: reference tri %u t %a", ei->tri[1], ei->tmax[1]);
+  CHECKF(ei->tri[2] == 0 && fabsf(ei->tmax[2] / 1e37f - 1) < 1e-3f, "t = 1e37: reference tri %u t %a", ei->tri[2],
+         ei->tmax[2]);
+  check_expected(s, p, ei, eo, "float ends: made rays");
+  for (it = 0; it < 4; it++) {
+    p->count = ARPR_PACKET_MAX;
+    for (i = 0; i < p->count; i++) {
+      float o[3], d[3], mag = 1.2e-38f * powf(2.0f, 8 * rng_f01(&r));
+      o[0] = rng_f01(&r); o[1] = rng_f01(&r); o[2] = rng_range(&r, -1e-2f, 1e-2f);
+      for (k = 0; k < 3; k++) d[k] = rng_range(&r, -1, 1) * mag;
+      if (d[0] == 0 && d[1] == 0 && d[2] == 0) d[2] = mag;
+      pk_ray(p, i, o, d, (i & 1) ? -INFINITY : 0, INFINITY);
+    }
+    trace_ref(s, p, ei, eo);
+    for (i = 0; i < p->count; i++) hits += ei->tri[i] != ARPR_NO_HIT;
+    check_expected(s, p, ei, eo, "float ends: tiny directions");
+  }
+  CHECKF(hits > 100, "tiny directions: %ld reference hits: the case did not happen", hits);
+  arpr_scene_destroy(s);
+done:
+  free(p); free(ei); free(eo);
+}
