@@ -3850,12 +3850,15 @@ static void arpr__ray1_init(arpr__ray1 *q, const arpr_scene *s, const float o[3]
   q->o[0] = ox; q->o[1] = oy; q->o[2] = oz;
   q->d[0] = dx; q->d[1] = dy; q->d[2] = dz;
   q->rcp[0] = rx; q->rcp[1] = ry; q->rcp[2] = rz;
-  arpr__ray_shear(q); /* sz = 1/d[kz] as computed */
-  q->rcp[0] = rx = arpr__box_rcp(dx, rx); q->rcp[1] = ry = arpr__box_rcp(dy, ry); q->rcp[2] = rz = arpr__box_rcp(dz, rz);
+  arpr__ray_shear(q);
   q->occlusion = occlusion;
   q->moller = s->triangle_test == ARPR_TRIANGLE_MOLLER;
   q->robust = s->box_test == ARPR_BOX_ROBUST;
   q->careful = ((rx - rx) + (ry - ry)) + (rz - rz) != 0; /* NaN unless all three are finite */
+  if (q->careful) { /* after the shear (sz = 1/d[kz] as computed); a branch, so that the common rays'
+                       reciprocals wait for no more than the division (one-ray calls 1-3% otherwise) */
+    q->rcp[0] = arpr__box_rcp(dx, rx); q->rcp[1] = arpr__box_rcp(dy, ry); q->rcp[2] = arpr__box_rcp(dz, rz);
+  }
   /* slack: 2^-16 of the scene's magnitude in units of this ray's t */
   q->slack = arpr__minf(m * ARPR__SLACK_REL * arpr__absf(q->sz), FLT_MAX); /* finite */
   q->pad = q->robust ? m * ARPR__PAD_REL : 0.0f;
@@ -7267,14 +7270,12 @@ ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u
     e1[k] = (double)b[k] - a[k];
     e2[k] = (double)c[k] - a[k];
   }
-  /* barycentrics far outside the triangle can put the point beyond float
-     (found from outside): a status, out untouched, as arpr_instance_hit_origin */
-  if (!arpr__finitef(p[0]) || !arpr__finitef(p[1]) || !arpr__finitef(p[2])) return ARPR_ERR_NONFINITE;
   n[0] = arpr__muld(e1[1], e2[2]) - arpr__muld(e1[2], e2[1]);
   n[1] = arpr__muld(e1[2], e2[0]) - arpr__muld(e1[0], e2[2]);
   n[2] = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
   len = sqrt(arpr__dot3d(n[0], n[1], n[2], n[0], n[1], n[2]));
   if (!(len > 0) || !(len < INFINITY)) { /* degenerate: no plane to leave */
+    if (!arpr__finitef(p[0]) || !arpr__finitef(p[1]) || !arpr__finitef(p[2])) return ARPR_ERR_NONFINITE;
     for (k = 0; k < 3; k++) out[k] = p[k];
     return ARPR_OK;
   }
@@ -7288,6 +7289,8 @@ ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u
                                       arpr__muld(terms, 1.7763568394002505e-15));
   }
   arpr__step_off(p, n, 2.0 * err, q);
+  /* barycentrics far outside the triangle can put the point beyond float
+     (found from outside): a status, out untouched, as arpr_instance_hit_origin */
   if (!arpr__finitef(q[0]) || !arpr__finitef(q[1]) || !arpr__finitef(q[2])) return ARPR_ERR_NONFINITE;
   for (k = 0; k < 3; k++) out[k] = q[k];
   return ARPR_OK;

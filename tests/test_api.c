@@ -663,17 +663,21 @@ void test_api_tracer(void) {
 /* arpr_hit_origin with finite barycentrics far outside the triangle: the
    point overflows float (u = 1e30 on vertices of 1e12; found from outside,
    it returned ARPR_OK with an infinite origin): ARPR_ERR_NONFINITE and out
-   untouched, as arpr_instance_hit_origin; the same call with a barycentric
-   in range still gives a finite origin off the plane. */
+   untouched, as arpr_instance_hit_origin (on a degenerate triangle as
+   well); the same call with barycentrics in range still gives a finite
+   origin off the plane. */
 void test_api_hit_origin_overflow(void) {
-  static const float pos[] = { 0, 0, 0, 1e12f, 0, 0, 0, 1e12f, 0 };
-  static const uint32_t idx[] = { 0, 1, 2 };
+  static const float pos[] = { 0, 0, 0, 1e12f, 0, 0, 0, 1e12f, 0, 5e11f, 0, 0 };
+  static const uint32_t idx[] = { 0, 1, 2, 0, 1, 3 }; /* triangle 1: degenerate (a line) */
   float dir[3] = { 0, 0, 1 }, out[3] = { 7, 8, 9 };
   arpr_scene *s = NULL;
-  CHECK(arpr_scene_create(&s, pos, 3, idx, 1, NULL) == ARPR_OK);
+  int k;
+  CHECK(arpr_scene_create(&s, pos, 4, idx, 2, NULL) == ARPR_OK);
   if (!s) return;
-  CHECK(arpr_hit_origin(s, 0, 1e30f, 0, dir, out) == ARPR_ERR_NONFINITE);
-  CHECKF(out[0] == 7 && out[1] == 8 && out[2] == 9, "out written: %g %g %g", out[0], out[1], out[2]);
+  for (k = 0; k < 2; k++) { /* a triangle, and one with no plane to leave */
+    CHECK(arpr_hit_origin(s, (uint32_t)k, 1e30f, 0, dir, out) == ARPR_ERR_NONFINITE);
+    CHECKF(out[0] == 7 && out[1] == 8 && out[2] == 9, "tri %d: out written: %g %g %g", k, out[0], out[1], out[2]);
+  }
   CHECK(arpr_hit_origin(s, 0, 0.25f, 0.25f, dir, out) == ARPR_OK);
   CHECKF(out[0] > 0 && out[0] < 1e12f && out[2] > 0 && out[2] < INFINITY, "origin %g %g %g", out[0], out[1], out[2]);
   arpr_scene_destroy(s);
