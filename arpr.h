@@ -714,7 +714,9 @@ ARPR_API arpr_status arpr_occluded_ex(const arpr_scene *scene,
    tests/test_stream.c). The answers and counters are those of
    arpr_intersect_ex / arpr_occluded_ex, bit for bit. One tracer serves any
    scene, one call at a time: give each thread its own. create returns
-   ARPR_ERR_NULL (out NULL) or ARPR_ERR_OUT_OF_MEMORY (*out = NULL then);
+   ARPR_ERR_NULL (out NULL), ARPR_ERR_BAD_OPTION (an allocator with only
+   one of alloc and free, as arpr_scene_create) or ARPR_ERR_OUT_OF_MEMORY
+   (*out = NULL then);
    the traces return what arpr_intersect_ex returns, and ARPR_ERR_NULL for
    a NULL tracer. */
 typedef struct arpr_tracer arpr_tracer;
@@ -6853,6 +6855,7 @@ ARPR__DEF arpr_status arpr_tracer_create(arpr_tracer **out, const arpr_allocator
   *out = NULL;
   if (allocator) a = *allocator;
   else { a.alloc = NULL; a.free = NULL; a.user = NULL; }
+  if ((a.alloc == NULL) != (a.free == NULL)) return ARPR_ERR_BAD_OPTION; /* as a scene's: both or neither */
   t = (arpr_tracer *)arpr__alloc(&a, sizeof(arpr_tracer));
   if (!t) return ARPR_ERR_OUT_OF_MEMORY;
   t->alloc = a;

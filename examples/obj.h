@@ -113,6 +113,7 @@ typedef struct obj__parser {
   size_t tex_count;   /* vt lines */
   int cur_used;       /* index into used, or -1 */
   int has_camera; float camera[7];
+  int failed;         /* 1 once obj__fail ran (whatever the error buffer holds) */
 } obj__parser;
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -129,6 +130,7 @@ OBJ__FN int obj__fail(obj__parser *ps, const char *fmt, ...) {
   va_start(ap, fmt);
   vsnprintf(msg, sizeof msg, fmt, ap);
   va_end(ap);
+  ps->failed = 1;
   if (ps->err && ps->errsize)
     snprintf(ps->err, ps->errsize, "%s:%ld: %s", ps->name, ps->line, msg);
   return -1;
@@ -617,6 +619,7 @@ OBJ__FN int obj__load_mtl(obj__parser *ps, const char *path) {
   sub.line = 0;
   rc = obj__run(&sub, 1, NULL);
   ps->mats = sub.mats; /* the array may have moved */
+  ps->failed |= sub.failed;
   free(text);
   return rc;
 }
@@ -682,6 +685,7 @@ OBJ__FN int obj__parse_dir(const char *name, const char *text, size_t len, obj_m
                           char *err, size_t errsize, const char *basedir) {
   obj__parser ps;
   char dummy[1];
+  int rc;
   if (!err || !errsize) { err = dummy; errsize = sizeof dummy; }
   err[0] = 0;
   memset(out, 0, sizeof *out);
@@ -689,6 +693,7 @@ OBJ__FN int obj__parse_dir(const char *name, const char *text, size_t len, obj_m
   ps.name = name ? name : "<memory>";
   ps.p = text ? text : "";
   ps.end = ps.p + (text ? len : 0);
+  if (ps.end - ps.p >= 3 && !memcmp(ps.p, "\xEF\xBB\xBF", 3)) ps.p += 3; /* a UTF-8 byte order mark */
   ps.err = err; ps.errsize = errsize;
   ps.pos.elem = ps.nrm.elem = sizeof(float);
   ps.idx.elem = ps.tnrm.elem = sizeof(uint32_t);
@@ -696,10 +701,14 @@ OBJ__FN int obj__parse_dir(const char *name, const char *text, size_t len, obj_m
   ps.used.elem = 64;
   ps.mats.elem = sizeof(obj_material);
   ps.cur_used = -1;
-  if (obj__run(&ps, 0, basedir) == 0 && ps.idx.count == 0) {
+  /* failure is the parser's flag, not the message: a NULL or 1-byte error
+     buffer holds none (found from outside: such calls took a malformed
+     file for a good one) */
+  rc = obj__run(&ps, 0, basedir) == 0 && !ps.failed;
+  if (rc && ps.idx.count == 0) {
     if (ps.line == 0) ps.line = 1;
     obj__fail(&ps, "no triangles");
-  } else if (err[0] == 0 && obj__resolve_materials(&ps) == 0) {
+  } else if (rc && obj__resolve_materials(&ps) == 0 && !ps.failed) {
     obj__finish(&ps, out);
     return 0;
   }

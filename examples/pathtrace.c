@@ -115,7 +115,15 @@ static int parse_option(options *o, const char *opt, const char *val) {
   else if (!strcmp(opt, "--seed")) { if (parse_int(val, 0, 0x7FFFFFFFL, &n)) return fail_arg(opt, val); c->seed = (uint32_t)n; }
   else if (!strcmp(opt, "--mode")) { if (arpr_mode_parse(val, &c->mode) != ARPR_OK) return fail_arg(opt, val); }
   else if (!strcmp(opt, "--workload")) { if (wl_workload_parse(val, &c->workload)) return fail_arg(opt, val); }
-  else if (!strcmp(opt, "--camera")) { if (parse_floats(val, c->camera, 7)) return fail_arg(opt, val); c->has_camera = 1; }
+  else if (!strcmp(opt, "--camera")) {
+    const char *bad;
+    if (parse_floats(val, c->camera, 7)) return fail_arg(opt, val);
+    if ((bad = wl_camera_problem(c->camera)) != NULL) {
+      fprintf(stderr, "pathtrace: --camera %s: %s\n", val, bad);
+      return 2;
+    }
+    c->has_camera = 1;
+  }
   else if (!strcmp(opt, "--threshold")) {
     float t;
     if (parse_floats(val, &t, 1) || t < 0.0f || t > 1.0f) return fail_arg(opt, val);
@@ -248,6 +256,7 @@ static int render(options *o, const wl_scene *s) {
   float *img = (float *)malloc((size_t)o->cfg.width * (size_t)o->cfg.height * 3 * sizeof(float));
   progress pr;
   wl_result res;
+  double mean;
   int rc;
   memset(&res, 0, sizeof res);
   if (!img) { fprintf(stderr, "pathtrace: out of memory for the image\n"); return 1; }
@@ -266,8 +275,14 @@ static int render(options *o, const wl_scene *s) {
     free(img);
     return 1;
   }
+  mean = image_mean(img, o->cfg.width, o->cfg.height);
+  if (!(fabs(mean) < INFINITY)) { /* found from outside: an MTL Ke of 3e38 overflowed the image */
+    fprintf(stderr, "pathtrace: the image holds values beyond float (emission too large?): not written\n");
+    free(img);
+    return 1;
+  }
   rc = write_png(o->out, img, o->cfg.width, o->cfg.height);
-  if (rc == 0) print_json(o, s, &res, image_mean(img, o->cfg.width, o->cfg.height));
+  if (rc == 0) print_json(o, s, &res, mean);
   free(img);
   return rc;
 }

@@ -366,6 +366,18 @@ WL__FN void wl_scene_free(wl_scene *s) {
   memset(s, 0, sizeof *s);
 }
 
+/* NULL for a usable camera (eye, look-at, vertical fov in degrees), else
+   what is wrong with it (found from outside: eye == look-at or a fov of 0
+   rendered a black image reported as a success). */
+WL__FN const char *wl_camera_problem(const float cam[7]) {
+  int i;
+  for (i = 0; i < 7; i++)
+    if (!(fabsf(cam[i]) < INFINITY)) return "a coordinate or the field of view is not finite";
+  if (cam[0] == cam[3] && cam[1] == cam[4] && cam[2] == cam[5]) return "the eye is the look-at point";
+  if (!(cam[6] > 0.0f && cam[6] < 180.0f)) return "the field of view is not in (0, 180) degrees";
+  return NULL;
+}
+
 /* Loads an OBJ and builds its scene (options may be NULL). Returns 0, or
    -1 with a one-line message in err (the loader's "FILE:LINE: ..."). */
 WL__FN int wl_scene_load(wl_scene *s, const char *path, const arpr_scene_options *options,
@@ -392,6 +404,12 @@ WL__FN int wl_scene_load(wl_scene *s, const char *path, const arpr_scene_options
   }
   wl__defaults(s);
   if (s->mesh.has_camera) {
+    const char *bad = wl_camera_problem(s->mesh.camera);
+    if (bad) {
+      snprintf(err, errsize, "%s: # arpr-camera: %s", path, bad);
+      wl_scene_free(s);
+      return -1;
+    }
     memcpy(s->camera, s->mesh.camera, sizeof s->camera);
     s->camera_from_file = 1;
   }
@@ -760,7 +778,8 @@ WL__FN int wl_render(const wl_scene *s, const wl_config *cfg, float *image, wl_r
   double t0;
   arpr_status st;
   if (!s || !s->scene || !image || cfg->width <= 0 || cfg->height <= 0 || cfg->spp < 1 ||
-      cfg->bounces < 0 || cfg->bounces > WL_MAX_BOUNCES || (unsigned)cfg->workload >= WL_WORKLOAD_COUNT)
+      cfg->bounces < 0 || cfg->bounces > WL_MAX_BOUNCES || (unsigned)cfg->workload >= WL_WORKLOAD_COUNT ||
+      wl_camera_problem(cfg->has_camera ? cfg->camera : s->camera))
     return ARPR_ERR_BAD_OPTION;
   memset(&c, 0, sizeof c);
   memset(&r, 0, sizeof r);

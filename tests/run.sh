@@ -176,6 +176,22 @@ pathtrace_cli() { # issue 8.7: an unknown last option is named; no carriage retu
   build/pathtrace scenes/cornell.obj --res 8x8 --out "$T/cli.png" --spp > "$T/cli.out" 2>&1 < /dev/null
   rc=$?
   [ "$rc" -eq 2 ] && grep -q -- "--spp needs a value" "$T/cli.out" || { echo "--spp without value"; cat "$T/cli.out"; return 1; }
+  # a camera that cannot see (found from outside: black images reported as a success): named, exit 2, no PNG
+  for cam in 0,0,0,0,0,0,45 0,0,0,0,0,1,0 0,0,0,0,0,1,180; do
+    rm -f "$T/cam.png"
+    build/pathtrace scenes/cornell.obj --res 8x8 --out "$T/cam.png" --camera $cam > "$T/cli.out" 2>&1 < /dev/null
+    rc=$?
+    [ "$rc" -eq 2 ] && grep -q -- "--camera $cam: " "$T/cli.out" && [ ! -e "$T/cam.png" ] ||
+      { echo "--camera $cam: rc $rc"; cat "$T/cli.out"; return 1; }
+  done
+  # an emission that overflows the image: an error, no PNG, no JSON with inf
+  printf 'newmtl hot\nKe 3e38 3e38 3e38\nKd 0.5 0.5 0.5\n' > "$T/hot.mtl"
+  printf 'mtllib hot.mtl\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nv -9 -9 -5\nv 9 -9 -5\nv 0 9 -5\nusemtl hot\nf 1 2 3\nf 4 5 6\n' > "$T/hot.obj"
+  rm -f "$T/hot.png"
+  build/pathtrace "$T/hot.obj" --res 8x8 --spp 2 --out "$T/hot.png" > "$T/cli.out" 2>&1 < /dev/null
+  rc=$?
+  [ "$rc" -ne 0 ] && ! grep -q '"mean":inf' "$T/cli.out" && [ ! -e "$T/hot.png" ] ||
+    { echo "overflowing emission: rc $rc"; cat "$T/cli.out"; return 1; }
   # long enough (over a second) for progress lines, written to a file
   build/pathtrace scenes/atrium.obj --res 640x480 --spp 2 --threads 1 --out "$T/cli.png" > "$T/cli.out" 2> "$T/cli.err" < /dev/null || return 1
   grep -q "pathtrace: .*%" "$T/cli.err" || { echo "no progress lines (render too fast?)"; cat "$T/cli.err"; return 1; }

@@ -617,6 +617,17 @@ void test_api_tracer(void) {
   int k;
   /* statuses: a NULL out, a failing allocator (*out cleared), NULL tracer, scene, packet; a bad mode */
   CHECK(arpr_tracer_create(NULL, NULL) == ARPR_ERR_NULL);
+  { /* an allocator with only one of its functions, as a scene's: refused (found from outside: the
+       tracer took it and freed with the other allocator's free) */
+    arpr_allocator half = al;
+    half.free = NULL;
+    t = (arpr_tracer *)&c;
+    CHECK(arpr_tracer_create(&t, &half) == ARPR_ERR_BAD_OPTION && t == NULL);
+    half = al;
+    half.alloc = NULL;
+    CHECK(arpr_tracer_create(&t, &half) == ARPR_ERR_BAD_OPTION && t == NULL);
+    CHECKF(c.calls == 0, "a refused allocator was called %ld times", c.calls);
+  }
   t = (arpr_tracer *)&c;
   c.always_fail = 1;
   CHECK(arpr_tracer_create(&t, &al) == ARPR_ERR_OUT_OF_MEMORY && t == NULL);

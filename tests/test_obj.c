@@ -27,6 +27,12 @@ static void expect_tris(const obj_mesh *m, const uint32_t *want, uint32_t n, con
 void test_obj_valid(void) {
   obj_mesh m;
   uint32_t i;
+  { /* a UTF-8 byte order mark before the first statement (editors on Windows write one) */
+    static const uint32_t w[] = { 0, 1, 2 };
+    PARSE_OK("\xEF\xBB\xBFv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", &m);
+    expect_tris(&m, w, 1, "byte order mark");
+    obj_free(&m);
+  }
   { static const uint32_t w[] = { 0, 1, 2 };
     PARSE_OK("v 0 0 0\nv 1 0 0\nv 0 1.5 -2\nf 1 2 3\n", &m);
     expect_tris(&m, w, 1, "plain");
@@ -153,6 +159,17 @@ void test_obj_errors(void) {
     CHECKF(rc == 0 || (m.positions == NULL && m.indices == NULL && m.triangle_count == 0 && m.vertex_count == 0),
            "case %u: *out not zeroed on error", k);
     if (rc == 0) obj_free(&m);
+    { /* without room for the message (NULL, or 1 byte) the failure is still one (found from outside:
+         such calls took a malformed file for a good one) */
+      obj_mesh m2;
+      char one[1];
+      int rc2 = obj_parse("mem.obj", cases[k].text, len, &m2, NULL, 0);
+      if (rc2 == 0) obj_free(&m2);
+      CHECKF(rc2 != 0, "case %u accepted without an error buffer", k);
+      rc2 = obj_parse("mem.obj", cases[k].text, len, &m2, one, 1);
+      if (rc2 == 0) obj_free(&m2);
+      CHECKF(rc2 != 0 && one[0] == 0, "case %u accepted with a 1-byte error buffer", k);
+    }
   }
   { /* every prefix of a valid file either parses or names a line */
     const char *t = "v 0 0 0\nv 1 0 0\nvn 0 0 1\nvt 0.5 0.5\nv 0 1 0\nf 1/1/1 2/1/1 3/1/1\nf -1 -2 -3\n";
