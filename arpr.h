@@ -6799,31 +6799,36 @@ ARPR__NOINLINE void arpr__trace_plain(const arpr_scene *s, arpr_packet *p, arpr_
   arpr__plain_run(s, p, mode, o, st, occlusion, &r, NULL);
 }
 
-/* >>tracer: a packet's working set in caller-owned memory instead of the
-   stack frames above (arpr__trace_plain, arpr__inst_trace); the same
-   traversal on the same buffers' contents, so the same bits. */
+/* >>tracer: a packet's working set in memory of its own instead of the
+   stack frames above (arpr__trace_plain, arpr__inst_trace), for tracers
+   and the streams; the same traversal on the same buffers' contents, so
+   the same bits. */
+typedef struct arpr__work {
+  arpr__rays r;      /* the working copy of a packet */
+  arpr__awork work;  /* ADAPTIVE's and EXACT's state */
+  arpr__iwork iwork; /* an instance scene's per-ray state */
+} arpr__work;
+
 struct arpr_tracer {
   arpr_allocator alloc; /* what made it, and frees it */
-  arpr__rays r;         /* the working copy of a packet */
-  arpr__awork work;     /* ADAPTIVE's and EXACT's state */
-  arpr__iwork iwork;    /* an instance scene's per-ray state */
+  arpr__work w;
 };
 
-/* The packet in `mode` with the working set of t, or (t NULL) on the stack. */
-static void arpr__trace_in(arpr_tracer *t, const arpr_scene *s, arpr_packet *p, arpr_mode mode,
+/* The packet in `mode` with the working set w, or (w NULL) on the stack. */
+static void arpr__trace_in(arpr__work *w, const arpr_scene *s, arpr_packet *p, arpr_mode mode,
                            const arpr_trace_options *o, arpr_stats *st, int occlusion) {
   arpr__ictx c;
-  if (!t) {
+  if (!w) {
     if (s->inst) arpr__inst_trace(s, p, mode, o, st, occlusion);
     else arpr__trace_plain(s, p, mode, o, st, occlusion);
     return;
   }
   if (!s->inst) {
-    arpr__plain_run(s, p, mode, o, st, occlusion, &t->r, &t->work);
+    arpr__plain_run(s, p, mode, o, st, occlusion, &w->r, &w->work);
     return;
   }
   c.s = s; c.p = p; c.occlusion = occlusion; c.mode = mode; c.opt = o; c.st = st;
-  c.r = &t->r; c.aw = &t->work; c.w = &t->iwork;
+  c.r = &w->r; c.aw = &w->work; c.w = &w->iwork;
   arpr__inst_run(&c);
 }
 
@@ -6839,7 +6844,7 @@ static arpr_status arpr__trace_with(arpr_tracer *t, const arpr_scene *s, arpr_pa
 #ifdef ARPR_USE_REFERENCE
   mode = ARPR_MODE_SINGLE;
 #endif
-  arpr__trace_in(t, s, p, mode, o, st, occlusion);
+  arpr__trace_in(t ? &t->w : NULL, s, p, mode, o, st, occlusion);
   return ARPR_OK;
 }
 
@@ -7004,10 +7009,8 @@ ARPR__DEF arpr_status arpr_packet_set_ray(arpr_packet *p, int i, const float o[3
 #define ARPR__SWIN ((size_t)1 << 18)
 
 typedef struct arpr__stream {
-  arpr__rays r;                 /* the working copy of one packet */
+  arpr__work w;                 /* one packet's working set (>>tracer) */
   arpr_packet p;                /* the packet */
-  arpr__awork work;             /* ADAPTIVE's and EXACT's state */
-  arpr__iwork iwork;            /* an instance scene's per-ray state */
   size_t slot[ARPR_PACKET_MAX]; /* caller index of packet ray i */
   uint32_t hist[1024];          /* radix counts */
   uint64_t *keys, *tmp;         /* key << 32 | ray index, per valid ray */
@@ -7050,14 +7053,7 @@ static void arpr__stream_trace(arpr__stream *S, const arpr_scene *s, int n) {
   arpr_packet *p = &S->p;
   int i;
   p->count = n;
-  if (s->inst) {
-    arpr__ictx c;
-    c.s = s; c.p = p; c.occlusion = S->occ != NULL; c.mode = S->mode; c.opt = S->opt; c.st = S->stats;
-    c.r = &S->r; c.aw = &S->work; c.w = &S->iwork;
-    arpr__inst_run(&c);
-  } else {
-    arpr__plain_run(s, p, S->mode, S->opt, S->stats, S->occ != NULL, &S->r, &S->work);
-  }
+  arpr__trace_in(&S->w, s, p, S->mode, S->opt, S->stats, S->occ != NULL);
   for (i = 0; i < n; i++) {
     size_t j = S->slot[i];
     if (S->occ) { S->occ[j] = p->occluded[i]; continue; }
@@ -7278,20 +7274,19 @@ ARPR__DEF arpr_status arpr_hit_origin(const arpr_scene *s, uint32_t tri, float u
   n[2] = arpr__muld(e1[0], e2[1]) - arpr__muld(e1[1], e2[0]);
   len = sqrt(arpr__dot3d(n[0], n[1], n[2], n[0], n[1], n[2]));
   if (!(len > 0) || !(len < INFINITY)) { /* degenerate: no plane to leave */
-    if (!arpr__finitef(p[0]) || !arpr__finitef(p[1]) || !arpr__finitef(p[2])) return ARPR_ERR_NONFINITE;
-    for (k = 0; k < 3; k++) out[k] = p[k];
-    return ARPR_OK;
+    for (k = 0; k < 3; k++) q[k] = p[k];
+  } else {
+    dn = arpr__dot3d(n[0], n[1], n[2], dir[0], dir[1], dir[2]);
+    for (k = 0; k < 3; k++) {
+      double terms = (fabs(arpr__muld(w, a[k])) + fabs(arpr__muld(u, b[k]))) + fabs(arpr__muld(v, c[k]));
+      n[k] = (dn < 0 ? -n[k] : n[k]) / len;
+      /* one ulp of p (its rounding to float, twice over) plus the double
+         evaluation's error (a few 2^-53 of the terms; 2^-49 is generous) */
+      err += arpr__muld(fabs(n[k]), (double)arpr__ulp(arpr__absf(p[k]) > FLT_MIN ? arpr__absf(p[k]) : FLT_MIN) +
+                                        arpr__muld(terms, 1.7763568394002505e-15));
+    }
+    arpr__step_off(p, n, 2.0 * err, q);
   }
-  dn = arpr__dot3d(n[0], n[1], n[2], dir[0], dir[1], dir[2]);
-  for (k = 0; k < 3; k++) {
-    double terms = (fabs(arpr__muld(w, a[k])) + fabs(arpr__muld(u, b[k]))) + fabs(arpr__muld(v, c[k]));
-    n[k] = (dn < 0 ? -n[k] : n[k]) / len;
-    /* one ulp of p (its rounding to float, twice over) plus the double
-       evaluation's error (a few 2^-53 of the terms; 2^-49 is generous) */
-    err += arpr__muld(fabs(n[k]), (double)arpr__ulp(arpr__absf(p[k]) > FLT_MIN ? arpr__absf(p[k]) : FLT_MIN) +
-                                      arpr__muld(terms, 1.7763568394002505e-15));
-  }
-  arpr__step_off(p, n, 2.0 * err, q);
   /* barycentrics far outside the triangle can put the point beyond float
      (found from outside): a status, out untouched, as arpr_instance_hit_origin */
   if (!arpr__finitef(q[0]) || !arpr__finitef(q[1]) || !arpr__finitef(q[2])) return ARPR_ERR_NONFINITE;

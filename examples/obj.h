@@ -685,7 +685,7 @@ OBJ__FN int obj__parse_dir(const char *name, const char *text, size_t len, obj_m
                           char *err, size_t errsize, const char *basedir) {
   obj__parser ps;
   char dummy[1];
-  int rc;
+  int ok;
   if (!err || !errsize) { err = dummy; errsize = sizeof dummy; }
   err[0] = 0;
   memset(out, 0, sizeof *out);
@@ -704,11 +704,11 @@ OBJ__FN int obj__parse_dir(const char *name, const char *text, size_t len, obj_m
   /* failure is the parser's flag, not the message: a NULL or 1-byte error
      buffer holds none (found from outside: such calls took a malformed
      file for a good one) */
-  rc = obj__run(&ps, 0, basedir) == 0 && !ps.failed;
-  if (rc && ps.idx.count == 0) {
+  ok = obj__run(&ps, 0, basedir) == 0 && !ps.failed;
+  if (ok && ps.idx.count == 0) {
     if (ps.line == 0) ps.line = 1;
     obj__fail(&ps, "no triangles");
-  } else if (rc && obj__resolve_materials(&ps) == 0 && !ps.failed) {
+  } else if (ok && obj__resolve_materials(&ps) == 0) {
     obj__finish(&ps, out);
     return 0;
   }
